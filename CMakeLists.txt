@@ -1,0 +1,82 @@
+cmake_minimum_required(VERSION 3.25)
+
+project(bedload
+  VERSION 0.1.0
+  DESCRIPTION "Header-only C++20 DEM / 1D-RANS bedload transport and granular rheology library"
+  HOMEPAGE_URL "https://example.invalid/bedload"
+  LANGUAGES CXX)
+
+# Tests, benchmarks and examples are ours to build only when bedload is the top-level project;
+# a parent project that pulls us in with add_subdirectory() gets the library target alone.
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(BEDLOAD_IS_TOP_LEVEL ON)
+else()
+  set(BEDLOAD_IS_TOP_LEVEL OFF)
+endif()
+
+option(BEDLOAD_OPENMP "Use OpenMP threading when an OpenMP runtime is found" ON)
+option(BEDLOAD_BUILD_TESTS "Build the Catch2 test suite" ${BEDLOAD_IS_TOP_LEVEL})
+option(BEDLOAD_BUILD_BENCHMARKS "Build the Google Benchmark targets" ${BEDLOAD_IS_TOP_LEVEL})
+option(BEDLOAD_BUILD_EXAMPLES "Build the example programs" ${BEDLOAD_IS_TOP_LEVEL})
+option(BEDLOAD_NATIVE "Compile the project's own executables with -march=native (binaries then only run on this CPU kind)" OFF)
+option(BEDLOAD_INSTALL "Generate the install rules and the CMake package files" ON)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+set(BEDLOAD_USES_OPENMP OFF)
+if(BEDLOAD_OPENMP)
+  find_package(OpenMP COMPONENTS CXX)
+  if(OpenMP_CXX_FOUND)
+    set(BEDLOAD_USES_OPENMP ON)
+  else()
+    message(STATUS "bedload: no OpenMP runtime found, building single-threaded")
+  endif()
+endif()
+
+add_library(bedload INTERFACE)
+add_library(bedload::bedload ALIAS bedload)
+target_compile_features(bedload INTERFACE cxx_std_20)
+target_include_directories(bedload INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(bedload INTERFACE Eigen3::Eigen)
+if(BEDLOAD_USES_OPENMP)
+  target_link_libraries(bedload INTERFACE OpenMP::OpenMP_CXX)
+endif()
+
+if(BEDLOAD_INSTALL)
+  install(DIRECTORY include/bedload DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(TARGETS bedload EXPORT bedloadTargets)
+  set(BEDLOAD_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/bedload)
+  install(EXPORT bedloadTargets NAMESPACE bedload:: DESTINATION ${BEDLOAD_CMAKE_DIR})
+  configure_package_config_file(cmake/bedloadConfig.cmake.in
+    ${PROJECT_BINARY_DIR}/bedloadConfig.cmake
+    INSTALL_DESTINATION ${BEDLOAD_CMAKE_DIR})
+  # Header-only: the package fits any architecture, so the version file must not check sizeof(void*).
+  write_basic_package_version_file(${PROJECT_BINARY_DIR}/bedloadConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+  install(FILES ${PROJECT_BINARY_DIR}/bedloadConfig.cmake ${PROJECT_BINARY_DIR}/bedloadConfigVersion.cmake
+    DESTINATION ${BEDLOAD_CMAKE_DIR})
+  install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/bedload)
+endif()
+
+# Settings shared by the project's own executables only; never installed or exported.
+add_library(bedload_project_options INTERFACE)
+target_link_libraries(bedload_project_options INTERFACE bedload::bedload)
+if(BEDLOAD_NATIVE)
+  target_compile_options(bedload_project_options INTERFACE -march=native)
+endif()
+
+if(BEDLOAD_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(BEDLOAD_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(BEDLOAD_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

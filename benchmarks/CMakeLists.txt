@@ -1,0 +1,10 @@
+# Google Benchmark targets: speed and memory are measured here, never asserted in tests.
+# Counters report particle-steps per second as items_per_second (SetItemsProcessed).
+find_package(benchmark REQUIRED)
+add_library(bedload_benchmark_main STATIC main.cpp)
+target_link_libraries(bedload_benchmark_main PUBLIC benchmark::benchmark bedload_project_options)
+
+function(bedload_add_benchmark name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE bedload_benchmark_main)
+endfunction()

@@ -1,0 +1,17 @@
+#pragma once
+/// \file
+/// \brief Small value types shared by every module.
+
+#include <Eigen/Core>
+#include <cstdint>
+
+namespace bedload {
+
+/// \brief A 3-vector in SI units; x streamwise, y spanwise, z bed-normal (up).
+using Vec3 = Eigen::Vector3d;
+
+/// \brief Index of a particle in a ParticleStore (its position in the arrays, which may change
+/// when the store is sorted; see ParticleStore::id for the stable identity).
+using Index = std::int32_t;
+
+}  // namespace bedload

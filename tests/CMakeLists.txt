@@ -1,0 +1,76 @@
+# The Catch2 test suite. Debian 12 ships Catch2 2.13; Catch2 v3 is used where a user has it.
+# tests/support/catch.hpp hides the difference from the test sources.
+find_package(Catch2 3 QUIET)
+add_library(bedload_test_support INTERFACE)
+target_include_directories(bedload_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(bedload_test_support INTERFACE bedload_project_options)
+if(Catch2_FOUND)
+  target_compile_definitions(bedload_test_support INTERFACE BEDLOAD_CATCH2_V3=1)
+  target_link_libraries(bedload_test_support INTERFACE Catch2::Catch2WithMain)
+else()
+  find_package(Catch2 2 REQUIRED)
+  add_library(bedload_catch_main STATIC support/catch_main.cpp)
+  target_link_libraries(bedload_catch_main PUBLIC Catch2::Catch2)
+  target_compile_features(bedload_catch_main PUBLIC cxx_std_20)
+  target_link_libraries(bedload_test_support INTERFACE bedload_catch_main)
+endif()
+include(Catch)
+
+# bedload_add_test(NAME source...): one executable; each TEST_CASE becomes its own CTest test.
+function(bedload_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE bedload_test_support)
+  catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES TIMEOUT 600)
+endfunction()
+
+bedload_add_test(test_core core/test_error.cpp core/test_version.cpp)
+target_compile_definitions(test_core PRIVATE BEDLOAD_EXPECTED_VERSION="${PROJECT_VERSION}")
+
+# Every public header must compile on its own (and twice in one unit, for the include guard).
+file(GLOB_RECURSE bedload_public_headers CONFIGURE_DEPENDS
+  RELATIVE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/include/bedload/*.hpp)
+set(header_check_sources)
+foreach(header IN LISTS bedload_public_headers)
+  string(MAKE_C_IDENTIFIER ${header} stem)
+  set(source ${CMAKE_CURRENT_BINARY_DIR}/header_check/${stem}.cpp)
+  file(CONFIGURE OUTPUT ${source} CONTENT "#include <${header}>\n#include <${header}>\n")
+  list(APPEND header_check_sources ${source})
+endforeach()
+add_library(bedload_header_check OBJECT ${header_check_sources})
+target_link_libraries(bedload_header_check PRIVATE bedload_project_options)
+set_target_properties(bedload_header_check PROPERTIES EXCLUDE_FROM_ALL ON)
+add_test(NAME headers_compile_alone
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target bedload_header_check)
+
+# Formatting is part of the suite so that CI enforces it; the style is .clang-format (clang-format 14).
+find_program(BEDLOAD_CLANG_FORMAT NAMES clang-format-14 clang-format)
+file(GLOB_RECURSE bedload_formatted_sources CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/include/*.hpp ${PROJECT_SOURCE_DIR}/tests/*.cpp ${PROJECT_SOURCE_DIR}/tests/*.hpp
+  ${PROJECT_SOURCE_DIR}/benchmarks/*.cpp ${PROJECT_SOURCE_DIR}/benchmarks/*.hpp
+  ${PROJECT_SOURCE_DIR}/examples/*.cpp ${PROJECT_SOURCE_DIR}/examples/*.hpp)
+if(BEDLOAD_CLANG_FORMAT)
+  add_test(NAME format_check COMMAND ${BEDLOAD_CLANG_FORMAT} --dry-run --Werror ${bedload_formatted_sources})
+else()
+  add_test(NAME format_check COMMAND ${CMAKE_COMMAND} -E echo "clang-format not found: format check skipped")
+  set_tests_properties(format_check PROPERTIES SKIP_REGULAR_EXPRESSION "skipped")
+endif()
+
+# Two tiny consumer projects prove that the package works both ways a user picks it up.
+set(consumer_work ${CMAKE_CURRENT_BINARY_DIR}/consumers)
+foreach(mode IN ITEMS find_package add_subdirectory)
+  add_test(NAME consumer_${mode}
+    COMMAND ${CMAKE_COMMAND}
+      -DMODE=${mode}
+      -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+      -DBINARY_DIR=${PROJECT_BINARY_DIR}
+      -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumers/${mode}
+      -DWORK_DIR=${consumer_work}/${mode}
+      -DGENERATOR=${CMAKE_GENERATOR}
+      -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumers/run_consumer.cmake)
+  set_tests_properties(consumer_${mode} PROPERTIES TIMEOUT 600)
+endforeach()
+if(BEDLOAD_CLANG_FORMAT)
+  add_custom_target(format COMMAND ${BEDLOAD_CLANG_FORMAT} -i ${bedload_formatted_sources}
+    COMMENT "Formatting the sources with ${BEDLOAD_CLANG_FORMAT}")
+endif()

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.25)
+project(bedload_find_package_consumer LANGUAGES CXX)
+find_package(bedload CONFIG REQUIRED)
+add_executable(consumer_app ../consumer_app.cpp)
+target_link_libraries(consumer_app PRIVATE bedload::bedload)
