@@ -74,3 +74,5 @@ if(BEDLOAD_CLANG_FORMAT)
   add_custom_target(format COMMAND ${BEDLOAD_CLANG_FORMAT} -i ${bedload_formatted_sources}
     COMMENT "Formatting the sources with ${BEDLOAD_CLANG_FORMAT}")
 endif()
+
+bedload_add_test(test_contact contact/test_linear_spring_dashpot.cpp)

@@ -3,6 +3,7 @@
 /// \brief Small value types shared by every module.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products
 #include <cstdint>
 
 namespace bedload {

@@ -1,0 +1,400 @@
+#pragma once
+/// \file
+/// \brief The grain phase (paper §2.1, Eq. 1): contacts, gravity and any external force,
+/// integrated with velocity Verlet.
+
+#include <algorithm>
+#include <bedload/contact/contact_geometry.hpp>
+#include <bedload/core/concepts.hpp>
+#include <bedload/core/error.hpp>
+#include <bedload/dem/domain.hpp>
+#include <bedload/dem/neighbor_list.hpp>
+#include <bedload/dem/particle_store.hpp>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <utility>
+
+namespace bedload::dem {
+
+/// \brief Numerical parameters of a System.
+struct SystemParameters {
+  /// \brief Time step, s. 0 (the default) chooses contact_time / steps_per_contact.
+  double time_step = 0.0;
+  /// \brief Steps per binary contact of the lightest pair when time_step is 0 (≥ 1).
+  double steps_per_contact = 10.0;
+  /// \brief Verlet skin, m. 0 (the default) chooses 0.1 × the largest diameter.
+  double skin = 0.0;
+  /// \brief Cundall's non-viscous numerical damping λ ∈ [0, 1): each force component is
+  /// reduced by λ |F| in the direction of the velocity. For deposition only; 0 for physics.
+  double local_damping = 0.0;
+  /// \brief Largest initial overlap allowed between two grains, as a fraction of the smaller
+  /// diameter; pairs of fixed grains are not checked (they never interact).
+  double max_initial_overlap = 0.01;
+};
+
+/// \brief Adds no force: the default external-force callable of System::step().
+struct NoExternalForce {
+  /// \brief Does nothing.
+  void operator()(ParticleStore&) const noexcept {}
+};
+
+/// \brief Sees no contact: the default contact visitor of System::step().
+struct NoContactVisitor {
+  /// \brief Does nothing.
+  void operator()(std::size_t, std::size_t, const Vec3&, const contact::ContactForce&) const noexcept {}
+};
+
+/// \brief Spheres with contacts, gravity g (sin α, 0, −cos α) and optional external forces in
+/// a periodic box, advanced by velocity Verlet (kick–drift–kick).
+///
+/// Velocity Verlet is second order, symplectic for conservative forces (energy does not drift
+/// in an elastic gas) and gives positions and velocities at the same instant, which the
+/// averaging needs for the kinetic stress. The contact force of a step is evaluated with the
+/// new positions and the half-step velocities, so the tangential spring grows by exactly the
+/// tangential displacement of the step. Fixed grains have zero inverse mass and inertia and
+/// never move.
+template <ContactLaw Law>
+class System {
+ public:
+  /// \brief The contact law's per-contact memory.
+  using History = typename Law::history_type;
+
+  /// \brief Validate everything and prepare the first step. Throws ParameterError for a time
+  /// step above the stability limit, a periodic length shorter than twice the interaction
+  /// range or grains that overlap more than allowed.
+  System(ParticleStore particles, const Domain& domain, const Law& law,
+         const SystemParameters& parameters = {})
+      : m_particles(std::move(particles)),
+        m_domain(domain),
+        m_law(law),
+        m_parameters(parameters),
+        m_list(resolved_skin(parameters, m_particles)) {
+    require_in_range("local_damping", parameters.local_damping, 0.0, 1.0, Bounds::right_open);
+    require_non_negative("max_initial_overlap", parameters.max_initial_overlap);
+    require_non_negative("time_step", parameters.time_step);
+    if (m_particles.size() == 0) throw_parameter_error("particle_count", 0, ">= 1");
+
+    const double range = 2.0 * m_particles.max_radius() + m_list.skin();
+    const std::string periodic_range =
+        ">= 2 x interaction range (2 r_max + skin) = " + detail::format_value(2.0 * range) + " m";
+    if (domain.length_x() < 2.0 * range) {
+      throw_parameter_error("length_x", domain.length_x(), periodic_range);
+    }
+    if (domain.length_y() < 2.0 * range) {
+      throw_parameter_error("length_y", domain.length_y(), periodic_range);
+    }
+
+    m_lightest_pair_mass = lightest_pair_mass(m_particles);
+    m_contact_time = m_law.contact_time(m_lightest_pair_mass);
+    const double stable = m_law.max_stable_time_step(m_lightest_pair_mass);
+    if (parameters.time_step > 0.0) {
+      m_dt = parameters.time_step;
+      if (m_dt > stable) {
+        throw_parameter_error("time_step", m_dt,
+                              "(0, " + detail::format_value(stable) + "] s (stability limit)");
+      }
+    } else {
+      require_positive("steps_per_contact", parameters.steps_per_contact);
+      m_dt = m_contact_time / parameters.steps_per_contact;
+      if (m_dt > stable) {
+        throw_parameter_error(
+            "steps_per_contact", parameters.steps_per_contact,
+            ">= " + detail::format_value(m_contact_time / stable) + " (stability limit)");
+      }
+    }
+    m_list.build(m_particles, m_domain);
+    check_initial_overlaps();
+  }
+
+  /// \brief Advance one time step. \p external(particles) may add forces (fluid forces) to
+  /// particles.force after the contacts and gravity; \p visit(i, j, branch, force) sees every
+  /// touching pair, with the branch vector from i to the image of j and the force on i.
+  template <class External = NoExternalForce, class Visitor = NoContactVisitor>
+  void step(External&& external = {}, Visitor&& visit = {}) {
+    if (!m_forces_valid) compute_forces(external, visit);
+    kick();
+    drift();
+    if (m_list.needs_rebuild(m_particles)) m_list.build(m_particles, m_domain);
+    compute_forces(external, visit);
+    kick();
+    m_time += m_dt;
+    ++m_steps;
+  }
+
+  /// \brief Advance \p count steps.
+  template <class External = NoExternalForce>
+  void run(std::size_t count, External&& external = {}) {
+    for (std::size_t s = 0; s < count; ++s) step(external);
+  }
+
+  /// \brief The grains.
+  [[nodiscard]] ParticleStore& particles() noexcept { return m_particles; }
+  /// \brief The grains.
+  [[nodiscard]] const ParticleStore& particles() const noexcept { return m_particles; }
+  /// \brief The box.
+  [[nodiscard]] const Domain& domain() const noexcept { return m_domain; }
+  /// \brief The contact law.
+  [[nodiscard]] const Law& law() const noexcept { return m_law; }
+  /// \brief The neighbor list.
+  [[nodiscard]] const NeighborList<History>& neighbor_list() const noexcept { return m_list; }
+  /// \brief Time step, s.
+  [[nodiscard]] double time_step() const noexcept { return m_dt; }
+  /// \brief Simulated time, s.
+  [[nodiscard]] double time() const noexcept { return m_time; }
+  /// \brief Steps taken.
+  [[nodiscard]] std::size_t steps() const noexcept { return m_steps; }
+  /// \brief Contact time of the lightest pair, s.
+  [[nodiscard]] double contact_time() const noexcept { return m_contact_time; }
+  /// \brief Effective mass of the lightest pair, kg.
+  [[nodiscard]] double lightest_pair_mass() const noexcept { return m_lightest_pair_mass; }
+  /// \brief Number of pairs in contact (positive normal force) at the last force evaluation.
+  [[nodiscard]] std::size_t contact_count() const noexcept { return m_contacts; }
+
+  /// \brief Change the numerical damping λ ∈ [0, 1) (deposition switches it off at the end).
+  void set_local_damping(double lambda) {
+    require_in_range("local_damping", lambda, 0.0, 1.0, Bounds::right_open);
+    m_parameters.local_damping = lambda;
+  }
+  /// \brief The numerical damping λ.
+  [[nodiscard]] double local_damping() const noexcept { return m_parameters.local_damping; }
+
+  /// \brief Mark the stored forces stale, after the caller changed positions or velocities.
+  void invalidate_forces() noexcept { m_forces_valid = false; }
+
+  /// \brief Throw StateError naming the grain and the field if any position, velocity or
+  /// angular velocity is NaN or infinite.
+  void check_state() const {
+    const ParticleStore& p = m_particles;
+    const std::pair<const char*, const Vec3Array*> fields[] = {
+        {"position", &p.position}, {"velocity", &p.velocity},
+        {"angular_velocity", &p.angular_velocity}};
+    for (const auto& [name, array] : fields) {
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        if (!(*array)[i].allFinite()) {
+          throw StateError("bedload: grain " + std::to_string(p.id[i]) + " has a non-finite " +
+                           name + " at t = " + detail::format_value(m_time) + " s");
+        }
+      }
+    }
+  }
+
+ private:
+  static double resolved_skin(const SystemParameters& parameters, const ParticleStore& p) {
+    require_non_negative("skin", parameters.skin);
+    return parameters.skin > 0.0 ? parameters.skin : 0.2 * std::max(p.max_radius(), 1e-300);
+  }
+
+  static double lightest_pair_mass(const ParticleStore& p) {
+    double lightest = std::numeric_limits<double>::infinity();
+    double second = lightest;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.fixed[i]) continue;
+      if (p.mass[i] < lightest) {
+        second = lightest;
+        lightest = p.mass[i];
+      } else if (p.mass[i] < second) {
+        second = p.mass[i];
+      }
+    }
+    if (!std::isfinite(lightest)) {  // no mobile grain: any value will do
+      for (double m : p.mass) lightest = std::min(lightest, m);
+      return lightest;
+    }
+    if (!std::isfinite(second)) return lightest;  // one mobile grain, against fixed ones
+    return lightest * second / (lightest + second);
+  }
+
+  void check_initial_overlaps() const {
+    const ParticleStore& p = m_particles;
+    const auto& offsets = m_list.offsets();
+    const auto& neighbors = m_list.neighbors();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      for (std::int32_t e = offsets[i]; e < offsets[i + 1]; ++e) {
+        const std::size_t j = static_cast<std::size_t>(neighbors[e]);
+        const Vec3 d = pair_separation(i, j, e);
+        const double overlap = p.radius[i] + p.radius[j] - d.norm();
+        const double smaller_diameter = 2.0 * std::min(p.radius[i], p.radius[j]);
+        if (overlap > m_parameters.max_initial_overlap * smaller_diameter) {
+          throw ParameterError(
+              "initial_overlap", detail::format_value(overlap / smaller_diameter) +
+                                     " diameters (grains " + std::to_string(p.id[i]) + " and " +
+                                     std::to_string(p.id[j]) + ")",
+              "<= max_initial_overlap = " +
+                  detail::format_value(m_parameters.max_initial_overlap) + " diameters");
+        }
+      }
+    }
+  }
+
+  [[nodiscard]] Vec3 pair_separation(std::size_t i, std::size_t j, std::int32_t e) const {
+    const ParticleStore& p = m_particles;
+    return {p.position.x[j] + m_list.image_x()[e] * m_domain.length_x() - p.position.x[i],
+            p.position.y[j] + m_list.image_y()[e] * m_domain.length_y() - p.position.y[i],
+            p.position.z[j] - p.position.z[i]};
+  }
+
+  void kick() noexcept {
+    ParticleStore& p = m_particles;
+    const std::size_t n = p.size();
+    const double h = 0.5 * m_dt;
+    double* vx = p.velocity.x.data();
+    double* vy = p.velocity.y.data();
+    double* vz = p.velocity.z.data();
+    double* wx = p.angular_velocity.x.data();
+    double* wy = p.angular_velocity.y.data();
+    double* wz = p.angular_velocity.z.data();
+    const double* fx = p.force.x.data();
+    const double* fy = p.force.y.data();
+    const double* fz = p.force.z.data();
+    const double* tx = p.torque.x.data();
+    const double* ty = p.torque.y.data();
+    const double* tz = p.torque.z.data();
+    const double* im = p.inverse_mass.data();
+    const double* ii = p.inverse_inertia.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      vx[i] += h * fx[i] * im[i];
+      vy[i] += h * fy[i] * im[i];
+      vz[i] += h * fz[i] * im[i];
+      wx[i] += h * tx[i] * ii[i];
+      wy[i] += h * ty[i] * ii[i];
+      wz[i] += h * tz[i] * ii[i];
+    }
+  }
+
+  void drift() noexcept {
+    ParticleStore& p = m_particles;
+    const std::size_t n = p.size();
+    double* x = p.position.x.data();
+    double* y = p.position.y.data();
+    double* z = p.position.z.data();
+    const double* vx = p.velocity.x.data();
+    const double* vy = p.velocity.y.data();
+    const double* vz = p.velocity.z.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      x[i] += m_dt * vx[i];
+      y[i] += m_dt * vy[i];
+      z[i] += m_dt * vz[i];
+    }
+  }
+
+  template <class External, class Visitor>
+  void compute_forces(External& external, Visitor& visit) {
+    ParticleStore& p = m_particles;
+    const std::size_t n = p.size();
+    p.force.zero();
+    p.torque.zero();
+    const double* x = p.position.x.data();
+    const double* y = p.position.y.data();
+    const double* z = p.position.z.data();
+    const double* vx = p.velocity.x.data();
+    const double* vy = p.velocity.y.data();
+    const double* vz = p.velocity.z.data();
+    const double* wx = p.angular_velocity.x.data();
+    const double* wy = p.angular_velocity.y.data();
+    const double* wz = p.angular_velocity.z.data();
+    const double* r = p.radius.data();
+    const double* im = p.inverse_mass.data();
+    double* fx = p.force.x.data();
+    double* fy = p.force.y.data();
+    double* fz = p.force.z.data();
+    double* tx = p.torque.x.data();
+    double* ty = p.torque.y.data();
+    double* tz = p.torque.z.data();
+    const std::int32_t* offsets = m_list.offsets().data();
+    const std::int32_t* neighbors = m_list.neighbors().data();
+    const std::int8_t* image_x = m_list.image_x().data();
+    const std::int8_t* image_y = m_list.image_y().data();
+    History* history = m_list.history().data();
+    const double lx = m_domain.length_x();
+    const double ly = m_domain.length_y();
+    std::size_t contacts = 0;
+
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 vi(vx[i], vy[i], vz[i]);
+      const Vec3 wi(wx[i], wy[i], wz[i]);
+      for (std::int32_t e = offsets[i]; e < offsets[i + 1]; ++e) {
+        const std::size_t j = static_cast<std::size_t>(neighbors[e]);
+        const double dx = x[j] + image_x[e] * lx - x[i];
+        const double dy = y[j] + image_y[e] * ly - y[i];
+        const double dz = z[j] - z[i];
+        const double reach = r[i] + r[j];
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        if (d2 >= reach * reach) {
+          history[e] = History{};
+          continue;
+        }
+        const double distance = std::sqrt(d2);
+        contact::ContactGeometry g;
+        g.normal = distance > 0.0 ? Vec3(dx, dy, dz) / distance : Vec3(0.0, 0.0, 1.0);
+        g.overlap = reach - distance;
+        g.relative_velocity = vi - Vec3(vx[j], vy[j], vz[j]) +
+                              (wi * r[i] + Vec3(wx[j], wy[j], wz[j]) * r[j]).cross(g.normal);
+        g.effective_mass = 1.0 / (im[i] + im[j]);
+        g.radius_i = r[i];
+        g.radius_j = r[j];
+        const contact::ContactForce c = m_law.force(g, history[e], m_dt);
+        fx[i] += c.force.x();
+        fy[i] += c.force.y();
+        fz[i] += c.force.z();
+        fx[j] -= c.force.x();
+        fy[j] -= c.force.y();
+        fz[j] -= c.force.z();
+        tx[i] += c.torque_i.x();
+        ty[i] += c.torque_i.y();
+        tz[i] += c.torque_i.z();
+        tx[j] += c.torque_j.x();
+        ty[j] += c.torque_j.y();
+        tz[j] += c.torque_j.z();
+        contacts += c.normal_force > 0.0 ? 1 : 0;
+        visit(i, j, Vec3(dx, dy, dz), c);
+      }
+    }
+    m_contacts = contacts;
+
+    const Vec3 g = m_domain.gravity();
+    const double* m = p.mass.data();
+    const std::uint8_t* fixed = p.fixed.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      const double weight = fixed[i] ? 0.0 : m[i];
+      fx[i] += weight * g.x();
+      fy[i] += weight * g.y();
+      fz[i] += weight * g.z();
+    }
+    external(p);
+    if (m_parameters.local_damping > 0.0) apply_local_damping();
+    m_forces_valid = true;
+  }
+
+  void apply_local_damping() noexcept {
+    ParticleStore& p = m_particles;
+    const double lambda = m_parameters.local_damping;
+    auto damp = [lambda](double& f, double v) {
+      f -= lambda * std::abs(f) * (v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0));
+    };
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      damp(p.force.x[i], p.velocity.x[i]);
+      damp(p.force.y[i], p.velocity.y[i]);
+      damp(p.force.z[i], p.velocity.z[i]);
+      damp(p.torque.x[i], p.angular_velocity.x[i]);
+      damp(p.torque.y[i], p.angular_velocity.y[i]);
+      damp(p.torque.z[i], p.angular_velocity.z[i]);
+    }
+  }
+
+  ParticleStore m_particles;
+  Domain m_domain;
+  Law m_law;
+  SystemParameters m_parameters;
+  NeighborList<History> m_list;
+  double m_dt = 0.0;
+  double m_time = 0.0;
+  std::size_t m_steps = 0;
+  double m_contact_time = 0.0;
+  double m_lightest_pair_mass = 0.0;
+  std::size_t m_contacts = 0;
+  bool m_forces_valid = false;
+};
+
+}  // namespace bedload::dem
