@@ -8,3 +8,5 @@ function(bedload_add_benchmark name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE bedload_benchmark_main)
 endfunction()
+
+bedload_add_benchmark(bench_dem_step bench_dem_step.cpp)

@@ -76,3 +76,4 @@ if(BEDLOAD_CLANG_FORMAT)
 endif()
 
 bedload_add_test(test_contact contact/test_linear_spring_dashpot.cpp)
+bedload_add_test(test_dem dem/test_neighbor_list.cpp dem/test_system.cpp dem/test_bed.cpp)

@@ -1,9 +1,10 @@
 #include <bedload/contact/linear_spring_dashpot.hpp>
 #include <bedload/contact/restitution.hpp>
+#include <bedload/dem/binary_collision.hpp>
 #include <cmath>
+#include <numbers>
 
 #include "support/catch.hpp"
-#include "support/collision.hpp"
 
 using bedload::contact::LinearSpringDashpotParameters;
 
@@ -30,7 +31,11 @@ TEST_CASE("head-on collisions deliver the requested restitution and contact time
     lp.restitution = e;
     lp.friction = 0.4;
     for (double steps : {10.0, 50.0}) {
-      const auto c = bedload_test::collide(lp, 0.5, 0.0, 0.006, 2500.0, steps);
+      bedload::dem::BinaryCollisionSetup setup;
+      setup.speed = 0.5;
+      setup.steps_per_contact = steps;
+      const auto c =
+          bedload::dem::measure_binary_collision(bedload::contact::LinearSpringDashpot(lp), setup);
       INFO("e_n = " << e << ", steps per contact = " << steps);
       // 1% at the default 10 steps per contact, 0.1% at 50: the integration error of the
       // velocity-Verlet dashpot is first order in dt/t_c.
@@ -39,4 +44,54 @@ TEST_CASE("head-on collisions deliver the requested restitution and contact time
       REQUIRE(std::abs(c.contact_time - c.contact_time_analytic) <= c.time_step * (1 + 1e-9));
     }
   }
+}
+
+TEST_CASE("restitution does not depend on the impact speed (the phase of the first touch)") {
+  // Different speeds put the first touch at different instants within a step; the first-step
+  // impulse treatment keeps the delivered restitution within 0.6% at 10 steps per contact.
+  LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = 5e4;
+  lp.restitution = 0.5;
+  for (double speed = 0.2; speed < 2.0; speed *= 1.17) {
+    bedload::dem::BinaryCollisionSetup setup;
+    setup.speed = speed;
+    const auto c =
+        bedload::dem::measure_binary_collision(bedload::contact::LinearSpringDashpot(lp), setup);
+    INFO("speed " << speed);
+    REQUIRE(c.restitution_normal == Approx(0.5).epsilon(0.006));
+  }
+}
+
+TEST_CASE("an oblique sliding impact loses tangential speed by Coulomb's impulse") {
+  // Equal solid spheres: if they slide throughout, the tangential impulse is μ times the
+  // normal one and the contact points' tangential relative speed drops by
+  // 3.5 μ (1 + e) v_n (3.5 = 1 + m r²/I for both spheres together). At 75° that leaves
+  // 1 − 3.5 μ (1 + e)/tan 75° of it. With e_n = 1 there is no dashpot, so the tangential
+  // spring (k_t v_t t against μ k_n v_n t) slides from the first instant; with a dashpot the
+  // normal force starts at c_n v_n while the spring starts at zero, and a short stick phase
+  // (2.4% of the impulse for e_n = 0.5 here) would have to be added to the formula.
+  LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = 5e4;
+  lp.restitution = 1.0;
+  lp.friction = 0.4;
+  bedload::dem::BinaryCollisionSetup setup;
+  setup.impact_angle = 75.0 * std::numbers::pi / 180.0;
+  setup.steps_per_contact = 50;
+  // The line of centres turns by about v_t t_c/d while the grains slide past each other,
+  // which changes the normal speed by v_t² t_c/d: 1% of v_n at 0.1 m/s and 75°, 0.1% at
+  // the 0.01 m/s used here.
+  setup.speed = 0.01;
+  const auto c =
+      bedload::dem::measure_binary_collision(bedload::contact::LinearSpringDashpot(lp), setup);
+  const double expected = 1.0 - 3.5 * 0.4 * 2.0 / std::tan(setup.impact_angle);
+  REQUIRE(c.restitution_normal == Approx(1.0).epsilon(0.002));
+  REQUIRE(c.restitution_tangential == Approx(expected).epsilon(0.01));
+  // Both grains spin the same way, about z (the impact plane is x-y).
+  REQUIRE(std::abs(c.spin_after.z()) > 0.0);
+  REQUIRE(c.spin_after.head<2>().norm() < 1e-9 * std::abs(c.spin_after.z()));
+
+  lp.restitution = 0.5;
+  const auto damped =
+      bedload::dem::measure_binary_collision(bedload::contact::LinearSpringDashpot(lp), setup);
+  REQUIRE(damped.restitution_normal == Approx(0.5).epsilon(0.002));
 }

@@ -13,7 +13,8 @@ namespace bedload::contact {
 
 /// \brief Parameters of LinearSpringDashpot, SI units.
 struct LinearSpringDashpotParameters {
-  /// \brief Normal spring stiffness k_n, N/m (> 0). See rigid_grain_stiffness() for the paper's rule.
+  /// \brief Normal spring stiffness k_n, N/m (> 0). See rigid_grain_stiffness() for the paper's
+  /// rule.
   double normal_stiffness = 1e5;
   /// \brief k_t / k_n (> 0). 0.5 in the published runs.
   double tangential_stiffness_ratio = 0.5;
@@ -85,8 +86,8 @@ class LinearSpringDashpot {
   /// \brief Largest stable velocity-Verlet step for a pair of effective mass \p m_eff, s.
   ///
   /// The fastest mode is the normal spring (ω² = k_n/m_eff) or the tangential one, whose
-  /// effective stiffness includes rotation: for solid spheres 1/m_t = (1 + r²m/I)/m_eff = 3.5/m_eff.
-  /// Verlet with a dashpot of ratio ζ is stable for ω dt < 2(√(1 + ζ²) − ζ).
+  /// effective stiffness includes rotation: for solid spheres 1/m_t = (1 + r²m/I)/m_eff
+  /// = 3.5/m_eff. Verlet with a dashpot of ratio ζ is stable for ω dt < 2(√(1 + ζ²) − ζ).
   [[nodiscard]] double max_stable_time_step(double m_eff) const noexcept {
     const double omega_n = std::sqrt(m_p.normal_stiffness / m_eff);
     const double omega_t = std::sqrt(3.5 * m_kt / m_eff);

@@ -54,7 +54,8 @@ inline double damping_ratio_for_restitution(double restitution) noexcept {
   if (restitution >= 1.0) return 0.0;
   double lo = 0.0;
   double hi = 1.0;
-  while (delivered_restitution(hi) > restitution) hi *= 2.0;
+  while (delivered_restitution(hi) > restitution)
+    hi *= 2.0;
   for (int iteration = 0; iteration < 200 && hi - lo > 1e-15 * hi; ++iteration) {
     const double mid = 0.5 * (lo + hi);
     (delivered_restitution(mid) > restitution ? lo : hi) = mid;

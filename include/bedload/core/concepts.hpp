@@ -18,14 +18,15 @@ namespace bedload {
 /// - `law.contact_time(m)`: duration of a binary collision of effective mass m, s;
 /// - `law.max_stable_time_step(m)`: the largest stable step for that pair, s.
 template <class L>
-concept ContactLaw =
-    std::copy_constructible<L> && requires { typename L::history_type; } &&
-    std::default_initializable<typename L::history_type> &&
+concept ContactLaw = std::copy_constructible<L> && requires {
+  typename L::history_type;
+} && std::default_initializable<typename L::history_type> &&
     requires(const L& law, const contact::ContactGeometry& g, typename L::history_type& h,
              double dt, double m) {
-      { law.force(g, h, dt) } noexcept -> std::same_as<contact::ContactForce>;
-      { law.contact_time(m) } -> std::convertible_to<double>;
-      { law.max_stable_time_step(m) } -> std::convertible_to<double>;
-    };
+  { law.force(g, h, dt) }
+  noexcept->std::same_as<contact::ContactForce>;
+  { law.contact_time(m) } -> std::convertible_to<double>;
+  { law.max_stable_time_step(m) } -> std::convertible_to<double>;
+};
 
 }  // namespace bedload

@@ -24,10 +24,13 @@ class Random {
   /// \brief Uniform in [lo, hi).
   double uniform(double lo, double hi) noexcept { return lo + (hi - lo) * uniform(); }
 
-  /// \brief Uniform integer in [0, n), n > 0 (Lemire's multiply-shift; bias below 2^-32 for
-  /// the sizes used here).
+  /// \brief Uniform integer in [0, n), n > 0 (rejection sampling: exactly uniform).
   std::uint64_t below(std::uint64_t n) noexcept {
-    return static_cast<std::uint64_t>((static_cast<unsigned __int128>(m_engine()) * n) >> 64);
+    const std::uint64_t limit = UINT64_MAX - UINT64_MAX % n;
+    std::uint64_t value = m_engine();
+    while (value >= limit)
+      value = m_engine();
+    return value % n;
   }
 
  private:

@@ -123,7 +123,8 @@ class NeighborList {
       m_cell_of[i] = static_cast<std::int32_t>(c);
       ++m_cell_start[c + 1];
     }
-    for (std::size_t c = 0; c < ncells; ++c) m_cell_start[c + 1] += m_cell_start[c];
+    for (std::size_t c = 0; c < ncells; ++c)
+      m_cell_start[c + 1] += m_cell_start[c];
     m_cell_members.resize(n);
     m_fill.assign(m_cell_start.begin(), m_cell_start.end() - 1);
     for (std::size_t i = 0; i < n; ++i) {

@@ -5,8 +5,8 @@
 #include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/types.hpp>
-#include <cstdint>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -98,13 +98,15 @@ class ParticleStore {
   /// \brief Number of mobile (not fixed) grains.
   [[nodiscard]] std::size_t mobile_count() const noexcept {
     std::size_t n = 0;
-    for (auto f : fixed) n += f == 0 ? 1 : 0;
+    for (auto f : fixed)
+      n += f == 0 ? 1 : 0;
     return n;
   }
 
   /// \brief Reserve room for \p n grains.
   void reserve(std::size_t n) {
-    for (Vec3Array* a : {&position, &velocity, &angular_velocity, &force, &torque}) a->reserve(n);
+    for (Vec3Array* a : {&position, &velocity, &angular_velocity, &force, &torque})
+      a->reserve(n);
     for (std::vector<double>* a : {&radius, &mass, &inverse_mass, &inertia, &inverse_inertia}) {
       a->reserve(n);
     }
@@ -143,7 +145,8 @@ class ParticleStore {
   /// \brief Largest radius, m (0 for an empty store).
   [[nodiscard]] double max_radius() const noexcept {
     double r = 0.0;
-    for (double value : radius) r = value > r ? value : r;
+    for (double value : radius)
+      r = value > r ? value : r;
     return r;
   }
 
@@ -176,7 +179,8 @@ class ParticleStore {
     for (const Vec3Array* a : {&position, &velocity, &angular_velocity, &force, &torque}) {
       b += a->bytes();
     }
-    for (const std::vector<double>* a : {&radius, &mass, &inverse_mass, &inertia, &inverse_inertia}) {
+    for (const std::vector<double>* a :
+         {&radius, &mass, &inverse_mass, &inertia, &inverse_inertia}) {
       b += a->capacity() * sizeof(double);
     }
     return b + fixed.capacity() + id.capacity() * sizeof(std::int64_t);

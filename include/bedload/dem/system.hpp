@@ -43,7 +43,8 @@ struct NoExternalForce {
 /// \brief Sees no contact: the default contact visitor of System::step().
 struct NoContactVisitor {
   /// \brief Does nothing.
-  void operator()(std::size_t, std::size_t, const Vec3&, const contact::ContactForce&) const noexcept {}
+  void operator()(std::size_t, std::size_t, const Vec3&,
+                  const contact::ContactForce&) const noexcept {}
 };
 
 /// \brief Spheres with contacts, gravity g (sin α, 0, −cos α) and optional external forces in
@@ -126,7 +127,8 @@ class System {
   /// \brief Advance \p count steps.
   template <class External = NoExternalForce>
   void run(std::size_t count, External&& external = {}) {
-    for (std::size_t s = 0; s < count; ++s) step(external);
+    for (std::size_t s = 0; s < count; ++s)
+      step(external);
   }
 
   /// \brief The grains.
@@ -152,6 +154,13 @@ class System {
   /// \brief Number of pairs in contact (positive normal force) at the last force evaluation.
   [[nodiscard]] std::size_t contact_count() const noexcept { return m_contacts; }
 
+  /// \brief Tilt gravity to the slope \p alpha (rad), keeping the box; e.g. to load a settled bed.
+  void set_slope(double alpha) {
+    m_domain =
+        Domain(m_domain.length_x(), m_domain.length_y(), alpha, m_domain.gravity_magnitude());
+    m_forces_valid = false;
+  }
+
   /// \brief Change the numerical damping λ ∈ [0, 1) (deposition switches it off at the end).
   void set_local_damping(double lambda) {
     require_in_range("local_damping", lambda, 0.0, 1.0, Bounds::right_open);
@@ -168,7 +177,8 @@ class System {
   void check_state() const {
     const ParticleStore& p = m_particles;
     const std::pair<const char*, const Vec3Array*> fields[] = {
-        {"position", &p.position}, {"velocity", &p.velocity},
+        {"position", &p.position},
+        {"velocity", &p.velocity},
         {"angular_velocity", &p.angular_velocity}};
     for (const auto& [name, array] : fields) {
       for (std::size_t i = 0; i < p.size(); ++i) {
@@ -199,7 +209,8 @@ class System {
       }
     }
     if (!std::isfinite(lightest)) {  // no mobile grain: any value will do
-      for (double m : p.mass) lightest = std::min(lightest, m);
+      for (double m : p.mass)
+        lightest = std::min(lightest, m);
       return lightest;
     }
     if (!std::isfinite(second)) return lightest;  // one mobile grain, against fixed ones
@@ -218,11 +229,11 @@ class System {
         const double smaller_diameter = 2.0 * std::min(p.radius[i], p.radius[j]);
         if (overlap > m_parameters.max_initial_overlap * smaller_diameter) {
           throw ParameterError(
-              "initial_overlap", detail::format_value(overlap / smaller_diameter) +
-                                     " diameters (grains " + std::to_string(p.id[i]) + " and " +
-                                     std::to_string(p.id[j]) + ")",
-              "<= max_initial_overlap = " +
-                  detail::format_value(m_parameters.max_initial_overlap) + " diameters");
+              "initial_overlap",
+              detail::format_value(overlap / smaller_diameter) + " diameters (grains " +
+                  std::to_string(p.id[i]) + " and " + std::to_string(p.id[j]) + ")",
+              "<= max_initial_overlap = " + detail::format_value(m_parameters.max_initial_overlap) +
+                  " diameters");
         }
       }
     }

@@ -1,0 +1,63 @@
+#pragma once
+// A deposited bed for the benchmarks, built once and cached next to the benchmark binary's
+// working directory, since depositing 10^4 grains takes about a minute.
+
+#include <bedload/contact/linear_spring_dashpot.hpp>
+#include <bedload/dem/bed_builder.hpp>
+#include <bedload/dem/system.hpp>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+namespace bedload_bench {
+
+using Law = bedload::contact::LinearSpringDashpot;
+
+inline constexpr double diameter = 0.006;
+
+inline Law paper_law(double layers) {
+  bedload::contact::LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = bedload::contact::rigid_grain_stiffness(
+      bedload::dem::bottom_pressure(layers, 0.61, diameter, 2500.0, 1000.0, 9.81, 0.1), diameter);
+  return Law(lp);
+}
+
+// A settled bed of `layers` mobile layers on a `cells` d x `cells` d rough bottom.
+inline bedload::dem::ParticleStore settled_bed(double cells, double layers) {
+  using namespace bedload;
+  const std::string cache = "bedload_settled_bed_" + std::to_string(static_cast<int>(cells)) + "x" +
+                            std::to_string(static_cast<int>(layers)) + ".bin";
+  dem::BedParameters bp;
+  bp.length_x = bp.length_y = cells * diameter;
+  bp.layers = layers;
+  bp.seed = 2026;
+  dem::ParticleStore store = dem::build_bed(bp);
+  std::ifstream in(cache, std::ios::binary);
+  if (in) {
+    for (std::size_t i = 0; i < store.size(); ++i) {
+      double xyz[3];
+      in.read(reinterpret_cast<char*>(xyz), sizeof xyz);
+      store.position.set(i, Vec3(xyz[0], xyz[1], xyz[2]));
+    }
+    if (in) return store;
+    store = dem::build_bed(bp);
+  }
+  std::fprintf(stderr, "depositing %zu grains for the benchmark (cached in %s)...\n", store.size(),
+               cache.c_str());
+  dem::System<Law> sys(std::move(store), dem::Domain(bp.length_x, bp.length_y), paper_law(layers));
+  dem::DepositionParameters dp;
+  dp.kinetic_energy_threshold = 1e-4;
+  dem::deposit(sys, dp);
+  std::ofstream out(cache, std::ios::binary);
+  const auto& p = sys.particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double xyz[3] = {p.position.x[i], p.position.y[i], p.position.z[i]};
+    out.write(reinterpret_cast<const char*>(xyz), sizeof xyz);
+  }
+  dem::ParticleStore settled = p;
+  settled.velocity.zero();
+  settled.angular_velocity.zero();
+  return settled;
+}
+
+}  // namespace bedload_bench

@@ -1,0 +1,208 @@
+#pragma once
+/// \file
+/// \brief The paper's initial state: a rough bed of fixed grains, a loose cloud of mobile
+/// grains above it, and their deposition under gravity.
+
+#include <algorithm>
+#include <bedload/core/constants.hpp>
+#include <bedload/core/error.hpp>
+#include <bedload/core/random.hpp>
+#include <bedload/dem/particle_store.hpp>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace bedload::dem {
+
+/// \brief What build_bed() makes. Lengths in m.
+struct BedParameters {
+  /// \brief Mean grain diameter d, m.
+  double diameter = 0.006;
+  /// \brief Grain density ρ_p, kg/m³.
+  double density = 2500.0;
+  /// \brief Periodic length l_x, m.
+  double length_x = 30 * 0.006;
+  /// \brief Periodic length l_y, m.
+  double length_y = 30 * 0.006;
+  /// \brief Number of mobile layers N (may be fractional).
+  double layers = 10.0;
+  /// \brief Packing fraction φ_max used to turn layers into a grain count.
+  double phi_max = 0.61;
+  /// \brief Fixed grains sit at a random height within ±roughness × d about z = 0.
+  double roughness = 0.5;
+  /// \brief Mobile diameters are uniform in d (1 ± diameter_spread); 0 for a monodisperse bed.
+  /// The fixed grains keep the mean diameter.
+  double diameter_spread = 0.0;
+  /// \brief Spacing of the loose cloud's lattice, in largest diameters (> 1).
+  double cloud_spacing = 1.2;
+  /// \brief Seed of every random choice; record it with the results.
+  std::uint64_t seed = 1;
+};
+
+/// \brief Number of mobile grains for \p p: N φ_max l_x l_y d / (π d³/6), rounded.
+inline std::size_t mobile_grain_count(const BedParameters& p) {
+  const double d = p.diameter;
+  return static_cast<std::size_t>(std::llround(p.layers * p.phi_max * p.length_x * p.length_y * d /
+                                               (constants::pi * d * d * d / 6.0)));
+}
+
+/// \brief Validate \p p; throws ParameterError naming the first bad parameter.
+inline void validate(const BedParameters& p) {
+  require_positive("diameter", p.diameter);
+  require_positive("density", p.density);
+  require_positive("length_x", p.length_x);
+  require_positive("length_y", p.length_y);
+  require_non_negative("layers", p.layers);
+  require_in_range("phi_max", p.phi_max, 0.0, 1.0, Bounds::open);
+  require_in_range("roughness", p.roughness, 0.0, 0.5);
+  require_in_range("diameter_spread", p.diameter_spread, 0.0, 1.0, Bounds::right_open);
+  if (!(p.cloud_spacing > 1.0 && std::isfinite(p.cloud_spacing))) {
+    throw_parameter_error("cloud_spacing", p.cloud_spacing, "> 1 (largest diameters)");
+  }
+  if (p.length_x < p.diameter) throw_parameter_error("length_x", p.length_x, ">= diameter");
+  if (p.length_y < p.diameter) throw_parameter_error("length_y", p.length_y, ">= diameter");
+}
+
+/// \brief Build the rough bed and the loose cloud.
+///
+/// Rough bed: the periodic area is cut into squares of side close to d (round(l/d) per
+/// direction) and each holds one fixed grain of diameter d at its centre in x and y and at a
+/// random height within ±roughness × d. Adjacent fixed grains are at least one square apart,
+/// so they never overlap, and a mobile grain of diameter d cannot fall between them.
+/// Cloud: the mobile grains sit on a cubic lattice of spacing cloud_spacing × the largest
+/// diameter, filled layer by layer upwards from one diameter above the highest fixed grain,
+/// in a random order of lattice sites and with a random jitter that leaves every pair apart.
+inline ParticleStore build_bed(const BedParameters& p) {
+  validate(p);
+  Random rng(p.seed);
+  const double d = p.diameter;
+  const std::size_t n_mobile = mobile_grain_count(p);
+  const std::size_t nx_fixed = std::max<std::size_t>(1, std::llround(p.length_x / d));
+  const std::size_t ny_fixed = std::max<std::size_t>(1, std::llround(p.length_y / d));
+  ParticleStore store;
+  store.reserve(nx_fixed * ny_fixed + n_mobile);
+
+  const double sx = p.length_x / nx_fixed;
+  const double sy = p.length_y / ny_fixed;
+  double top = -1e300;
+  for (std::size_t j = 0; j < ny_fixed; ++j) {
+    for (std::size_t i = 0; i < nx_fixed; ++i) {
+      const double z = rng.uniform(-p.roughness, p.roughness) * d;
+      store.add(Vec3((i + 0.5) * sx, (j + 0.5) * sy, z), 0.5 * d, p.density, true);
+      top = std::max(top, z);
+    }
+  }
+
+  const double d_max = d * (1.0 + p.diameter_spread);
+  const double spacing = p.cloud_spacing * d_max;
+  const std::size_t nx = std::max<std::size_t>(1, static_cast<std::size_t>(p.length_x / spacing));
+  const std::size_t ny = std::max<std::size_t>(1, static_cast<std::size_t>(p.length_y / spacing));
+  const double cx = p.length_x / nx;
+  const double cy = p.length_y / ny;
+  // Jitter of each centre: a quarter of the free room on each side keeps all pairs apart.
+  const double jitter_x = 0.25 * (cx - d_max);
+  const double jitter_y = 0.25 * (cy - d_max);
+  const double jitter_z = 0.25 * (spacing - d_max);
+  const std::size_t per_layer = nx * ny;
+  std::vector<std::size_t> order(per_layer);
+  const double z0 = top + d + 0.5 * d_max;
+  for (std::size_t placed = 0, layer = 0; placed < n_mobile; ++layer) {
+    for (std::size_t k = 0; k < per_layer; ++k)
+      order[k] = k;
+    for (std::size_t k = per_layer; k > 1; --k)
+      std::swap(order[k - 1], order[rng.below(k)]);
+    for (std::size_t k = 0; k < per_layer && placed < n_mobile; ++k, ++placed) {
+      const std::size_t site = order[k];
+      const double x = (site % nx + 0.5) * cx + rng.uniform(-jitter_x, jitter_x);
+      const double y = (site / nx + 0.5) * cy + rng.uniform(-jitter_y, jitter_y);
+      const double z = z0 + layer * spacing + rng.uniform(-jitter_z, jitter_z);
+      const double diameter = d * (1.0 + p.diameter_spread * rng.uniform(-1.0, 1.0));
+      store.add(Vec3(x, y, z), 0.5 * diameter, p.density, false);
+    }
+  }
+  return store;
+}
+
+/// \brief Static granular pressure at the bottom of \p layers mobile layers of packing
+/// \p phi_max: (ρ_p − ρ_f) φ_max N d g cos α, Pa (ρ_f = 0 for a dry bed).
+inline double bottom_pressure(double layers, double phi_max, double diameter, double density,
+                              double fluid_density, double gravity, double slope) {
+  return (density - fluid_density) * phi_max * layers * diameter * gravity * std::cos(slope);
+}
+
+/// \brief How deposit() settles the cloud.
+struct DepositionParameters {
+  /// \brief Numerical damping λ during the first phase (the peer notes' 0.2).
+  double damping = 0.2;
+  /// \brief The bed counts as settled when the mean kinetic energy per mobile grain is below
+  /// threshold × m g d (m and d of the mean grain).
+  double kinetic_energy_threshold = 1e-6;
+  /// \brief Longest simulated time allowed for each phase, s.
+  double max_time = 10.0;
+  /// \brief Simulated time between two checks of the kinetic energy, s.
+  double check_interval = 0.01;
+};
+
+/// \brief What deposit() did.
+struct DepositionReport {
+  /// \brief Simulated time spent with damping, s.
+  double damped_time = 0.0;
+  /// \brief Simulated time spent without damping, s.
+  double undamped_time = 0.0;
+  /// \brief Mean kinetic energy per mobile grain at the end, J.
+  double final_kinetic_energy = 0.0;
+};
+
+/// \brief Let the grains of \p system fall and settle: first with numerical damping until
+/// the kinetic energy is below the threshold, then with the damping off until it is below
+/// the threshold again. Throws StateError if either phase exceeds max_time.
+template <class System>
+DepositionReport deposit(System& system, const DepositionParameters& p = {}) {
+  require_in_range("damping", p.damping, 0.0, 1.0, Bounds::right_open);
+  require_positive("kinetic_energy_threshold", p.kinetic_energy_threshold);
+  require_positive("max_time", p.max_time);
+  require_positive("check_interval", p.check_interval);
+  const ParticleStore& grains = system.particles();
+  const std::size_t n_mobile = std::max<std::size_t>(1, grains.mobile_count());
+  double mass = 0.0;
+  double diameter = 0.0;
+  for (std::size_t i = 0; i < grains.size(); ++i) {
+    if (grains.fixed[i]) continue;
+    mass += grains.mass[i];
+    diameter += 2.0 * grains.radius[i];
+  }
+  mass /= n_mobile;
+  diameter /= n_mobile;
+  const double g = std::max(system.domain().gravity_magnitude(), 1e-300);
+  const double threshold = p.kinetic_energy_threshold * mass * g * diameter;
+  const auto steps_per_check =
+      static_cast<std::size_t>(std::max(1.0, std::ceil(p.check_interval / system.time_step())));
+
+  DepositionReport report;
+  auto settle = [&](double& elapsed) {
+    const double start = system.time();
+    // At least one check interval, so that a cloud released at rest has started to fall.
+    do {
+      system.run(steps_per_check);
+      system.check_state();
+      elapsed = system.time() - start;
+      if (elapsed > p.max_time) {
+        throw StateError("bedload: the bed did not settle within max_time = " +
+                         detail::format_value(p.max_time) + " s (kinetic energy per grain " +
+                         detail::format_value(system.particles().kinetic_energy() / n_mobile) +
+                         " J, threshold " + detail::format_value(threshold) + " J)");
+      }
+    } while (system.particles().kinetic_energy() / n_mobile > threshold);
+  };
+  const double previous = system.local_damping();
+  system.set_local_damping(p.damping);
+  settle(report.damped_time);
+  system.set_local_damping(0.0);
+  settle(report.undamped_time);
+  system.set_local_damping(previous);
+  report.final_kinetic_energy = system.particles().kinetic_energy() / n_mobile;
+  return report;
+}
+
+}  // namespace bedload::dem

@@ -1,0 +1,111 @@
+#include <algorithm>
+#include <bedload/averaging/sphere_slab.hpp>
+#include <bedload/contact/linear_spring_dashpot.hpp>
+#include <bedload/dem/bed_builder.hpp>
+#include <bedload/dem/system.hpp>
+#include <cmath>
+
+#include "support/catch.hpp"
+
+using namespace bedload;
+using Law = contact::LinearSpringDashpot;
+
+namespace {
+
+constexpr double d = 0.006;
+
+dem::System<Law> deposited_bed(double lx_in_d, double layers, std::uint64_t seed) {
+  dem::BedParameters bp;
+  bp.length_x = bp.length_y = lx_in_d * d;
+  bp.layers = layers;
+  bp.seed = seed;
+  contact::LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = contact::rigid_grain_stiffness(
+      dem::bottom_pressure(layers, bp.phi_max, d, bp.density, 0.0, 9.81, 0.0), d);
+  dem::System<Law> sys(dem::build_bed(bp), dem::Domain(bp.length_x, bp.length_y), Law(lp));
+  dem::deposit(sys);
+  return sys;
+}
+
+// Solid fraction of the mobile and fixed grains between two heights, exact slab volumes.
+double solid_fraction(const dem::ParticleStore& p, double area, double z_lo, double z_hi) {
+  double volume = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    volume += averaging::sphere_slab_volume(p.position.z[i], p.radius[i], z_lo, z_hi);
+  }
+  return volume / (area * (z_hi - z_lo));
+}
+
+}  // namespace
+
+TEST_CASE("ten layers deposited on the rough bed pack to a random dense fraction") {
+  auto sys = deposited_bed(10.0, 10.0, 7);
+  const auto& p = sys.particles();
+  REQUIRE(p.mobile_count() == dem::mobile_grain_count([] {
+            dem::BedParameters bp;
+            bp.length_x = bp.length_y = 10 * d;
+            return bp;
+          }()));
+  double top = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    top = std::max(top, p.position.z[i]);
+  // Bulk: two diameters above the rough bottom to two below the surface.
+  const double phi = solid_fraction(p, sys.domain().area(), 2.0 * d, top - 2.0 * d);
+  INFO("bulk solid fraction " << phi << " between 2 d and " << top / d - 2.0 << " d");
+  REQUIRE(phi > 0.55);
+  REQUIRE(phi < 0.64);
+  // No overlap above 1% of d: the rigid-grain stiffness keeps the grains nearly rigid.
+  double worst = 0.0;
+  sys.step(dem::NoExternalForce{},
+           [&](std::size_t i, std::size_t j, const Vec3& b, const contact::ContactForce&) {
+             worst = std::max(worst, p.radius[i] + p.radius[j] - b.norm());
+           });
+  INFO("largest overlap " << worst / d << " d");
+  REQUIRE(worst < 0.01 * d);
+  REQUIRE(worst > 0.0);
+}
+
+TEST_CASE("a settled frictional bed holds below its friction angle and flows far above it") {
+  // 8 d x 8 d, 5 layers, μ = 0.4 (friction angle 21.8°, angle of repose of such beds ≈ 22-25°).
+  auto settled = deposited_bed(8.0, 5.0, 3);
+  SECTION("tilted to 0.2 rad (11.5°) it does not creep") {
+    auto sys = settled;
+    sys.set_slope(0.2);
+    // The tilt lets a few surface grains roll into neighbouring pockets (about 0.5 s here);
+    // then everything stops and the speeds decay exponentially (1e-6 m/s at 0.8 s, 1e-9 at
+    // 1.5 s). Watch from 1 s on: the tangential springs, carried across neighbor-list
+    // rebuilds, must hold every grain where it is.
+    while (sys.time() < settled.time() + 1.0)
+      sys.step();
+    const auto start = sys.particles().position;
+    double fastest = 0.0;
+    const std::size_t builds = sys.neighbor_list().build_count();
+    for (int s = 0; s < 10000; ++s) {
+      sys.step();
+      const auto& p = sys.particles();
+      for (std::size_t i = 0; i < p.size(); ++i)
+        fastest = std::max(fastest, p.velocity[i].norm());
+    }
+    double moved = 0.0;
+    for (std::size_t i = 0; i < sys.particles().size(); ++i) {
+      moved = std::max(moved, (sys.particles().position[i] - start[i]).norm());
+    }
+    INFO("fastest grain " << fastest << " m/s, largest displacement " << moved << " m");
+    REQUIRE(fastest < 1e-6);
+    REQUIRE(moved < 1e-8);  // 1e-6 m/s for the 0.14 s watched would be 1.4e-7 m
+    REQUIRE(sys.neighbor_list().build_count() == builds);  // nothing moved half a skin
+  }
+  SECTION("tilted to 0.7 rad (40°) it flows") {
+    auto sys = settled;
+    sys.set_slope(0.7);
+    while (sys.time() < settled.time() + 0.2)
+      sys.step();
+    const auto& p = sys.particles();
+    double mean_vx = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      mean_vx += p.fixed[i] ? 0.0 : p.velocity.x[i];
+    mean_vx /= p.mobile_count();
+    INFO("mean streamwise velocity " << mean_vx << " m/s");
+    REQUIRE(mean_vx > 0.1);  // accelerating avalanche: g sin α t ≈ 1.3 m/s without friction
+  }
+}

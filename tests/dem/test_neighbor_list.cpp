@@ -1,0 +1,160 @@
+#include <algorithm>
+#include <bedload/contact/linear_spring_dashpot.hpp>
+#include <bedload/dem/neighbor_list.hpp>
+#include <bedload/dem/system.hpp>
+#include <set>
+#include <utility>
+
+#include "support/catch.hpp"
+#include "support/random_gas.hpp"
+
+using namespace bedload;
+using Pair = std::pair<std::size_t, std::size_t>;
+
+namespace {
+
+// All pairs closer than r_i + r_j + reach, by the O(N²) minimum-image search.
+std::set<Pair> brute_force_pairs(const dem::ParticleStore& p, const dem::Domain& box,
+                                 double reach) {
+  std::set<Pair> pairs;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      if (p.fixed[i] && p.fixed[j]) continue;
+      const double d = box.minimum_image(p.position[j] - p.position[i]).norm();
+      if (d < p.radius[i] + p.radius[j] + reach) pairs.insert({i, j});
+    }
+  }
+  return pairs;
+}
+
+template <class List>
+std::set<Pair> listed_pairs(const List& list) {
+  std::set<Pair> pairs;
+  for (std::size_t i = 0; i + 1 < list.offsets().size(); ++i) {
+    for (auto e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e) {
+      pairs.insert({i, static_cast<std::size_t>(list.neighbors()[e])});
+    }
+  }
+  return pairs;
+}
+
+}  // namespace
+
+TEST_CASE("the neighbor list holds exactly the brute-force pairs, across periodic boundaries") {
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    bedload_test::GasParameters g;
+    g.seed = seed;
+    g.count = 400;
+    g.length = 0.04;  // 6.7 diameters: few cells, many pairs across the boundaries
+    g.height = 0.1;   // solid fraction about 0.3
+    g.radius_spread = 0.3;
+    g.fixed_fraction = 0.2;
+    auto p = bedload_test::random_gas(g);
+    const dem::Domain box(g.length, g.length);
+    const double skin = 0.0006;
+    dem::NeighborList<int> list(skin);
+    Random rng(seed + 100);
+    std::size_t across = 0;
+    for (int round = 0; round < 25; ++round) {
+      list.build(p, box);
+      const auto expected = brute_force_pairs(p, box, skin);
+      REQUIRE(listed_pairs(list) == expected);
+      REQUIRE(list.pair_count() == expected.size());
+      for (std::size_t e = 0; e < list.pair_count(); ++e) {
+        across += list.image_x()[e] != 0 || list.image_y()[e] != 0;
+      }
+      REQUIRE_FALSE(list.needs_rebuild(p));
+      // Move the grains far (up to two diameters), so they wrap around the box.
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p.fixed[i]) continue;
+        p.position.add(i, Vec3(rng.uniform(-0.012, 0.012), rng.uniform(-0.012, 0.012),
+                               rng.uniform(-0.002, 0.002)));
+      }
+      REQUIRE(list.needs_rebuild(p));
+    }
+    REQUIRE(across > 0);
+    REQUIRE(list.build_count() == 25);
+  }
+}
+
+TEST_CASE("a rebuild is due exactly when a grain has moved more than half the skin") {
+  bedload_test::GasParameters g;
+  g.count = 50;
+  auto p = bedload_test::random_gas(g);
+  const dem::Domain box(g.length, g.length);
+  dem::NeighborList<int> list(0.001);
+  list.build(p, box);
+  const Vec3 start = p.position[7];
+  p.position.set(7, start + Vec3(0.000499, 0.0, 0.0));
+  REQUIRE_FALSE(list.needs_rebuild(p));
+  p.position.set(7, start + Vec3(0.0, 0.0, -0.000501));
+  REQUIRE(list.needs_rebuild(p));
+}
+
+TEST_CASE("no touching pair is missed between rebuilds in a moving gas") {
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    bedload_test::GasParameters g;
+    g.seed = seed;
+    g.count = 250;
+    g.length = 0.04;
+    g.height = 0.07;  // solid fraction about 0.27
+    g.speed = 0.5;
+    g.radius_spread = 0.2;
+    g.min_gap = 1e-5;
+    auto p = bedload_test::random_gas(g);
+    contact::LinearSpringDashpotParameters lp;
+    lp.normal_stiffness = 5e4;
+    dem::System<contact::LinearSpringDashpot> sys(
+        std::move(p), dem::Domain(g.length, g.length, 0, 0), contact::LinearSpringDashpot(lp));
+    for (int s = 0; s < 600; ++s) {
+      std::set<Pair> seen;
+      sys.step(dem::NoExternalForce{},
+               [&](std::size_t i, std::size_t j, const Vec3&, const contact::ContactForce&) {
+                 seen.insert({std::min(i, j), std::max(i, j)});
+               });
+      // Every geometric contact (overlap > 0) must have been visited by the force loop.
+      const auto touching = brute_force_pairs(sys.particles(), sys.domain(), 0.0);
+      REQUIRE(seen == touching);
+    }
+    REQUIRE(sys.neighbor_list().build_count() > 5);
+  }
+}
+
+TEST_CASE("contact history is carried over rebuilds for the pairs that stay listed") {
+  bedload_test::GasParameters g;
+  g.count = 300;
+  g.length = 0.04;
+  g.height = 0.08;
+  auto p = bedload_test::random_gas(g);
+  const dem::Domain box(g.length, g.length);
+  dem::NeighborList<std::int64_t> list(0.002);
+  list.build(p, box);
+  // Tag each entry with its pair, then shift all grains (wrapping some) and rebuild.
+  auto tag = [&](std::size_t i, std::size_t j) {
+    return static_cast<std::int64_t>(p.id[i] * 100000 + p.id[j]);
+  };
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (auto e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e) {
+      list.history()[e] = tag(i, list.neighbors()[e]);
+    }
+  }
+  const auto before = listed_pairs(list);
+  Random rng(5);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.position.add(i, Vec3(0.0195 + rng.uniform(-0.0004, 0.0004), rng.uniform(-0.0004, 0.0004), 0));
+  }
+  list.build(p, box);
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (auto e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e) {
+      const std::size_t j = list.neighbors()[e];
+      if (before.count({i, j})) {
+        REQUIRE(list.history()[e] == tag(i, j));
+        ++kept;
+      } else {
+        REQUIRE(list.history()[e] == 0);
+      }
+    }
+  }
+  REQUIRE(kept > 100);
+}

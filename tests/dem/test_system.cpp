@@ -1,0 +1,197 @@
+#include <bedload/contact/linear_spring_dashpot.hpp>
+#include <bedload/dem/system.hpp>
+#include <cmath>
+#include <limits>
+
+#include "support/catch.hpp"
+#include "support/random_gas.hpp"
+
+using namespace bedload;
+using Law = contact::LinearSpringDashpot;
+
+TEST_CASE("a grain sliding on a fixed grain ends up rolling at 5/7 of its speed") {
+  // A grain of d = 6 mm slides without spin on top of a fixed grain of radius R = 5 m (a
+  // surface flat to r/R ~ 6e-4, and the grain travels a few mm, so gravity along the surface
+  // changes the speed by < 1e-4 relative). Friction decelerates it until it rolls; with no
+  // rolling resistance the angular momentum about the contact gives v = 5/7 v0 exactly.
+  const double r = 0.003;
+  const double big = 5.0;
+  const double v0 = 0.1;
+  dem::ParticleStore p;
+  const double lx = 22.0;
+  p.add(Vec3(0.5 * lx, 0.5 * lx, -big), big, 2500.0, true);
+  contact::LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = 5e4;
+  lp.friction = 0.4;
+  const double m = 2500.0 * constants::sphere_volume(r);
+  const double sag = m * 9.81 / lp.normal_stiffness;  // static overlap
+  p.add(Vec3(0.5 * lx, 0.5 * lx, r - sag), r, 2500.0, false, Vec3(v0, 0, 0));
+  dem::System<Law> sys(std::move(p), dem::Domain(lx, lx), Law(lp));
+  // Sliding lasts 2 v0/(7 μ g) = 7.3 ms; average over the following 8 ms so that the
+  // tangential spring's small stick-phase oscillation does not matter.
+  while (sys.time() < 0.012)
+    sys.step();
+  double v = 0.0;
+  double spin = 0.0;
+  int samples = 0;
+  while (sys.time() < 0.020) {
+    sys.step();
+    v += sys.particles().velocity.x[1];
+    spin += sys.particles().angular_velocity.y[1] * r;
+    ++samples;
+  }
+  v /= samples;
+  spin /= samples;
+  REQUIRE(v == Approx(5.0 / 7.0 * v0).epsilon(0.01));
+  REQUIRE(spin == Approx(v).epsilon(0.01));  // rolling: ω r = v
+}
+
+TEST_CASE("an elastic frictionless gas conserves energy over 1e5 steps") {
+  bedload_test::GasParameters g;
+  g.count = 300;
+  g.length = 0.05;
+  g.height = 0.05;  // solid fraction about 0.27
+  g.speed = 0.3;
+  g.seed = 42;
+  g.min_gap = 1e-5;
+  auto p = bedload_test::random_gas(g);
+  contact::LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = 5e4;
+  lp.restitution = 1.0;
+  lp.friction = 0.0;
+  // Each elastic collision leaves an energy error of random sign where the force has its kink
+  // at zero overlap, of order (ω₀ dt)² of the pair's energy. Measured on this gas over 1e5
+  // steps: 1.3e-4 and 3.5e-4 of the total at 10 steps per contact (seeds 42 and 7), 5.6e-5
+  // and 2.1e-5 at 20, 2.5e-5 and 3.7e-5 at 40; so the 1e-4 bound is tested at 20.
+  dem::SystemParameters sp;
+  sp.steps_per_contact = 20;
+  dem::System<Law> sys(std::move(p), dem::Domain(g.length, g.length, 0.0, 0.0), Law(lp), sp);
+  auto energy = [&]() {
+    // Kinetic energy plus the normal springs' ½ k_n δ², by brute force.
+    const auto& q = sys.particles();
+    double e = q.kinetic_energy();
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      for (std::size_t j = i + 1; j < q.size(); ++j) {
+        const double d = sys.domain().minimum_image(q.position[j] - q.position[i]).norm();
+        const double overlap = q.radius[i] + q.radius[j] - d;
+        if (overlap > 0) e += 0.5 * lp.normal_stiffness * overlap * overlap;
+      }
+    }
+    return e;
+  };
+  const double e0 = energy();
+  std::size_t collisions = 0;
+  for (int s = 0; s < 100000; ++s) {
+    sys.step();
+    collisions += sys.contact_count();
+  }
+  INFO("contact-steps: " << collisions << ", relative energy change " << (energy() - e0) / e0);
+  REQUIRE(collisions > 20000);  // a real gas: over a thousand collisions of ~20 steps each
+  // Velocity Verlet is symplectic; what remains is the error each contact makes where the
+  // force law has its kink at zero overlap (second order in dt/t_c, random in sign).
+  REQUIRE(std::abs(energy() - e0) / e0 < 1e-4);
+}
+
+TEST_CASE("fixed grains never move and momentum is conserved without gravity") {
+  bedload_test::GasParameters g;
+  g.count = 200;
+  g.speed = 0.5;
+  g.fixed_fraction = 0.0;
+  g.min_gap = 1e-5;
+  auto p = bedload_test::random_gas(g);
+  p.add(Vec3(0.001, 0.001, -0.01), 0.003, 2500.0, true, Vec3(1, 2, 3));
+  const Vec3 fixed_position = p.position[p.size() - 1];
+  contact::LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = 5e4;
+  dem::System<Law> sys(std::move(p), dem::Domain(g.length, g.length, 0.0, 0.0), Law(lp));
+  const Vec3 momentum0 = sys.particles().momentum();
+  for (int s = 0; s < 3000; ++s)
+    sys.step();
+  const auto& q = sys.particles();
+  REQUIRE(q.position[q.size() - 1] == fixed_position);
+  REQUIRE(q.velocity[q.size() - 1] == Vec3::Zero());
+  // Pair forces cancel exactly, so only round-off changes the momentum (no grain touched the
+  // fixed one, which sits below the gas).
+  REQUIRE((q.momentum() - momentum0).norm() < 1e-12 * (1.0 + momentum0.norm()));
+}
+
+TEST_CASE("bad inputs throw errors that name the parameter") {
+  dem::ParticleStore p;
+  BEDLOAD_REQUIRE_THROWS_NAMING(p.add(Vec3::Zero(), -0.001, 2500.0), "radius");
+  BEDLOAD_REQUIRE_THROWS_NAMING(p.add(Vec3::Zero(), 0.0, 2500.0), "radius");
+  BEDLOAD_REQUIRE_THROWS_NAMING(p.add(Vec3::Zero(), 0.001, -1.0), "density");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  BEDLOAD_REQUIRE_THROWS_NAMING(p.add(Vec3(0, nan, 0), 0.001, 2500.0), "position.y");
+  BEDLOAD_REQUIRE_THROWS_NAMING(p.add(Vec3::Zero(), 0.001, 2500.0, false, Vec3(nan, 0, 0)),
+                                "velocity.x");
+  REQUIRE(p.size() == 0);  // nothing half-added
+
+  contact::LinearSpringDashpotParameters lp;
+  auto law_with = [](auto change) {
+    contact::LinearSpringDashpotParameters q;
+    change(q);
+    return Law(q);
+  };
+  BEDLOAD_REQUIRE_THROWS_NAMING(law_with([](auto& q) { q.normal_stiffness = 0; }),
+                                "normal_stiffness");
+  BEDLOAD_REQUIRE_THROWS_NAMING(law_with([](auto& q) { q.tangential_stiffness_ratio = -1; }),
+                                "tangential_stiffness_ratio");
+  BEDLOAD_REQUIRE_THROWS_NAMING(law_with([](auto& q) { q.restitution = 0; }), "restitution");
+  BEDLOAD_REQUIRE_THROWS_NAMING(law_with([](auto& q) { q.restitution = 1.01; }), "restitution");
+  BEDLOAD_REQUIRE_THROWS_NAMING(law_with([](auto& q) { q.friction = -0.1; }), "friction");
+  BEDLOAD_REQUIRE_THROWS_NAMING(law_with([](auto& q) { q.tangential_damping_ratio = -0.1; }),
+                                "tangential_damping_ratio");
+
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::Domain(0.0, 1.0), "length_x");
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::Domain(1.0, -1.0), "length_y");
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::Domain(1.0, 1.0, 2.0), "slope");
+
+  auto two_grains = [](double gap) {
+    dem::ParticleStore q;
+    q.add(Vec3(0.05, 0.05, 0.05), 0.003, 2500.0);
+    q.add(Vec3(0.05 + 0.006 + gap, 0.05, 0.05), 0.003, 2500.0);
+    return q;
+  };
+  lp.normal_stiffness = 5e4;
+  const Law law(lp);
+  // Periodic length below twice the interaction range 2 (2r + skin) = 2 × 6.6 mm.
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(two_grains(0.001), dem::Domain(0.013, 0.1), law),
+                                "length_x");
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(two_grains(0.001), dem::Domain(0.1, 0.013), law),
+                                "length_y");
+  REQUIRE_NOTHROW(dem::System<Law>(two_grains(0.001), dem::Domain(0.0133, 0.0133), law));
+  // 2% of a diameter overlap, 1% allowed.
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(two_grains(-0.00012), dem::Domain(0.1, 0.1), law),
+                                "initial_overlap");
+  dem::SystemParameters sp;
+  sp.time_step = 1e-3;
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(two_grains(0.001), dem::Domain(0.1, 0.1), law, sp),
+                                "time_step");
+  sp = {};
+  sp.steps_per_contact = 1.0;
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(two_grains(0.001), dem::Domain(0.1, 0.1), law, sp),
+                                "steps_per_contact");
+  sp = {};
+  sp.local_damping = 1.0;
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(two_grains(0.001), dem::Domain(0.1, 0.1), law, sp),
+                                "local_damping");
+  sp = {};
+  sp.skin = -1.0;
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(two_grains(0.001), dem::Domain(0.1, 0.1), law, sp),
+                                "skin");
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(dem::ParticleStore{}, dem::Domain(0.1, 0.1), law),
+                                "particle_count");
+
+  // NaN that appears in the state during a run is reported with the grain and the field.
+  dem::System<Law> sys(two_grains(0.001), dem::Domain(0.1, 0.1), law);
+  sys.step();
+  REQUIRE_NOTHROW(sys.check_state());
+  sys.particles().velocity.z[1] = nan;
+  REQUIRE_THROWS_AS(sys.check_state(), StateError);
+  REQUIRE_THROWS_WITH(sys.check_state(),
+                      bedload_test::contains("grain 1 has a non-finite velocity"));
+  // ... and a NaN position stops the run at the next neighbor-list build at the latest.
+  sys.particles().velocity.z[1] = 0.0;
+  sys.particles().position.x[0] = nan;
+  REQUIRE_THROWS_AS(sys.step(), StateError);
+}
