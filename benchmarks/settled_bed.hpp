@@ -15,10 +15,12 @@ using Law = bedload::contact::LinearSpringDashpot;
 
 inline constexpr double diameter = 0.006;
 
+// The paper's contact law for a submerged bed of `layers` layers on the slope 0.1.
 inline Law paper_law(double layers) {
+  bedload::dem::BedParameters bed;
+  bed.layers = layers;
   bedload::contact::LinearSpringDashpotParameters lp;
-  lp.normal_stiffness = bedload::contact::rigid_grain_stiffness(
-      bedload::dem::bottom_pressure(layers, 0.61, diameter, 2500.0, 1000.0, 9.81, 0.1), diameter);
+  lp.normal_stiffness = bedload::dem::default_normal_stiffness(bed, 1000.0, 9.81, 0.1);
   return Law(lp);
 }
 

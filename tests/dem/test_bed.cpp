@@ -20,8 +20,7 @@ dem::System<Law> deposited_bed(double lx_in_d, double layers, std::uint64_t seed
   bp.layers = layers;
   bp.seed = seed;
   contact::LinearSpringDashpotParameters lp;
-  lp.normal_stiffness = contact::rigid_grain_stiffness(
-      dem::bottom_pressure(layers, bp.phi_max, d, bp.density, 0.0, 9.81, 0.0), d);
+  lp.normal_stiffness = dem::default_normal_stiffness(bp);
   dem::System<Law> sys(dem::build_bed(bp), dem::Domain(bp.length_x, bp.length_y), Law(lp));
   dem::deposit(sys);
   return sys;
@@ -63,6 +62,69 @@ TEST_CASE("ten layers deposited on the rough bed pack to a random dense fraction
   INFO("largest overlap " << worst / d << " d");
   REQUIRE(worst < 0.01 * d);
   REQUIRE(worst > 0.0);
+}
+
+TEST_CASE(
+    "the default stiffness follows the rigid-grain rule and refuses a fluid heavier than grains") {
+  dem::BedParameters bp;  // 10 layers, φ_max 0.61, d = 6 mm, ρ_p = 2500
+  // P_max = 1500 × 0.61 × 10 × 0.006 × 9.81 × cos 0.1 = 536.0 Pa; k_n = 1e4 P_max d.
+  const double expected = 1e4 * 1500.0 * 0.61 * 10 * 0.006 * 9.81 * std::cos(0.1) * 0.006;
+  REQUIRE(dem::default_normal_stiffness(bp, 1000.0, 9.81, 0.1) == Approx(expected).epsilon(1e-12));
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::default_normal_stiffness(bp, 2600.0), "fluid_density");
+  bp.phi_max = 1.2;
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::default_normal_stiffness(bp), "phi_max");
+}
+
+TEST_CASE("bed parameters out of range are refused before anything is built") {
+  auto bad = [](auto change) {
+    dem::BedParameters bp;
+    change(bp);
+    return dem::build_bed(bp);
+  };
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& b) { b.diameter = 0; }), "diameter");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& b) { b.density = -2500; }), "density");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& b) { b.layers = -1; }), "layers");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& b) { b.roughness = 0.8; }), "roughness");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& b) { b.cloud_spacing = 0.9; }), "cloud_spacing");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& b) { b.length_x = 0.001; }), "length_x");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& b) { b.diameter_spread = 1.0; }), "diameter_spread");
+}
+
+TEST_CASE("the same seed builds the same bed, another seed another one") {
+  dem::BedParameters bp;
+  bp.length_x = bp.length_y = 6 * d;
+  bp.layers = 3;
+  const auto a = dem::build_bed(bp);
+  const auto b = dem::build_bed(bp);
+  bp.seed = 2;
+  const auto c = dem::build_bed(bp);
+  REQUIRE(a.position.z == b.position.z);
+  REQUIRE(a.position.x == b.position.x);
+  REQUIRE(a.position.z != c.position.z);
+  REQUIRE(a.size() == 36 + dem::mobile_grain_count(bp));
+}
+
+TEST_CASE("a polydisperse cloud deposits without initial overlaps") {
+  dem::BedParameters bp;
+  bp.length_x = bp.length_y = 6 * d;
+  bp.layers = 4;
+  bp.diameter_spread = 0.2;
+  auto store = dem::build_bed(bp);
+  double smallest = 1.0;
+  double largest = 0.0;
+  for (std::size_t i = 0; i < store.size(); ++i) {
+    if (store.fixed[i]) continue;
+    smallest = std::min(smallest, store.radius[i]);
+    largest = std::max(largest, store.radius[i]);
+  }
+  REQUIRE(largest / smallest > 1.3);
+  contact::LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = dem::default_normal_stiffness(bp);
+  dem::SystemParameters sp;
+  sp.max_initial_overlap = 0.0;  // the cloud must start with no overlap at all
+  dem::System<Law> sys(std::move(store), dem::Domain(bp.length_x, bp.length_y), Law(lp), sp);
+  const auto report = dem::deposit(sys);
+  REQUIRE(report.final_kinetic_energy < 1e-6 * 2500 * constants::sphere_volume(d / 2) * 9.81 * d);
 }
 
 TEST_CASE("a settled frictional bed holds below its friction angle and flows far above it") {

@@ -92,27 +92,48 @@ TEST_CASE("an elastic frictionless gas conserves energy over 1e5 steps") {
   REQUIRE(std::abs(energy() - e0) / e0 < 1e-4);
 }
 
-TEST_CASE("fixed grains never move and momentum is conserved without gravity") {
+TEST_CASE("pair forces conserve momentum and fixed grains never move") {
   bedload_test::GasParameters g;
   g.count = 200;
   g.speed = 0.5;
-  g.fixed_fraction = 0.0;
   g.min_gap = 1e-5;
-  auto p = bedload_test::random_gas(g);
-  p.add(Vec3(0.001, 0.001, -0.01), 0.003, 2500.0, true, Vec3(1, 2, 3));
-  const Vec3 fixed_position = p.position[p.size() - 1];
   contact::LinearSpringDashpotParameters lp;
   lp.normal_stiffness = 5e4;
-  dem::System<Law> sys(std::move(p), dem::Domain(g.length, g.length, 0.0, 0.0), Law(lp));
-  const Vec3 momentum0 = sys.particles().momentum();
-  for (int s = 0; s < 3000; ++s)
-    sys.step();
-  const auto& q = sys.particles();
-  REQUIRE(q.position[q.size() - 1] == fixed_position);
-  REQUIRE(q.velocity[q.size() - 1] == Vec3::Zero());
-  // Pair forces cancel exactly, so only round-off changes the momentum (no grain touched the
-  // fixed one, which sits below the gas).
-  REQUIRE((q.momentum() - momentum0).norm() < 1e-12 * (1.0 + momentum0.norm()));
+  SECTION("a gas without gravity keeps its momentum to round-off") {
+    dem::System<Law> sys(bedload_test::random_gas(g), dem::Domain(g.length, g.length, 0.0, 0.0),
+                         Law(lp));
+    const Vec3 momentum0 = sys.particles().momentum();
+    std::size_t contacts = 0;
+    for (int s = 0; s < 3000; ++s) {
+      sys.step();
+      contacts += sys.contact_count();
+    }
+    REQUIRE(contacts > 1000);
+    const Vec3 momentum = sys.particles().momentum();
+    REQUIRE((momentum - momentum0).norm() < 1e-12 * (1.0 + momentum0.norm()));
+  }
+  SECTION("fixed grains hit by the gas stay where they are, with zero velocity") {
+    g.fixed_fraction = 0.2;
+    auto p = bedload_test::random_gas(g);
+    dem::System<Law> sys(std::move(p), dem::Domain(g.length, g.length, 0.0, 0.0), Law(lp));
+    const auto start = sys.particles().position;
+    std::size_t fixed_contacts = 0;
+    for (int s = 0; s < 3000; ++s) {
+      sys.step(dem::NoExternalForce{},
+               [&](std::size_t i, std::size_t j, const Vec3&, const contact::ContactForce&) {
+                 fixed_contacts += sys.particles().fixed[i] || sys.particles().fixed[j];
+               });
+    }
+    REQUIRE(fixed_contacts > 100);
+    const auto& q = sys.particles();
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      if (!q.fixed[i]) continue;
+      // Up to one wrap into the box at a rebuild, which is exact for these in-box positions.
+      REQUIRE(q.position[i] == start[i]);
+      REQUIRE(q.velocity[i] == Vec3::Zero());
+      REQUIRE(q.angular_velocity[i] == Vec3::Zero());
+    }
+  }
 }
 
 TEST_CASE("bad inputs throw errors that name the parameter") {

@@ -4,6 +4,7 @@
 /// grains above it, and their deposition under gravity.
 
 #include <algorithm>
+#include <bedload/contact/linear_spring_dashpot.hpp>
 #include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/random.hpp>
@@ -129,6 +130,25 @@ inline ParticleStore build_bed(const BedParameters& p) {
 inline double bottom_pressure(double layers, double phi_max, double diameter, double density,
                               double fluid_density, double gravity, double slope) {
   return (density - fluid_density) * phi_max * layers * diameter * gravity * std::cos(slope);
+}
+
+/// \brief The default normal stiffness of a bed: the rigid-grain rule
+/// k_n = 10⁴ P_max d (contact::rigid_grain_stiffness), with P_max the static pressure at the
+/// bottom of the mobile layers of \p bed (bottom_pressure()). \p fluid_density is 0 for a dry
+/// bed; gravity in m/s², slope in rad.
+inline double default_normal_stiffness(const BedParameters& bed, double fluid_density = 0.0,
+                                       double gravity = constants::standard_gravity,
+                                       double slope = 0.0) {
+  validate(bed);
+  require_non_negative("fluid_density", fluid_density);
+  if (!(fluid_density < bed.density)) {
+    throw_parameter_error("fluid_density", fluid_density,
+                          "< grain density " + detail::format_value(bed.density) + " kg/m^3");
+  }
+  const double layers = bed.layers > 1.0 ? bed.layers : 1.0;  // one layer at least
+  return contact::rigid_grain_stiffness(bottom_pressure(layers, bed.phi_max, bed.diameter,
+                                                        bed.density, fluid_density, gravity, slope),
+                                        bed.diameter);
 }
 
 /// \brief How deposit() settles the cloud.
