@@ -77,3 +77,4 @@ endif()
 
 bedload_add_test(test_contact contact/test_linear_spring_dashpot.cpp)
 bedload_add_test(test_dem dem/test_neighbor_list.cpp dem/test_system.cpp dem/test_bed.cpp)
+bedload_add_test(test_fluid fluid/test_column.cpp)

@@ -5,6 +5,7 @@
 
 #include <bedload/contact/contact_geometry.hpp>
 #include <concepts>
+#include <span>
 
 namespace bedload {
 
@@ -27,6 +28,35 @@ concept ContactLaw = std::copy_constructible<L> && requires {
   noexcept->std::same_as<contact::ContactForce>;
   { law.contact_time(m) } -> std::convertible_to<double>;
   { law.max_stable_time_step(m) } -> std::convertible_to<double>;
+};
+
+/// \brief A drag closure: the drag coefficient C_D of Eq. 6, from which the library forms the
+/// force F = ½ ρ_f (π d²/4) C_D |w| w and the momentum-exchange coefficient β = F/w
+/// (drag/drag_formulas.hpp).
+///
+/// Required, for a `const D drag`, a Reynolds number `re` > 0 and a solid fraction `phi`:
+/// - `drag.drag_coefficient(re, phi)`, `noexcept`, returning C_D (dimensionless);
+/// - `drag.validate()`: throws ParameterError for bad parameters.
+template <class D>
+concept DragClosure = std::copy_constructible<D> && requires(const D& drag, double re, double phi) {
+  { drag.drag_coefficient(re, phi) }
+  noexcept->std::convertible_to<double>;
+  drag.validate();
+};
+
+/// \brief A mixing-length model: the turbulent length l_m at the faces of the fluid column.
+///
+/// Required, for a `const M model`, the cell size `dz` and column height `h` (m), the solid
+/// fraction of each of the n cells `phi` and the n + 1 face values to write `faces`:
+/// - `model.lengths(dz, h, phi, faces)`, `noexcept`, writing l_m (m) at z_f = f dz;
+/// - `model.validate()`: throws ParameterError for bad parameters.
+template <class M>
+concept MixingLength = std::copy_constructible<M> &&
+    requires(const M& model, double dz, double h, std::span<const double> phi,
+             std::span<double> faces) {
+  { model.lengths(dz, h, phi, faces) }
+  noexcept;
+  model.validate();
 };
 
 }  // namespace bedload

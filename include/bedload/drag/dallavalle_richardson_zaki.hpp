@@ -1,0 +1,36 @@
+#pragma once
+/// \file
+/// \brief The paper's drag closure (Eq. 7): Dallavalle's coefficient with the Richardson-Zaki
+/// hindrance, C_D = (a + b/Re_p)(1 − φ)^−n.
+
+#include <bedload/core/error.hpp>
+#include <cmath>
+
+namespace bedload::drag {
+
+/// \brief C_D = (a + b/Re_p)(1 − φ)^−n with a = 0.4, b = 24.4, n = 3.1 (paper, Eq. 7); a
+/// DragClosure.
+struct DallavalleRichardsonZaki {
+  /// \brief Inertial constant a (≥ 0); the paper's 0.4 (its authors' Yade scripts use 0.44).
+  double inertial = 0.4;
+  /// \brief Viscous constant b (≥ 0).
+  double viscous = 24.4;
+  /// \brief Hindrance exponent n (≥ 0).
+  double exponent = 3.1;
+
+  /// \brief Throw ParameterError for a negative constant or a closure that has no drag.
+  void validate() const {
+    require_non_negative("drag_inertial", inertial);
+    require_non_negative("drag_viscous", viscous);
+    require_non_negative("drag_exponent", exponent);
+    if (inertial + viscous <= 0.0)
+      throw_parameter_error("drag_viscous", viscous, "> 0 when drag_inertial = 0");
+  }
+
+  /// \brief C_D at particle Reynolds number \p re (> 0) and solid fraction \p phi ∈ [0, 1).
+  [[nodiscard]] double drag_coefficient(double re, double phi) const noexcept {
+    return (inertial + viscous / re) * std::pow(1.0 - phi, -exponent);
+  }
+};
+
+}  // namespace bedload::drag

@@ -1,0 +1,43 @@
+#pragma once
+/// \file
+/// \brief Formula kernels shared by the drag closures (paper Eqs. 6-7): the particle Reynolds
+/// number, the drag force from a drag coefficient, and the momentum-exchange coefficient β.
+
+#include <bedload/core/constants.hpp>
+#include <bedload/core/types.hpp>
+#include <bedload/fluid/fluid_properties.hpp>
+
+namespace bedload::drag {
+
+/// \brief Particle Reynolds number Re_p = |u_f − v_p| d / ν.
+constexpr double particle_reynolds(double relative_speed, double diameter, double nu) noexcept {
+  return relative_speed * diameter / nu;
+}
+
+/// \brief Smallest Reynolds number a closure is evaluated at: below it every closure is in its
+/// Stokes limit, where C_D Re is constant, so β is still exact to round-off at rest.
+inline constexpr double min_reynolds = 1e-12;
+
+/// \brief Momentum-exchange coefficient β = ½ ρ_f (π d²/4) C_D |w|, kg/s, of a closure with
+/// drag coefficient C_D(Re, φ): the drag is F = β w, w = u_f − v_p (Eq. 6).
+template <class Closure>
+double momentum_exchange(const Closure& closure, double relative_speed, double diameter, double phi,
+                         const fluid::FluidProperties& fluid) noexcept {
+  const double nu = fluid.kinematic_viscosity;
+  double re = particle_reynolds(relative_speed, diameter, nu);
+  re = re > min_reynolds ? re : min_reynolds;
+  // |w| = Re ν / d, so β = ½ ρ (π d²/4) (C_D Re) ν / d, finite as Re → 0.
+  return 0.125 * constants::pi * fluid.density * diameter * nu * closure.drag_coefficient(re, phi) *
+         re;
+}
+
+/// \brief Drag on a grain of diameter \p diameter moving at \p relative_velocity = u_f − v_p
+/// relative to the fluid, in a suspension of solid fraction \p phi: F = β w.
+template <class Closure>
+Vec3 drag_force(const Closure& closure, const Vec3& relative_velocity, double diameter, double phi,
+                const fluid::FluidProperties& fluid) noexcept {
+  return momentum_exchange(closure, relative_velocity.norm(), diameter, phi, fluid) *
+         relative_velocity;
+}
+
+}  // namespace bedload::drag

@@ -1,0 +1,25 @@
+#pragma once
+/// \file
+/// \brief Stokes drag, C_D = 24/Re_p, with an optional Richardson-Zaki hindrance.
+
+#include <bedload/core/error.hpp>
+#include <cmath>
+
+namespace bedload::drag {
+
+/// \brief C_D = (24/Re_p)(1 − φ)^−n: Stokes' law (F = 3π ρ ν d w for a lone grain); valid for
+/// Re_p ≲ 0.5; a DragClosure.
+struct Stokes {
+  /// \brief Hindrance exponent n (≥ 0); 0 by default (a lone grain).
+  double exponent = 0.0;
+
+  /// \brief Throw ParameterError for a negative exponent.
+  void validate() const { require_non_negative("drag_exponent", exponent); }
+
+  /// \brief C_D at particle Reynolds number \p re (> 0) and solid fraction \p phi ∈ [0, 1).
+  [[nodiscard]] double drag_coefficient(double re, double phi) const noexcept {
+    return 24.0 / re * std::pow(1.0 - phi, -exponent);
+  }
+};
+
+}  // namespace bedload::drag

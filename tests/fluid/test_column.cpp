@@ -1,0 +1,223 @@
+#include <bedload/fluid/column.hpp>
+#include <bedload/fluid/laminar.hpp>
+#include <bedload/fluid/li_sawamoto.hpp>
+#include <bedload/fluid/prandtl.hpp>
+#include <cmath>
+#include <vector>
+
+#include "support/catch.hpp"
+
+using namespace bedload;
+
+namespace {
+
+// Steady laminar film: u = (g sin α/ν)(h z − z²/2).
+double half_poiseuille(double z, double h, double g_sin, double nu) {
+  return g_sin / nu * (h * z - 0.5 * z * z);
+}
+
+template <class Model>
+void run_to_steady(fluid::Column<Model>& column, double dt, double tol = 1e-13) {
+  for (int k = 0; k < 100000; ++k) {
+    const std::vector<double> before(column.velocity().begin(), column.velocity().end());
+    column.advance(dt, dt);
+    double change = 0.0;
+    double scale = 0.0;
+    for (std::size_t c = 0; c < column.cells(); ++c) {
+      change = std::max(change, std::abs(column.velocity()[c] - before[c]));
+      scale = std::max(scale, std::abs(column.velocity()[c]));
+    }
+    if (change <= tol * scale) return;
+  }
+  FAIL("no steady state");
+}
+
+double laminar_error(std::size_t cells) {
+  fluid::ColumnParameters p;
+  p.height = 0.01;
+  p.cell_size = p.height / cells;
+  p.fluid.kinematic_viscosity = 1e-4;
+  p.slope = 0.001;
+  fluid::Column<fluid::Laminar> column(p);
+  run_to_steady(column, 10.0);
+  const double g_sin = column.gravity_along_slope();
+  double worst = 0.0;
+  const double top = half_poiseuille(p.height, p.height, g_sin, p.fluid.kinematic_viscosity);
+  for (std::size_t c = 0; c < column.cells(); ++c) {
+    const double z = column.cell_centre(c);
+    worst =
+        std::max(worst, std::abs(column.velocity()[c] -
+                                 half_poiseuille(z, p.height, g_sin, p.fluid.kinematic_viscosity)));
+  }
+  return worst / top;
+}
+
+}  // namespace
+
+TEST_CASE("the laminar open channel converges to the half-Poiseuille profile, second order") {
+  // Relative to the surface velocity. The wall treatment (gradient u₀/(dz/2)) makes every node
+  // err by g sin α dz²/(8ν): (dz/h)²/4 relative, 2.5e-5 at 100 cells.
+  const double e100 = laminar_error(100);
+  const double e200 = laminar_error(200);
+  INFO("max relative error " << e100 << " at 100 cells, " << e200 << " at 200");
+  REQUIRE(e100 <= 1e-4);
+  REQUIRE(e100 == Approx(0.25e-4).epsilon(0.01));
+  REQUIRE(e100 / e200 == Approx(4.0).epsilon(0.02));  // second order in dz
+}
+
+TEST_CASE("the laminar spin-up from rest follows the analytic series in time") {
+  // u(z,t) = u_s(z) − (2 g sin α/(ν h)) Σ sin(λ_k z) e^{−ν λ_k² t}/λ_k³, λ_k = (2k+1)π/(2h).
+  fluid::ColumnParameters p;
+  p.height = 0.01;
+  p.cell_size = p.height / 200;
+  p.fluid.kinematic_viscosity = 1e-4;
+  p.slope = 0.001;
+  fluid::Column<fluid::Laminar> column(p);
+  const double nu = p.fluid.kinematic_viscosity;
+  const double h = p.height;
+  const double g_sin = column.gravity_along_slope();
+  const double t_visc = h * h / nu;  // 1 s
+  auto series = [&](double z, double t) {
+    double u = half_poiseuille(z, h, g_sin, nu);
+    for (int k = 0; k < 2000; ++k) {
+      const double lambda = (2 * k + 1) * constants::pi / (2 * h);
+      u -= 2 * g_sin / (nu * h) * std::sin(lambda * z) * std::exp(-nu * lambda * lambda * t) /
+           (lambda * lambda * lambda);
+    }
+    return u;
+  };
+  const double u_top = half_poiseuille(h, h, g_sin, nu);
+  double t = 0.0;
+  // Backward Euler is first order in time: dt = t_visc/2000 keeps the error near 1e-4.
+  for (double checkpoint : {0.02, 0.1, 0.3, 1.0}) {
+    column.advance(checkpoint * t_visc - t, t_visc / 2000);
+    t = checkpoint * t_visc;
+    double worst = 0.0;
+    for (std::size_t c = 0; c < column.cells(); ++c) {
+      worst = std::max(worst, std::abs(column.velocity()[c] - series(column.cell_centre(c), t)));
+    }
+    INFO("t = " << t << " s: max error " << worst / u_top << " of the steady surface velocity");
+    REQUIRE(worst / u_top < 1e-3);
+  }
+}
+
+TEST_CASE("the fluid momentum budget closes to round-off") {
+  fluid::ColumnParameters p;
+  p.height = 0.05;
+  p.cell_size = 0.0005;
+  p.slope = 0.05;
+  fluid::Column<fluid::LiSawamoto> column(p);
+  std::vector<double> phi(column.cells());
+  std::vector<double> sink(column.cells());
+  std::vector<double> beta(column.cells());
+  for (std::size_t c = 0; c < column.cells(); ++c) {
+    const double z = column.cell_centre(c);
+    phi[c] = 0.6 / (1.0 + std::exp((z - 0.02) / 0.003));
+    sink[c] = 50.0 * phi[c];
+    beta[c] = 2000.0 * phi[c];
+  }
+  column.set_solid_fraction(phi);
+  for (int period = 0; period < 20; ++period) {
+    const auto b = column.advance(0.01, 0.001, sink, beta);
+    const double residual =
+        b.momentum_change - (b.gravity_impulse - b.wall_impulse - b.drag_impulse);
+    REQUIRE(std::abs(residual) <= 1e-12 * (std::abs(b.gravity_impulse) + std::abs(b.drag_impulse)));
+  }
+}
+
+TEST_CASE("turbulent open channel with Prandtl's length follows the log law") {
+  // h = 1 m, slope 0.01: u* = √(g h sin α) = 0.31 m/s, h⁺ = 3.1e5. In 500 < z⁺ < 0.02 h⁺ the
+  // viscous stress is below 0.5% of the total and √(1 − z/h) above 0.99, so
+  // z du/dz = u*/κ there to about 1%.
+  fluid::ColumnParameters p;
+  p.height = 1.0;
+  p.cell_size = 1e-4;
+  p.slope = 0.01;
+  fluid::Column<fluid::Prandtl> column(p);
+  run_to_steady(column, 100.0, 1e-8);  // Newton reaches ~1e-9 of u, then round-off
+  const double u_star = std::sqrt(p.gravity * std::sin(p.slope) * p.height);
+  const double nu = p.fluid.kinematic_viscosity;
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int n = 0;
+  for (std::size_t c = 0; c < column.cells(); ++c) {
+    const double z = column.cell_centre(c);
+    const double z_plus = z * u_star / nu;
+    if (z_plus < 500 || z > 0.02 * p.height) continue;
+    const double x = std::log(z);
+    const double y = column.velocity()[c] / u_star;
+    sx += x, sy += y, sxx += x * x, sxy += x * y, ++n;
+  }
+  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  INFO(n << " points, slope " << slope << " vs 1/κ = " << 1 / constants::von_karman);
+  REQUIRE(n > 50);
+  REQUIRE(slope == Approx(1.0 / constants::von_karman).epsilon(0.02));
+  // The wall stress balances the weight of the column (to the 1e-8 left of the transient).
+  REQUIRE(column.wall_shear_stress() == Approx(1000 * u_star * u_star).epsilon(1e-6));
+  REQUIRE(column.bed_shear_stress() == Approx(1000 * u_star * u_star).epsilon(1e-6));
+}
+
+TEST_CASE("the Li & Sawamoto length equals an independent quadrature of Eq. 5") {
+  fluid::LiSawamoto model{.kappa = 0.41, .phi_max = 0.61};
+  const double dz = 0.0002;
+  const std::size_t n = 500;
+  // A bed profile that exceeds φ_max at the bottom (0.63) and decays to clear water.
+  auto phi_of = [](double z) { return 0.63 / (1.0 + std::exp((z - 0.03) / 0.004)); };
+  std::vector<double> phi(n);
+  for (std::size_t c = 0; c < n; ++c)
+    phi[c] = phi_of((c + 0.5) * dz);
+  std::vector<double> faces(n + 1);
+  model.lengths(dz, n * dz, phi, faces);
+  for (std::size_t f = 0; f <= n; f += 25) {
+    // Midpoint quadrature with 64 points per cell of the same piecewise-constant profile,
+    // integrand max(0, (φ_max − φ)/φ_max).
+    double integral = 0.0;
+    const int sub = 64;
+    for (std::size_t k = 0; k < f * sub; ++k) {
+      const double z = (k + 0.5) * dz / sub;
+      const double cell_phi = phi[static_cast<std::size_t>(z / dz)];
+      integral += std::max(0.0, (0.61 - cell_phi) / 0.61) * dz / sub;
+    }
+    INFO("face " << f);
+    REQUIRE(faces[f] == Approx(0.41 * integral).epsilon(1e-12).margin(1e-18));
+  }
+  // Non-decreasing and zero where the bed is denser than φ_max.
+  for (std::size_t f = 1; f <= n; ++f)
+    REQUIRE(faces[f] >= faces[f - 1]);
+  REQUIRE(faces[10] == 0.0);
+  // A profile that never reaches φ_max starts growing from the bottom.
+  std::fill(phi.begin(), phi.end(), 0.3);
+  model.lengths(dz, n * dz, phi, faces);
+  REQUIRE(faces[1] == Approx(0.41 * dz * (0.61 - 0.3) / 0.61));
+}
+
+TEST_CASE("bad column input throws errors that name the parameter") {
+  auto make = [](auto change) {
+    fluid::ColumnParameters p;
+    change(p);
+    return fluid::Column<fluid::LiSawamoto>(p);
+  };
+  BEDLOAD_REQUIRE_THROWS_NAMING(make([](auto& p) { p.fluid.kinematic_viscosity = 0; }),
+                                "viscosity");
+  BEDLOAD_REQUIRE_THROWS_NAMING(make([](auto& p) { p.fluid.density = -1; }), "fluid_density");
+  BEDLOAD_REQUIRE_THROWS_NAMING(make([](auto& p) { p.height = 0; }), "height");
+  BEDLOAD_REQUIRE_THROWS_NAMING(make([](auto& p) { p.cell_size = -1e-4; }), "dz");
+  BEDLOAD_REQUIRE_THROWS_NAMING(make([](auto& p) { p.cell_size = 1.0; }), "dz");
+  BEDLOAD_REQUIRE_THROWS_NAMING((fluid::Column<fluid::LiSawamoto>(
+                                    fluid::ColumnParameters{}, fluid::LiSawamoto{.phi_max = 1.0})),
+                                "phi_max");
+  BEDLOAD_REQUIRE_THROWS_NAMING((fluid::Column<fluid::LiSawamoto>(
+                                    fluid::ColumnParameters{}, fluid::LiSawamoto{.phi_max = 0.0})),
+                                "phi_max");
+  fluid::Column<fluid::LiSawamoto> column(fluid::ColumnParameters{});
+  std::vector<double> phi(column.cells(), 0.2);
+  phi[17] = 1.0;
+  BEDLOAD_REQUIRE_THROWS_NAMING(column.set_solid_fraction(phi), "phi");
+  phi[17] = -0.1;
+  BEDLOAD_REQUIRE_THROWS_NAMING(column.set_solid_fraction(phi), "phi");
+  phi.pop_back();
+  BEDLOAD_REQUIRE_THROWS_NAMING(column.set_solid_fraction(phi), "phi.size");
+  BEDLOAD_REQUIRE_THROWS_NAMING(column.advance(0.01, 0.0), "fluid_dt");
+  BEDLOAD_REQUIRE_THROWS_NAMING(column.advance(-0.01, 0.001), "duration");
+  // Nothing was changed by the refused calls.
+  REQUIRE(column.solid_fraction()[17] == 0.0);
+}
