@@ -10,3 +10,4 @@ function(bedload_add_benchmark name)
 endfunction()
 
 bedload_add_benchmark(bench_dem_step bench_dem_step.cpp)
+bedload_add_benchmark(bench_fluid bench_fluid.cpp)

@@ -8,6 +8,8 @@ function(bedload_add_example name source)
 endfunction()
 
 bedload_add_example(binary_collision 01_binary_collision.cpp)
+bedload_add_example(settling_grain 02_settling_grain.cpp)
+bedload_add_example(open_channel 03_open_channel.cpp)
 
 if(BEDLOAD_BUILD_TESTS)
   # Each example runs in CTest: once as a user would, and with bad input that must fail cleanly.
@@ -21,4 +23,17 @@ if(BEDLOAD_BUILD_TESTS)
     PASS_REGULAR_EXPRESSION "parameter 'restitution' = 1.5 is invalid; allowed: \\(0, 1\\]")
   add_test(NAME example_binary_collision_bad_flag COMMAND binary_collision --no-such-flag)
   set_tests_properties(example_binary_collision_bad_flag PROPERTIES WILL_FAIL ON)
+
+  add_test(NAME example_settling_grain COMMAND settling_grain --drag di-felice --phi 0.2)
+  set_tests_properties(example_settling_grain PROPERTIES
+    PASS_REGULAR_EXPRESSION "\"relative_difference\": -?[0-9.]+e-(0[7-9]|1[0-9])")
+  add_test(NAME example_settling_grain_bad_drag COMMAND settling_grain --drag unknown)
+  set_tests_properties(example_settling_grain_bad_drag PROPERTIES WILL_FAIL ON)
+  add_test(NAME example_settling_grain_bad_phi COMMAND settling_grain --phi 1.0)
+  set_tests_properties(example_settling_grain_bad_phi PROPERTIES PASS_REGULAR_EXPRESSION "parameter 'phi' = 1")
+
+  add_test(NAME example_open_channel COMMAND open_channel --mixing-length laminar --depth 0.002 --cells 100)
+  set_tests_properties(example_open_channel PROPERTIES PASS_REGULAR_EXPRESSION "^z,u\n0,0\n")
+  add_test(NAME example_open_channel_bad_cells COMMAND open_channel --cells 1)
+  set_tests_properties(example_open_channel_bad_cells PROPERTIES PASS_REGULAR_EXPRESSION "parameter 'cells' = 1")
 endif()

@@ -17,4 +17,15 @@
 #include <bedload/dem/neighbor_list.hpp>
 #include <bedload/dem/particle_store.hpp>
 #include <bedload/dem/system.hpp>
+#include <bedload/drag/dallavalle_richardson_zaki.hpp>
+#include <bedload/drag/di_felice.hpp>
+#include <bedload/drag/drag_formulas.hpp>
+#include <bedload/drag/schiller_naumann.hpp>
+#include <bedload/drag/stokes.hpp>
+#include <bedload/fluid/column.hpp>
+#include <bedload/fluid/fluid_forces.hpp>
+#include <bedload/fluid/fluid_properties.hpp>
+#include <bedload/fluid/laminar.hpp>
+#include <bedload/fluid/li_sawamoto.hpp>
+#include <bedload/fluid/prandtl.hpp>
 #include <bedload/version.hpp>

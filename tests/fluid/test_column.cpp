@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <bedload/fluid/column.hpp>
 #include <bedload/fluid/laminar.hpp>
 #include <bedload/fluid/li_sawamoto.hpp>
@@ -220,4 +221,64 @@ TEST_CASE("bad column input throws errors that name the parameter") {
   BEDLOAD_REQUIRE_THROWS_NAMING(column.advance(-0.01, 0.001), "duration");
   // Nothing was changed by the refused calls.
   REQUIRE(column.solid_fraction()[17] == 0.0);
+}
+
+TEST_CASE("the Shields number of a clear-water column over a 6 mm bed") {
+  // τ_b = ρ g sin α h in clear water; θ = τ_b/((ρ_p − ρ_f) g cos α d).
+  fluid::ColumnParameters p;
+  p.height = 0.1;
+  p.cell_size = 0.0005;
+  p.slope = 0.01;
+  fluid::Column<fluid::Prandtl> column(p);
+  run_to_steady(column, 10.0, 1e-8);
+  const double tau = 1000 * 9.81 * std::sin(0.01) * 0.1;
+  REQUIRE(column.bed_shear_stress() == Approx(tau).epsilon(1e-6));
+  const double theta =
+      fluid::shields_number(column.bed_shear_stress(), 2500, 1000, 9.81, 0.01, 0.006);
+  REQUIRE(theta == Approx(tau / (1500 * 9.81 * std::cos(0.01) * 0.006)).epsilon(1e-6));
+  // The viscous and Reynolds parts add up to the total stress ρ g sin α (h − z) at each face.
+  for (std::size_t f = 0; f < column.cells(); f += 20) {
+    const double z = f * column.cell_size();
+    REQUIRE(column.viscous_stress(f) + column.reynolds_stress(f) ==
+            Approx(1000 * 9.81 * std::sin(0.01) * (0.1 - z)).epsilon(1e-5));
+  }
+  BEDLOAD_REQUIRE_THROWS_NAMING(fluid::shields_number(1.0, 900, 1000, 9.81, 0.0, 0.006),
+                                "particle_density - fluid_density");
+}
+
+TEST_CASE("the error of the fluid time step is first order and small at 1 ms") {
+  // The paper's grid (27.5 d at dz = d/30), a 10-layer bed profile and a drag coefficient,
+  // spun up from rest for 0.1 s: the fastest transient a bedload run sees. Reference: 1e-5 s.
+  const double d = 0.006;
+  auto spin_up = [&](double dt) {
+    fluid::ColumnParameters p;
+    p.height = 27.5 * d;
+    p.cell_size = d / 30;
+    p.slope = 0.1;
+    fluid::Column<fluid::LiSawamoto> column(p);
+    std::vector<double> phi(column.cells());
+    std::vector<double> beta(column.cells());
+    for (std::size_t c = 0; c < column.cells(); ++c) {
+      phi[c] = 0.61 / (1.0 + std::exp((column.cell_centre(c) - 10 * d) / d));
+      beta[c] = 3e4 * phi[c];
+    }
+    column.set_solid_fraction(phi);
+    for (int period = 0; period < 10; ++period)
+      column.advance(0.01, dt, {}, beta);
+    return std::vector<double>(column.velocity().begin(), column.velocity().end());
+  };
+  const auto reference = spin_up(1e-5);
+  const double top = *std::max_element(reference.begin(), reference.end());
+  auto error = [&](double dt) {
+    const auto u = spin_up(dt);
+    double worst = 0.0;
+    for (std::size_t c = 0; c < u.size(); ++c)
+      worst = std::max(worst, std::abs(u[c] - reference[c]));
+    return worst / top;
+  };
+  const double e1 = error(1e-3);
+  const double e2 = error(2e-3);
+  INFO("relative error " << e1 << " at 1 ms, " << e2 << " at 2 ms");
+  REQUIRE(e1 < 2e-3);  // 1.8e-3 measured against a 1e-6 s reference (docs/fluid.md)
+  REQUIRE(e2 / e1 == Approx(2.0).epsilon(0.05));
 }

@@ -40,4 +40,27 @@ Vec3 drag_force(const Closure& closure, const Vec3& relative_velocity, double di
          relative_velocity;
 }
 
+/// \brief Terminal settling speed of a lone grain (diameter \p diameter, density \p density)
+/// under gravity \p gravity in \p fluid of background solid fraction \p phi: the root w of
+/// (ρ_p − ρ_f) (π d³/6) g = β(w) w, found by bisection to round-off, m/s. The drag balance alone:
+/// no time integration is involved.
+template <class Closure>
+double terminal_velocity(const Closure& closure, double diameter, double density, double phi,
+                         const fluid::FluidProperties& fluid, double gravity) {
+  const double weight =
+      (density - fluid.density) * constants::pi * diameter * diameter * diameter / 6.0 * gravity;
+  auto excess = [&](double w) {
+    return weight - momentum_exchange(closure, w, diameter, phi, fluid) * w;
+  };
+  double lo = 0.0;
+  double hi = 1e-6;
+  while (excess(hi) > 0.0 && hi < 1e6)
+    hi *= 2.0;
+  for (int k = 0; k < 200 && hi - lo > 1e-15 * hi; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (excess(mid) > 0.0 ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 }  // namespace bedload::drag

@@ -57,6 +57,18 @@ struct MomentumBudget {
   double drag_impulse = 0.0;
 };
 
+/// \brief Shields number θ = τ_b / ((ρ_p − ρ_f) g cos α d): the fluid bed shear stress over the
+/// buoyant weight of a grain per unit area normal to the bed. cos α enters, as in the paper's
+/// Table 1 and everywhere in this library (transport rate, stiffness rule).
+inline double shields_number(double bed_shear_stress, double particle_density, double fluid_density,
+                             double gravity, double slope, double diameter) {
+  require_positive("particle_density - fluid_density", particle_density - fluid_density);
+  require_positive("diameter", diameter);
+  require_positive("gravity", gravity);
+  return bed_shear_stress /
+         ((particle_density - fluid_density) * gravity * std::cos(slope) * diameter);
+}
+
 /// \brief The mean streamwise fluid velocity u(z) of a column from the no-slip wall z = 0 to
 /// the free surface z = h, solving the unsteady form of Eq. 2,
 /// ρ_f ε ∂u/∂t = ∂/∂z[ρ_f ε (ν + ν_t) ∂u/∂z] + ε ρ_f g sin α − s(u),
@@ -218,6 +230,14 @@ class Column {
     }
     const double t = s - static_cast<double>(c);
     return m_u[c] + t * (m_u[c + 1] - m_u[c]);
+  }
+
+  /// \brief Solid fraction of the cell holding height \p z (the bottom cell below z = 0, the
+  /// top cell above the surface).
+  [[nodiscard]] double solid_fraction_at(double z) const noexcept {
+    const double s = std::floor(z / m_dz);
+    const auto c = static_cast<std::size_t>(std::clamp(s, 0.0, static_cast<double>(m_n - 1)));
+    return m_phi[c];
   }
 
   /// \brief Velocity at the free surface: the quadratic through the last two centres with zero

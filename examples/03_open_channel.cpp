@@ -1,0 +1,81 @@
+// Tutorial 3: clear water down a slope.
+//
+// The fluid column alone, without grains, run from rest to its steady state. Prints CSV
+// `z,u` (m, m/s), one row per velocity node: the wall (u = 0), every cell centre and the free
+// surface.
+//
+//   open_channel --mixing-length prandtl --depth 0.1 --slope 0.01 --cells 400 > profile.csv
+#include <CLI/CLI.hpp>
+#include <bedload/fluid/column.hpp>
+#include <bedload/fluid/laminar.hpp>
+#include <bedload/fluid/prandtl.hpp>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace {
+
+template <class Model>
+int run(const bedload::fluid::ColumnParameters& p, double relaxation_time) {
+  bedload::fluid::Column<Model> column(p);
+  // Implicit steps of a tenth of the relaxation time until the profile stops changing.
+  const double dt = 0.1 * relaxation_time;
+  std::vector<double> before(column.cells());
+  for (int k = 0; k < 1000000; ++k) {
+    std::copy(column.velocity().begin(), column.velocity().end(), before.begin());
+    column.advance(dt, dt);
+    double change = 0.0;
+    double scale = 0.0;
+    for (std::size_t c = 0; c < column.cells(); ++c) {
+      change = std::max(change, std::abs(column.velocity()[c] - before[c]));
+      scale = std::max(scale, std::abs(column.velocity()[c]));
+    }
+    if (change <= 1e-10 * scale) break;
+  }
+  std::printf("z,u\n%.10g,%.10g\n", 0.0, 0.0);
+  for (std::size_t c = 0; c < column.cells(); ++c) {
+    std::printf("%.10g,%.10g\n", column.cell_centre(c), column.velocity()[c]);
+  }
+  std::printf("%.10g,%.10g\n", column.height(), column.surface_velocity());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Steady clear-water open-channel flow down a slope; CSV z,u on stdout"};
+  std::string model = "prandtl";
+  double depth = 0.1;
+  double slope = 0.01;
+  double viscosity = 1e-6;
+  int cells = 200;
+  app.add_option("--mixing-length", model, "laminar or prandtl")
+      ->check(CLI::IsMember({"laminar", "prandtl"}))
+      ->capture_default_str();
+  app.add_option("--depth", depth, "water depth h, m")->capture_default_str();
+  app.add_option("--slope", slope, "slope angle, rad")->capture_default_str();
+  app.add_option("--viscosity", viscosity, "kinematic viscosity, m^2/s")->capture_default_str();
+  app.add_option("--cells", cells, "number of cells, >= 2")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    bedload::require_in_range("cells", cells, 2, 1e7);
+    bedload::require_positive("depth", depth);
+    bedload::require_in_range("slope", slope, 0.0, bedload::constants::pi / 2,
+                              bedload::Bounds::open);
+    bedload::fluid::ColumnParameters p;
+    p.height = depth;
+    p.cell_size = depth / cells;
+    p.slope = slope;
+    p.fluid.kinematic_viscosity = viscosity;
+    p.fluid.validate();
+    const double u_star = std::sqrt(p.gravity * std::sin(slope) * depth);
+    if (model == "laminar") return run<bedload::fluid::Laminar>(p, depth * depth / viscosity);
+    return run<bedload::fluid::Prandtl>(p, depth / (bedload::constants::von_karman * u_star));
+  } catch (const bedload::Error& e) {
+    std::cerr << "open_channel: " << e.what() << '\n';
+    return 2;
+  }
+}
