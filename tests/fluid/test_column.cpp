@@ -203,6 +203,16 @@ TEST_CASE("bad column input throws errors that name the parameter") {
   BEDLOAD_REQUIRE_THROWS_NAMING(make([](auto& p) { p.height = 0; }), "height");
   BEDLOAD_REQUIRE_THROWS_NAMING(make([](auto& p) { p.cell_size = -1e-4; }), "dz");
   BEDLOAD_REQUIRE_THROWS_NAMING(make([](auto& p) { p.cell_size = 1.0; }), "dz");
+  // A grid too coarse for the grains it is coupled to.
+  BEDLOAD_REQUIRE_THROWS_NAMING(make([](auto& p) {
+                                  p.grain_diameter = 0.006;
+                                  p.cell_size = 0.007;
+                                }),
+                                "dz");
+  REQUIRE_NOTHROW(make([](auto& p) {
+    p.grain_diameter = 0.006;
+    p.cell_size = 0.006;
+  }));
   BEDLOAD_REQUIRE_THROWS_NAMING((fluid::Column<fluid::LiSawamoto>(
                                     fluid::ColumnParameters{}, fluid::LiSawamoto{.phi_max = 1.0})),
                                 "phi_max");

@@ -28,6 +28,9 @@ struct ColumnParameters {
   double slope = 0.1;
   /// \brief Gravity magnitude, m/s².
   double gravity = constants::standard_gravity;
+  /// \brief Diameter of the grains the column is coupled to, m; 0 when there are none. The
+  /// cells must resolve the grains: dz ≤ d (the paper uses d/30).
+  double grain_diameter = 0.0;
   /// \brief Extra iterations per time step that re-evaluate ν_t (or the linearised Reynolds
   /// stress) from the newest iterate (0: one solve per step).
   int picard_iterations = 0;
@@ -101,6 +104,11 @@ class Column {
     if (p.cell_size > p.height) {
       throw_parameter_error("dz", p.cell_size,
                             "<= height = " + detail::format_value(p.height) + " m");
+    }
+    require_non_negative("grain_diameter", p.grain_diameter);
+    if (p.grain_diameter > 0.0 && p.cell_size > p.grain_diameter) {
+      throw_parameter_error("dz", p.cell_size,
+                            "<= grain diameter = " + detail::format_value(p.grain_diameter) + " m");
     }
     model.validate();
     m_n = static_cast<std::size_t>(std::llround(p.height / p.cell_size));
