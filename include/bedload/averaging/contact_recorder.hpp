@@ -1,0 +1,51 @@
+#pragma once
+/// \file
+/// \brief Records the contacts of one DEM step for the stress average (Eq. 10).
+
+#include <bedload/contact/contact_geometry.hpp>
+#include <bedload/core/types.hpp>
+#include <bedload/dem/particle_store.hpp>
+#include <cstddef>
+#include <vector>
+
+namespace bedload::averaging {
+
+/// \brief One touching pair as the stress needs it.
+struct ContactRecord {
+  /// \brief Height of the centre of grain 1, m.
+  double z1;
+  /// \brief Mean radius of the pair, m.
+  double radius;
+  /// \brief Force applied by grain 1 on grain 2, N.
+  Vec3 force;
+  /// \brief Branch vector from the centre of grain 1 to (the periodic image of) grain 2, m.
+  Vec3 branch;
+};
+
+/// \brief A contact visitor for dem::System::step(): pass it on the steps to be averaged, then
+/// hand it to ProfileSampler::sample(). It keeps the contacts of the last step it saw.
+class ContactRecorder {
+ public:
+  /// \brief Remember the grains, to read their heights and radii.
+  explicit ContactRecorder(const dem::ParticleStore& grains) : m_grains(&grains) {}
+
+  /// \brief Forget the recorded contacts (call before the step to record).
+  void clear() noexcept { m_records.clear(); }
+
+  /// \brief The visitor: grains \p i and \p j, branch from i to j, force on i.
+  void operator()(std::size_t i, std::size_t j, const Vec3& branch,
+                  const contact::ContactForce& c) {
+    if (c.normal_force <= 0.0 && c.force.squaredNorm() == 0.0) return;
+    m_records.push_back({m_grains->position.z[i], 0.5 * (m_grains->radius[i] + m_grains->radius[j]),
+                         -c.force, branch});
+  }
+
+  /// \brief The contacts recorded.
+  [[nodiscard]] const std::vector<ContactRecord>& records() const noexcept { return m_records; }
+
+ private:
+  const dem::ParticleStore* m_grains;
+  std::vector<ContactRecord> m_records;
+};
+
+}  // namespace bedload::averaging

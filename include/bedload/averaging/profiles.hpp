@@ -1,0 +1,190 @@
+#pragma once
+/// \file
+/// \brief Depth profiles of one instant (paper §2.3 and Eq. 10): solid fraction, grain
+/// velocity, drag, velocity fluctuations and the particle stress tensor, per slab.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <bedload/averaging/contact_recorder.hpp>
+#include <bedload/averaging/slab_grid.hpp>
+#include <bedload/core/concepts.hpp>
+#include <bedload/core/constants.hpp>
+#include <bedload/core/error.hpp>
+#include <bedload/dem/particle_store.hpp>
+#include <cmath>
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace bedload::averaging {
+
+/// \brief A 3×3 tensor, SI units.
+using Tensor = Eigen::Matrix3d;
+
+/// \brief Per-slab fields; an instantaneous sample, a time average or its standard error.
+///
+/// Sign convention (one everywhere): σ is the particle stress tensor of Eq. 10, negative in
+/// compression; the granular pressure is P = −σ_zz > 0 and the shear stress τ_xz = σ_xz, which is
+/// positive when the layers above are dragged downstream (+x) over those below (paper, Fig. 1).
+struct Profile {
+  /// \brief Solid volume in each slab, m³.
+  std::vector<double> volume;
+  /// \brief Solid fraction φ.
+  std::vector<double> phi;
+  /// \brief Volume-weighted grain velocity ⟨v⟩ˢ, m/s.
+  std::vector<Vec3> velocity;
+  /// \brief Streamwise drag per unit volume n⟨f_x⟩ˢ, N/m³.
+  std::vector<double> drag;
+  /// \brief Volume-weighted velocity fluctuations ⟨v′v′⟩, m²/s² (its trace/3 is the granular
+  /// temperature).
+  std::vector<Tensor> fluctuation;
+  /// \brief Number of grain centres in each slab.
+  std::vector<double> centres;
+  /// \brief Kinetic part of σ, −(1/V) Σ m v′v′, Pa.
+  std::vector<Tensor> kinetic_stress;
+  /// \brief Contact part of σ, −(1/V) Σ f b, Pa.
+  std::vector<Tensor> contact_stress;
+
+  /// \brief Empty fields for \p n slabs.
+  explicit Profile(std::size_t n = 0)
+      : volume(n, 0.0),
+        phi(n, 0.0),
+        velocity(n, Vec3::Zero()),
+        drag(n, 0.0),
+        fluctuation(n, Tensor::Zero()),
+        centres(n, 0.0),
+        kinetic_stress(n, Tensor::Zero()),
+        contact_stress(n, Tensor::Zero()) {}
+
+  /// \brief Number of slabs.
+  [[nodiscard]] std::size_t size() const noexcept { return phi.size(); }
+  /// \brief Total stress σ of slab \p k, Pa.
+  [[nodiscard]] Tensor stress(std::size_t k) const { return kinetic_stress[k] + contact_stress[k]; }
+  /// \brief Granular pressure P = −σ_zz of slab \p k, Pa.
+  [[nodiscard]] double pressure(std::size_t k) const { return -stress(k)(2, 2); }
+  /// \brief Shear stress τ_xz = σ_xz of slab \p k, Pa.
+  [[nodiscard]] double shear_stress(std::size_t k) const { return stress(k)(0, 2); }
+};
+
+/// \brief Computes the Profile of one instant with an AveragingKernel.
+///
+/// Every grain counts in each slab with the volume the kernel gives it there (fixed grains too,
+/// unless `include_fixed` is off: they are part of the packing the fluid flows through). The
+/// velocity of a slab is the volume-weighted mean of the grains in it; the fluctuation v′ of a
+/// grain is taken relative to the mean velocity at the grain's own height (linear between slab
+/// centres). A contact's f b is shared among the slabs its branch vector crosses, in proportion
+/// to the length inside each (kernel-weighted for a smooth kernel).
+template <AveragingKernel Kernel>
+class ProfileSampler {
+ public:
+  /// \brief Sample on \p grid over the periodic area \p area (m²).
+  ProfileSampler(const SlabGrid& grid, double area, const Kernel& kernel = {},
+                 bool include_fixed = true)
+      : m_grid(grid), m_area(area), m_kernel(kernel), m_include_fixed(include_fixed) {
+    require_positive("area", area);
+    kernel.validate();
+  }
+
+  /// \brief The grid.
+  [[nodiscard]] const SlabGrid& grid() const noexcept { return m_grid; }
+  /// \brief The kernel.
+  [[nodiscard]] const Kernel& kernel() const noexcept { return m_kernel; }
+
+  /// \brief The profiles of \p grains now. \p drag_x: each grain's streamwise drag (N), or
+  /// empty; \p contacts: the contacts of this instant, or null for no contact stress. Throws
+  /// ParameterError if a grain's reach leaves the grid.
+  Profile sample(const dem::ParticleStore& grains, std::span<const double> drag_x = {},
+                 const ContactRecorder* contacts = nullptr) const {
+    const std::size_t n = m_grid.size();
+    const double slab_volume = m_area * m_grid.dz();
+    Profile out(n);
+    m_weights.clear();
+    for (std::size_t i = 0; i < grains.size(); ++i) {
+      if (grains.fixed[i] && !m_include_fixed) continue;
+      const double z = grains.position.z[i];
+      const double r = grains.radius[i];
+      const double reach = m_kernel.reach(r);
+      if (!(z - reach >= m_grid.bottom() && z + reach <= m_grid.top())) {
+        throw ParameterError("slab grid",
+                             "[" + detail::format_value(m_grid.bottom()) + ", " +
+                                 detail::format_value(m_grid.top()) + "] m",
+                             "covering grain " + std::to_string(grains.id[i]) +
+                                 " at z = " + detail::format_value(z) + " m (reach " +
+                                 detail::format_value(reach) + " m)");
+      }
+      const double grain_volume = constants::sphere_volume(r);
+      const Vec3 v = grains.velocity[i];
+      const double f = drag_x.empty() ? 0.0 : drag_x[i];
+      out.centres[m_grid.index(z)] += 1.0;
+      for (std::size_t k = m_grid.index(z - reach); k <= m_grid.index(z + reach); ++k) {
+        const double w = m_kernel.volume(z, r, m_grid.lower(k), m_grid.lower(k) + m_grid.dz());
+        if (w == 0.0) continue;
+        m_weights.push_back({i, k, w});
+        out.volume[k] += w;
+        out.velocity[k] += w * v;
+        out.drag[k] += w / grain_volume * f;
+      }
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+      out.phi[k] = out.volume[k] / slab_volume;
+      out.drag[k] /= slab_volume;
+      if (out.volume[k] > 0.0) out.velocity[k] /= out.volume[k];
+    }
+    // Fluctuations about the mean velocity at each grain's height.
+    for (const auto& [i, k, w] : m_weights) {
+      const double r = grains.radius[i];
+      const Vec3 vp = grains.velocity[i] - mean_velocity_at(out, grains.position.z[i]);
+      const Tensor vv = vp * vp.transpose();
+      out.fluctuation[k] += w * vv;
+      out.kinetic_stress[k] -=
+          (w / constants::sphere_volume(r)) * grains.mass[i] * vv / slab_volume;
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+      if (out.volume[k] > 0.0) out.fluctuation[k] /= out.volume[k];
+    }
+    if (contacts) add_contact_stress(*contacts, out, slab_volume);
+    return out;
+  }
+
+ private:
+  struct Weight {
+    std::size_t grain;
+    std::size_t slab;
+    double volume;
+  };
+
+  [[nodiscard]] Vec3 mean_velocity_at(const Profile& p, double z) const noexcept {
+    const std::size_t n = m_grid.size();
+    const double s = (z - m_grid.bottom()) / m_grid.dz() - 0.5;
+    if (s <= 0.0 || n == 1) return p.velocity[0];
+    const auto k = static_cast<std::size_t>(s);
+    if (k + 1 >= n) return p.velocity[n - 1];
+    const double t = s - static_cast<double>(k);
+    return (1.0 - t) * p.velocity[k] + t * p.velocity[k + 1];
+  }
+
+  void add_contact_stress(const ContactRecorder& contacts, Profile& out, double slab_volume) const {
+    for (const ContactRecord& c : contacts.records()) {
+      const double za = c.z1;
+      const double zb = c.z1 + c.branch.z();
+      const double margin = m_kernel.reach(c.radius) - c.radius;
+      const Tensor fb = c.force * c.branch.transpose();
+      const std::size_t k_lo = m_grid.index(std::min(za, zb) - margin);
+      const std::size_t k_hi = m_grid.index(std::max(za, zb) + margin);
+      for (std::size_t k = k_lo; k <= k_hi; ++k) {
+        const double share =
+            m_kernel.segment(za, zb, m_grid.lower(k), m_grid.lower(k) + m_grid.dz(), c.radius);
+        if (share != 0.0) out.contact_stress[k] -= share * fb / slab_volume;
+      }
+    }
+  }
+
+  SlabGrid m_grid;
+  double m_area;
+  Kernel m_kernel;
+  bool m_include_fixed;
+  mutable std::vector<Weight> m_weights;
+};
+
+}  // namespace bedload::averaging

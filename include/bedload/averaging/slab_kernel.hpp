@@ -1,0 +1,38 @@
+#pragma once
+/// \file
+/// \brief Jackson's step kernel: a grain counts in a slab with the exact volume it has there.
+
+#include <algorithm>
+#include <bedload/averaging/sphere_slab.hpp>
+
+namespace bedload::averaging {
+
+/// \brief The step (Jackson) kernel over slabs spanning the periodic area (paper §2.3): a grain
+/// counts in a slab with the exact volume of the sphere inside it, and a contact's branch vector
+/// with the fraction of its length inside it; an AveragingKernel.
+struct Slab {
+  /// \brief Nothing to check.
+  void validate() const noexcept {}
+
+  /// \brief Half-height of the region a grain of radius \p r can count in, m.
+  [[nodiscard]] double reach(double r) const noexcept { return r; }
+
+  /// \brief Volume of the grain (centre \p zc, radius \p r) counted in [z_lo, z_hi), m³.
+  [[nodiscard]] double volume(double zc, double r, double z_lo, double z_hi) const noexcept {
+    return sphere_slab_volume(zc, r, z_lo, z_hi);
+  }
+
+  /// \brief Fraction of the branch segment from height \p za to \p zb inside [z_lo, z_hi); a
+  /// horizontal branch counts entirely in the slab that holds it. (The grains' radius is not
+  /// needed by this kernel.)
+  [[nodiscard]] double segment(double za, double zb, double z_lo, double z_hi,
+                               double /*radius*/ = 0.0) const noexcept {
+    const double lo = std::min(za, zb);
+    const double hi = std::max(za, zb);
+    if (hi - lo <= 0.0) return lo >= z_lo && lo < z_hi ? 1.0 : 0.0;
+    const double inside = std::min(hi, z_hi) - std::max(lo, z_lo);
+    return inside > 0.0 ? inside / (hi - lo) : 0.0;
+  }
+};
+
+}  // namespace bedload::averaging
