@@ -11,3 +11,4 @@ endfunction()
 
 bedload_add_benchmark(bench_dem_step bench_dem_step.cpp)
 bedload_add_benchmark(bench_fluid bench_fluid.cpp)
+bedload_add_benchmark(bench_averaging bench_averaging.cpp)

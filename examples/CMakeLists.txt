@@ -10,6 +10,7 @@ endfunction()
 bedload_add_example(binary_collision 01_binary_collision.cpp)
 bedload_add_example(settling_grain 02_settling_grain.cpp)
 bedload_add_example(open_channel 03_open_channel.cpp)
+bedload_add_example(static_bed 04_static_bed.cpp)
 
 if(BEDLOAD_BUILD_TESTS)
   # Each example runs in CTest: once as a user would, and with bad input that must fail cleanly.
@@ -34,6 +35,10 @@ if(BEDLOAD_BUILD_TESTS)
 
   add_test(NAME example_open_channel COMMAND open_channel --mixing-length laminar --depth 0.002 --cells 100)
   set_tests_properties(example_open_channel PROPERTIES PASS_REGULAR_EXPRESSION "^z,u\n0,0\n")
+  add_test(NAME example_static_bed COMMAND static_bed --layers 3 --length 6 --width 6 --kernel gaussian)
+  set_tests_properties(example_static_bed PROPERTIES PASS_REGULAR_EXPRESSION "settled at t = [0-9.]+ s.*\nz,phi,p_p,tau_p_xz\n")
+  add_test(NAME example_static_bed_too_steep COMMAND static_bed --slope 0.5)
+  set_tests_properties(example_static_bed_too_steep PROPERTIES PASS_REGULAR_EXPRESSION "parameter 'slope' = 0.5")
   add_test(NAME example_open_channel_bad_cells COMMAND open_channel --cells 1)
   set_tests_properties(example_open_channel_bad_cells PROPERTIES PASS_REGULAR_EXPRESSION "parameter 'cells' = 1")
 endif()

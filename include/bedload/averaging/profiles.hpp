@@ -62,7 +62,7 @@ struct Profile {
   /// \brief Total stress σ of slab \p k, Pa.
   [[nodiscard]] Tensor stress(std::size_t k) const { return kinetic_stress[k] + contact_stress[k]; }
   /// \brief Granular pressure P = −σ_zz of slab \p k, Pa.
-  [[nodiscard]] double pressure(std::size_t k) const { return -stress(k)(2, 2); }
+  [[nodiscard]] double pressure(std::size_t k) const { return 0.0 - stress(k)(2, 2); }
   /// \brief Shear stress τ_xz = σ_xz of slab \p k, Pa.
   [[nodiscard]] double shear_stress(std::size_t k) const { return stress(k)(0, 2); }
 };
