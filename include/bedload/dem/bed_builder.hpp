@@ -9,6 +9,7 @@
 #include <bedload/core/error.hpp>
 #include <bedload/core/random.hpp>
 #include <bedload/dem/particle_store.hpp>
+#include <bedload/dem/system.hpp>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -176,9 +177,10 @@ struct DepositionReport {
 
 /// \brief Let the grains of \p system fall and settle: first with numerical damping until
 /// the kinetic energy is below the threshold, then with the damping off until it is below
-/// the threshold again. Throws StateError if either phase exceeds max_time.
-template <class System>
-DepositionReport deposit(System& system, const DepositionParameters& p = {}) {
+/// the threshold again. \p external adds forces each step as in System::step() (for example
+/// buoyancy and drag in still water). Throws StateError if either phase exceeds max_time.
+template <class System, class External = NoExternalForce>
+DepositionReport deposit(System& system, const DepositionParameters& p = {}, External&& external = {}) {
   require_in_range("damping", p.damping, 0.0, 1.0, Bounds::right_open);
   require_positive("kinetic_energy_threshold", p.kinetic_energy_threshold);
   require_positive("max_time", p.max_time);
@@ -204,7 +206,7 @@ DepositionReport deposit(System& system, const DepositionParameters& p = {}) {
     const double start = system.time();
     // At least one check interval, so that a cloud released at rest has started to fall.
     do {
-      system.run(steps_per_check);
+      system.run(steps_per_check, external);
       system.check_state();
       elapsed = system.time() - start;
       if (elapsed > p.max_time) {

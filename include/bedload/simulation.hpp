@@ -1,0 +1,368 @@
+#pragma once
+/// \file
+/// \brief Simulation<Model>: the coupled DEM / 1D-RANS system of the paper, composed from the
+/// four policies of a Model bundle.
+
+#include <bedload/averaging/contact_recorder.hpp>
+#include <bedload/averaging/profiles.hpp>
+#include <bedload/averaging/slab_grid.hpp>
+#include <bedload/core/concepts.hpp>
+#include <bedload/core/error.hpp>
+#include <bedload/dem/bed_builder.hpp>
+#include <bedload/dem/system.hpp>
+#include <bedload/fluid/column.hpp>
+#include <bedload/fluid/fluid_forces.hpp>
+#include <bedload/fluid/laminar.hpp>
+#include <bedload/model.hpp>
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace bedload {
+
+/// \brief Every physical and numerical parameter of a bedload run, SI units.
+struct SimulationConfig {
+  /// \brief Grain diameter d, m.
+  double diameter = 0.006;
+  /// \brief Grain density ρ_p, kg/m³.
+  double particle_density = 2500.0;
+  /// \brief Normal restitution coefficient e_n ∈ (0, 1].
+  double restitution = 0.5;
+  /// \brief Coulomb friction coefficient μ ≥ 0.
+  double friction = 0.4;
+  /// \brief k_t/k_n.
+  double tangential_stiffness_ratio = 0.5;
+  /// \brief k_n, N/m; 0 chooses the rigid-grain rule k_n = 10⁴ P_max d with the buoyant weight.
+  double normal_stiffness = 0.0;
+  /// \brief Mobile layers N: N φ_max l_x l_y d/(π d³/6) mobile grains.
+  double layers = 10.0;
+  /// \brief φ_max, for the grain count and the Li & Sawamoto length.
+  double phi_max = 0.61;
+  /// \brief Periodic length l_x, m.
+  double length_x = 30 * 0.006;
+  /// \brief Periodic width l_y, m.
+  double length_y = 30 * 0.006;
+  /// \brief Fixed grains at random heights within ±roughness × d.
+  double roughness = 0.5;
+  /// \brief Seed of the bed.
+  std::uint64_t seed = 1;
+  /// \brief The fluid.
+  fluid::FluidProperties fluid{};
+  /// \brief Water depth in d: the free surface is at (layers + water_depth) d above z = 0, the
+  /// mean height of the fixed grains' centres (the convention of Maurin et al. 2015-2016).
+  double water_depth = 7.5;
+  /// \brief Slope α, rad.
+  double slope = 0.1;
+  /// \brief Gravity, m/s².
+  double gravity = constants::standard_gravity;
+  /// \brief Fluid cells and averaging slabs, m (the paper: d/30).
+  double dz = 0.006 / 30;
+  /// \brief Coupling period, s: the DEM advances this long with the fluid frozen, then the fluid.
+  double coupling_period = 0.01;
+  /// \brief DEM time step, s; 0 chooses contact time / steps_per_contact.
+  double time_step = 0.0;
+  /// \brief DEM steps per contact when time_step is 0.
+  double steps_per_contact = 10.0;
+  /// \brief Fluid time step, s (error against it: docs/fluid.md).
+  double fluid_time_step = 1e-3;
+
+  /// \brief The free-surface height (layers + water_depth) d, m.
+  [[nodiscard]] double surface_height() const noexcept { return (layers + water_depth) * diameter; }
+
+  /// \brief Validate every parameter and their interactions; throws ParameterError naming the
+  /// first one that is wrong. Called by Simulation before anything is built.
+  void validate() const {
+    require_positive("diameter", diameter);
+    require_positive("particle_density", particle_density);
+    fluid.validate();
+    if (!(particle_density > fluid.density)) {
+      throw_parameter_error("particle_density", particle_density,
+                            "> fluid density " + detail::format_value(fluid.density) + " kg/m^3");
+    }
+    require_in_range("restitution", restitution, 0.0, 1.0, Bounds::left_open);
+    require_non_negative("friction", friction);
+    require_positive("tangential_stiffness_ratio", tangential_stiffness_ratio);
+    require_non_negative("normal_stiffness", normal_stiffness);
+    require_positive("layers", layers);
+    require_in_range("phi_max", phi_max, 0.0, 1.0, Bounds::open);
+    require_in_range("roughness", roughness, 0.0, 0.5);
+    require_positive("water_depth", water_depth);
+    require_in_range("slope", slope, 0.0, constants::pi / 2, Bounds::right_open);
+    require_positive("gravity", gravity);
+    require_positive("dz", dz);
+    if (dz > diameter) throw_parameter_error("dz", dz, "<= diameter = " + detail::format_value(diameter) + " m");
+    require_positive("coupling_period", coupling_period);
+    require_non_negative("time_step", time_step);
+    require_positive("steps_per_contact", steps_per_contact);
+    require_positive("fluid_time_step", fluid_time_step);
+    // The periodic cell must hold at least two interaction ranges (2 d + skin) of a grain.
+    const double least = 2.0 * 1.1 * diameter;
+    if (length_x < least) throw_parameter_error("length_x", length_x, ">= 2.2 diameters = " + detail::format_value(least) + " m");
+    if (length_y < least) throw_parameter_error("length_y", length_y, ">= 2.2 diameters = " + detail::format_value(least) + " m");
+  }
+};
+
+/// \brief The coupled DEM / fluid system, specialised at compile time on a Model bundle.
+///
+/// Coupling loop, one period T: the DEM advances T with the fluid velocity frozen, each grain
+/// feeling drag, buoyancy (and optionally lift); the drag impulses are collected per fluid cell;
+/// then the grains are averaged (φ for the fluid) and the fluid advances T with the new φ and,
+/// as its sink, exactly the drag the grains received (momentum is conserved to round-off).
+/// Observers are plain callables `void(const Simulation&)` run after each period.
+template <class ModelT>
+class Simulation {
+  static_assert(ContactLaw<typename ModelT::contact_law>,
+                "Model::contact_law must satisfy bedload::ContactLaw (docs/policies.md): a history_type, "
+                "a noexcept force(geometry, history, dt), contact_time(m_eff) and max_stable_time_step(m_eff)");
+  static_assert(DragClosure<typename ModelT::drag>,
+                "Model::drag must satisfy bedload::DragClosure (docs/policies.md): a noexcept "
+                "drag_coefficient(Re, phi) and validate()");
+  static_assert(MixingLength<typename ModelT::mixing_length>,
+                "Model::mixing_length must satisfy bedload::MixingLength (docs/policies.md): a noexcept "
+                "lengths(dz, h, phi, faces) and validate()");
+  static_assert(AveragingKernel<typename ModelT::kernel>,
+                "Model::kernel must satisfy bedload::AveragingKernel (docs/policies.md): noexcept reach(r), "
+                "volume(z, r, lo, hi), segment(za, zb, lo, hi, r) and validate()");
+
+ public:
+  /// \brief The bundle.
+  using Model = ModelT;
+  /// \brief Contact law type.
+  using ContactLawType = typename Model::contact_law;
+  /// \brief Drag closure type.
+  using DragType = typename Model::drag;
+  /// \brief Mixing-length type.
+  using MixingLengthType = typename Model::mixing_length;
+  /// \brief Averaging kernel type.
+  using KernelType = typename Model::kernel;
+
+  /// \brief Build the bed and the column from \p config (validated first) with policy instances
+  /// \p drag, \p mixing and \p kernel. The contact law is made from the config's contact
+  /// parameters when it accepts them (LinearSpringDashpotParameters), else default-constructed.
+  explicit Simulation(const SimulationConfig& config, const DragType& drag = {},
+                      const MixingLengthType& mixing = {}, const KernelType& kernel = {})
+      : Simulation(config, make_contact_law(config), drag, mixing, kernel) {}
+
+  /// \brief As above with a given contact law instance.
+  Simulation(const SimulationConfig& config, const ContactLawType& law, const DragType& drag,
+             const MixingLengthType& mixing, const KernelType& kernel)
+      : m_config(validated(config)),
+        m_dem(make_bed(config), dem::Domain(config.length_x, config.length_y, config.slope, config.gravity), law,
+              dem_parameters(config)),
+        m_column(column_parameters(config), mixing_for(config, mixing)),
+        m_forces(drag, {.fluid = config.fluid}),
+        m_drag(m_column.cells(), m_column.cell_size(), config.length_x * config.length_y),
+        m_grid(make_grid(config, kernel)),
+        m_sampler(m_grid, config.length_x * config.length_y, kernel),
+        m_contacts(m_dem.particles()) {
+    m_first_fluid_slab = static_cast<std::size_t>(std::llround(-m_grid.bottom() / m_grid.dz()));
+  }
+
+  /// \brief The validated configuration.
+  [[nodiscard]] const SimulationConfig& config() const noexcept { return m_config; }
+  /// \brief The grain phase.
+  [[nodiscard]] dem::System<ContactLawType>& grains() noexcept { return m_dem; }
+  /// \brief The grain phase.
+  [[nodiscard]] const dem::System<ContactLawType>& grains() const noexcept { return m_dem; }
+  /// \brief The fluid column.
+  [[nodiscard]] fluid::Column<MixingLengthType>& column() noexcept { return m_column; }
+  /// \brief The fluid column.
+  [[nodiscard]] const fluid::Column<MixingLengthType>& column() const noexcept { return m_column; }
+  /// \brief The averaging grid: from below the rough bed to above the free surface; the fluid
+  /// cells are its slabs first_fluid_slab() … first_fluid_slab() + cells − 1.
+  [[nodiscard]] const averaging::SlabGrid& grid() const noexcept { return m_grid; }
+  /// \brief Index of the slab that is the bottom fluid cell.
+  [[nodiscard]] std::size_t first_fluid_slab() const noexcept { return m_first_fluid_slab; }
+  /// \brief The profile sampler on grid().
+  [[nodiscard]] const averaging::ProfileSampler<KernelType>& sampler() const noexcept { return m_sampler; }
+  /// \brief Simulated time, s.
+  [[nodiscard]] double time() const noexcept { return m_dem.time(); }
+  /// \brief The profiles at the end of the last period (with the contact stress of its last step).
+  [[nodiscard]] const averaging::Profile& profile() const noexcept { return m_profile; }
+  /// \brief Each grain's streamwise drag at the last DEM step, N.
+  [[nodiscard]] const std::vector<double>& grain_drag() const noexcept { return m_grain_drag; }
+  /// \brief Total drag impulse the grains received since construction, N s.
+  [[nodiscard]] double drag_impulse_to_grains() const noexcept { return m_drag_to_grains; }
+  /// \brief Total drag impulse the fluid lost since construction, N s.
+  [[nodiscard]] double drag_impulse_from_fluid() const noexcept { return m_drag_from_fluid; }
+
+  /// \brief Let the cloud settle in still water (drag and buoyancy, fluid at rest), with
+  /// numerical damping first, as dem::deposit().
+  dem::DepositionReport deposit(const dem::DepositionParameters& p = {}) {
+    auto still = [this](dem::ParticleStore& g) { m_forces.apply(g, m_dem.domain(), fluid::UniformFluid{.surface = m_column.height()}); };
+    auto report = dem::deposit(m_dem, p, still);
+    sample_and_update_phi(false);
+    return report;
+  }
+
+  /// \brief One coupling period: DEM with the fluid frozen, averaging, fluid. With
+  /// \p record_contacts the last DEM step's contacts enter profile()'s stress.
+  void advance_period(bool record_contacts = false) {
+    const double period = m_config.coupling_period;
+    const double end = m_dem.time() + period;
+    auto add_fluid = [this](dem::ParticleStore& g) { m_forces.apply(g, m_dem.domain(), m_column, &m_grain_drag); };
+    double collected = 0.0;
+    while (m_dem.time() + 0.5 * m_dem.time_step() < end) {
+      const bool last = m_dem.time() + 1.5 * m_dem.time_step() >= end;
+      if (record_contacts && last) {
+        m_contacts.clear();
+        m_dem.step(add_fluid, m_contacts);
+      } else {
+        m_dem.step(add_fluid);
+      }
+      m_drag.add(m_dem.particles(), m_grain_drag, m_dem.time_step());
+      collected += m_dem.time_step();
+    }
+    m_drag_to_grains += m_drag.total();
+    sample_and_update_phi(record_contacts);
+    const auto budget = m_column.advance(collected, m_config.fluid_time_step, m_drag.sink(collected));
+    m_drag_from_fluid += budget.drag_impulse * m_config.length_x * m_config.length_y;
+    m_drag.reset();
+  }
+
+  /// \brief Advance \p duration (s) in whole periods, calling \p observer(*this) after each.
+  template <class Observer>
+  void run(double duration, Observer&& observer) {
+    const double end = time() + duration;
+    while (time() + 0.5 * m_config.coupling_period < end) {
+      advance_period();
+      observer(*this);
+    }
+  }
+
+  /// \brief Dimensionless transport rate q* = Σ φ ⟨v_x⟩ dz / √((ρ_p/ρ_f − 1) g cos α d³); the
+  /// numerator is the solid volume flux per unit width, Σ_p V_p v_x,p / (l_x l_y).
+  [[nodiscard]] double transport_rate() const noexcept {
+    const auto& p = m_dem.particles();
+    double flux = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      flux += constants::sphere_volume(p.radius[i]) * p.velocity.x[i];
+    }
+    flux /= m_config.length_x * m_config.length_y;
+    const double d = m_config.diameter;
+    const double scale = std::sqrt((m_config.particle_density / m_config.fluid.density - 1.0) * m_config.gravity *
+                                   std::cos(m_config.slope) * d * d * d);
+    return flux / scale;
+  }
+
+  /// \brief Shields number of the current fluid profile, θ = τ_b/((ρ_p − ρ_f) g cos α d).
+  [[nodiscard]] double shields_number() const {
+    return fluid::shields_number(m_column.bed_shear_stress(), m_config.particle_density, m_config.fluid.density,
+                                 m_config.gravity, m_config.slope, m_config.diameter);
+  }
+
+  /// \brief Particle-steps done by the DEM so far.
+  [[nodiscard]] double particle_steps() const noexcept {
+    return static_cast<double>(m_dem.steps()) * static_cast<double>(m_dem.particles().size());
+  }
+
+ private:
+  static const SimulationConfig& validated(const SimulationConfig& c) {
+    c.validate();
+    return c;
+  }
+
+  static ContactLawType make_contact_law(const SimulationConfig& c) {
+    c.validate();
+    if constexpr (std::is_constructible_v<ContactLawType, contact::LinearSpringDashpotParameters>) {
+      contact::LinearSpringDashpotParameters lp;
+      lp.restitution = c.restitution;
+      lp.friction = c.friction;
+      lp.tangential_stiffness_ratio = c.tangential_stiffness_ratio;
+      lp.normal_stiffness = c.normal_stiffness > 0.0 ? c.normal_stiffness
+                                                     : dem::default_normal_stiffness(bed_parameters(c), c.fluid.density,
+                                                                                     c.gravity, c.slope);
+      return ContactLawType(lp);
+    } else {
+      return ContactLawType{};
+    }
+  }
+
+  static dem::BedParameters bed_parameters(const SimulationConfig& c) {
+    dem::BedParameters bp;
+    bp.diameter = c.diameter;
+    bp.density = c.particle_density;
+    bp.length_x = c.length_x;
+    bp.length_y = c.length_y;
+    bp.layers = c.layers;
+    bp.phi_max = c.phi_max;
+    bp.roughness = c.roughness;
+    bp.seed = c.seed;
+    return bp;
+  }
+
+  // The bed, shifted so that z = 0 is exactly the mean height of the fixed grains' centres.
+  static dem::ParticleStore make_bed(const SimulationConfig& c) {
+    dem::ParticleStore p = dem::build_bed(bed_parameters(c));
+    double mean = 0.0;
+    std::size_t fixed = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.fixed[i]) mean += p.position.z[i], ++fixed;
+    }
+    mean /= static_cast<double>(fixed);
+    for (double& z : p.position.z) z -= mean;
+    return p;
+  }
+
+  static dem::SystemParameters dem_parameters(const SimulationConfig& c) {
+    dem::SystemParameters sp;
+    sp.time_step = c.time_step;
+    sp.steps_per_contact = c.steps_per_contact;
+    return sp;
+  }
+
+  static fluid::ColumnParameters column_parameters(const SimulationConfig& c) {
+    fluid::ColumnParameters cp;
+    cp.height = c.surface_height();
+    cp.cell_size = c.dz;
+    cp.fluid = c.fluid;
+    cp.slope = c.slope;
+    cp.gravity = c.gravity;
+    cp.grain_diameter = c.diameter;
+    return cp;
+  }
+
+  static MixingLengthType mixing_for(const SimulationConfig& c, MixingLengthType m) {
+    if constexpr (std::is_same_v<MixingLengthType, fluid::LiSawamoto>) m.phi_max = c.phi_max;
+    return m;
+  }
+
+  // Slabs aligned with the fluid cells, from below the deepest fixed grain's reach to well
+  // above the free surface (saltating grains may leave the water).
+  static averaging::SlabGrid make_grid(const SimulationConfig& c, const KernelType& kernel) {
+    const fluid::Column<fluid::Laminar> probe(column_parameters(c));
+    const double dz = probe.cell_size();
+    const double reach = kernel.reach(0.5 * c.diameter);
+    const double below = (c.roughness + 0.5) * c.diameter + reach + c.diameter;
+    const auto cells_below = static_cast<std::size_t>(std::ceil(below / dz));
+    const auto cells_above = static_cast<std::size_t>(std::ceil((10.0 * c.diameter + reach) / dz));
+    return averaging::SlabGrid(-static_cast<double>(cells_below) * dz, dz,
+                               cells_below + probe.cells() + cells_above);
+  }
+
+  void sample_and_update_phi(bool with_contacts) {
+    m_profile = m_sampler.sample(m_dem.particles(), m_grain_drag, with_contacts ? &m_contacts : nullptr);
+    std::vector<double> phi(m_column.cells());
+    for (std::size_t c = 0; c < phi.size(); ++c) phi[c] = m_profile.phi[m_first_fluid_slab + c];
+    m_column.set_solid_fraction(phi);
+  }
+
+  SimulationConfig m_config;
+  dem::System<ContactLawType> m_dem;
+  fluid::Column<MixingLengthType> m_column;
+  fluid::FluidForces<DragType> m_forces;
+  fluid::DragAccumulator m_drag;
+  averaging::SlabGrid m_grid;
+  averaging::ProfileSampler<KernelType> m_sampler;
+  averaging::ContactRecorder m_contacts;
+  averaging::Profile m_profile;
+  std::vector<double> m_grain_drag;
+  std::size_t m_first_fluid_slab = 0;
+  double m_drag_to_grains = 0.0;
+  double m_drag_from_fluid = 0.0;
+};
+
+}  // namespace bedload
