@@ -11,6 +11,7 @@ bedload_add_example(binary_collision 01_binary_collision.cpp)
 bedload_add_example(settling_grain 02_settling_grain.cpp)
 bedload_add_example(open_channel 03_open_channel.cpp)
 bedload_add_example(static_bed 04_static_bed.cpp)
+bedload_add_example(bedload_rheometer bedload_rheometer.cpp)
 
 if(BEDLOAD_BUILD_TESTS)
   # Each example runs in CTest: once as a user would, and with bad input that must fail cleanly.

@@ -34,7 +34,6 @@ struct PaperModel : Model<contact::LinearSpringDashpot, drag::DallavalleRichards
 /// \brief A bundle whose four slots satisfy their concepts.
 template <class M>
 concept ModelBundle = ContactLaw<typename M::contact_law> && DragClosure<typename M::drag> &&
-                      MixingLength<typename M::mixing_length> &&
-                      AveragingKernel<typename M::kernel>;
+    MixingLength<typename M::mixing_length> && AveragingKernel<typename M::kernel>;
 
 }  // namespace bedload

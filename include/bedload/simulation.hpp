@@ -93,15 +93,20 @@ struct SimulationConfig {
     require_in_range("slope", slope, 0.0, constants::pi / 2, Bounds::right_open);
     require_positive("gravity", gravity);
     require_positive("dz", dz);
-    if (dz > diameter) throw_parameter_error("dz", dz, "<= diameter = " + detail::format_value(diameter) + " m");
+    if (dz > diameter)
+      throw_parameter_error("dz", dz, "<= diameter = " + detail::format_value(diameter) + " m");
     require_positive("coupling_period", coupling_period);
     require_non_negative("time_step", time_step);
     require_positive("steps_per_contact", steps_per_contact);
     require_positive("fluid_time_step", fluid_time_step);
     // The periodic cell must hold at least two interaction ranges (2 d + skin) of a grain.
     const double least = 2.0 * 1.1 * diameter;
-    if (length_x < least) throw_parameter_error("length_x", length_x, ">= 2.2 diameters = " + detail::format_value(least) + " m");
-    if (length_y < least) throw_parameter_error("length_y", length_y, ">= 2.2 diameters = " + detail::format_value(least) + " m");
+    if (length_x < least)
+      throw_parameter_error("length_x", length_x,
+                            ">= 2.2 diameters = " + detail::format_value(least) + " m");
+    if (length_y < least)
+      throw_parameter_error("length_y", length_y,
+                            ">= 2.2 diameters = " + detail::format_value(least) + " m");
   }
 };
 
@@ -114,18 +119,22 @@ struct SimulationConfig {
 /// Observers are plain callables `void(const Simulation&)` run after each period.
 template <class ModelT>
 class Simulation {
-  static_assert(ContactLaw<typename ModelT::contact_law>,
-                "Model::contact_law must satisfy bedload::ContactLaw (docs/policies.md): a history_type, "
-                "a noexcept force(geometry, history, dt), contact_time(m_eff) and max_stable_time_step(m_eff)");
+  static_assert(
+      ContactLaw<typename ModelT::contact_law>,
+      "Model::contact_law must satisfy bedload::ContactLaw (docs/policies.md): a history_type, "
+      "a noexcept force(geometry, history, dt), contact_time(m_eff) and "
+      "max_stable_time_step(m_eff)");
   static_assert(DragClosure<typename ModelT::drag>,
                 "Model::drag must satisfy bedload::DragClosure (docs/policies.md): a noexcept "
                 "drag_coefficient(Re, phi) and validate()");
-  static_assert(MixingLength<typename ModelT::mixing_length>,
-                "Model::mixing_length must satisfy bedload::MixingLength (docs/policies.md): a noexcept "
-                "lengths(dz, h, phi, faces) and validate()");
-  static_assert(AveragingKernel<typename ModelT::kernel>,
-                "Model::kernel must satisfy bedload::AveragingKernel (docs/policies.md): noexcept reach(r), "
-                "volume(z, r, lo, hi), segment(za, zb, lo, hi, r) and validate()");
+  static_assert(
+      MixingLength<typename ModelT::mixing_length>,
+      "Model::mixing_length must satisfy bedload::MixingLength (docs/policies.md): a noexcept "
+      "lengths(dz, h, phi, faces) and validate()");
+  static_assert(
+      AveragingKernel<typename ModelT::kernel>,
+      "Model::kernel must satisfy bedload::AveragingKernel (docs/policies.md): noexcept reach(r), "
+      "volume(z, r, lo, hi), segment(za, zb, lo, hi, r) and validate()");
 
  public:
   /// \brief The bundle.
@@ -150,13 +159,15 @@ class Simulation {
   Simulation(const SimulationConfig& config, const ContactLawType& law, const DragType& drag,
              const MixingLengthType& mixing, const KernelType& kernel)
       : m_config(validated(config)),
-        m_dem(make_bed(config), dem::Domain(config.length_x, config.length_y, config.slope, config.gravity), law,
+        m_dem(make_bed(config),
+              dem::Domain(config.length_x, config.length_y, config.slope, config.gravity), law,
               dem_parameters(config)),
         m_column(column_parameters(config), mixing_for(config, mixing)),
         m_forces(drag, {.fluid = config.fluid}),
         m_drag(m_column.cells(), m_column.cell_size(), config.length_x * config.length_y),
         m_grid(make_grid(config, kernel)),
-        m_sampler(m_grid, config.length_x * config.length_y, kernel),
+        m_sampler(m_grid, config.length_x * config.length_y, kernel, true,
+                  averaging::ContactSharing::grain_volume),
         m_contacts(m_dem.particles()) {
     m_first_fluid_slab = static_cast<std::size_t>(std::llround(-m_grid.bottom() / m_grid.dz()));
   }
@@ -177,7 +188,9 @@ class Simulation {
   /// \brief Index of the slab that is the bottom fluid cell.
   [[nodiscard]] std::size_t first_fluid_slab() const noexcept { return m_first_fluid_slab; }
   /// \brief The profile sampler on grid().
-  [[nodiscard]] const averaging::ProfileSampler<KernelType>& sampler() const noexcept { return m_sampler; }
+  [[nodiscard]] const averaging::ProfileSampler<KernelType>& sampler() const noexcept {
+    return m_sampler;
+  }
   /// \brief Simulated time, s.
   [[nodiscard]] double time() const noexcept { return m_dem.time(); }
   /// \brief The profiles at the end of the last period (with the contact stress of its last step).
@@ -192,24 +205,35 @@ class Simulation {
   /// \brief Let the cloud settle in still water (drag and buoyancy, fluid at rest), with
   /// numerical damping first, as dem::deposit().
   dem::DepositionReport deposit(const dem::DepositionParameters& p = {}) {
-    auto still = [this](dem::ParticleStore& g) { m_forces.apply(g, m_dem.domain(), fluid::UniformFluid{.surface = m_column.height()}); };
+    auto still = [this](dem::ParticleStore& g) {
+      m_forces.apply(g, m_dem.domain(), fluid::UniformFluid{.surface = m_column.height()});
+    };
     auto report = dem::deposit(m_dem, p, still);
     sample_and_update_phi(false);
     return report;
   }
 
-  /// \brief One coupling period: DEM with the fluid frozen, averaging, fluid. With
-  /// \p record_contacts the last DEM step's contacts enter profile()'s stress.
-  void advance_period(bool record_contacts = false) {
+  /// \brief One coupling period: DEM with the fluid frozen, averaging, fluid. With \p samples
+  /// > 0, that many evenly spaced DEM steps of the period are recorded (contacts included) and
+  /// averaged into samples(), for time averages of the stress; profile() is always the state at
+  /// the end of the period, with the contact stress of the last sample.
+  void advance_period(std::size_t samples = 0) {
     const double period = m_config.coupling_period;
     const double end = m_dem.time() + period;
-    auto add_fluid = [this](dem::ParticleStore& g) { m_forces.apply(g, m_dem.domain(), m_column, &m_grain_drag); };
+    auto add_fluid = [this](dem::ParticleStore& g) {
+      m_forces.apply(g, m_dem.domain(), m_column, &m_grain_drag);
+    };
+    const auto steps = static_cast<std::size_t>(std::llround(period / m_dem.time_step()));
+    const std::size_t every = samples > 0 ? std::max<std::size_t>(1, steps / samples) : 0;
+    m_samples.clear();
     double collected = 0.0;
-    while (m_dem.time() + 0.5 * m_dem.time_step() < end) {
-      const bool last = m_dem.time() + 1.5 * m_dem.time_step() >= end;
-      if (record_contacts && last) {
+    for (std::size_t s = 1; m_dem.time() + 0.5 * m_dem.time_step() < end; ++s) {
+      const bool record = every > 0 && s % every == 0 && m_samples.size() < samples;
+      if (record) {
         m_contacts.clear();
+        const double t = m_dem.time();
         m_dem.step(add_fluid, m_contacts);
+        m_samples.push_back({t, m_sampler.sample(m_dem.particles(), m_grain_drag, &m_contacts)});
       } else {
         m_dem.step(add_fluid);
       }
@@ -217,11 +241,23 @@ class Simulation {
       collected += m_dem.time_step();
     }
     m_drag_to_grains += m_drag.total();
-    sample_and_update_phi(record_contacts);
-    const auto budget = m_column.advance(collected, m_config.fluid_time_step, m_drag.sink(collected));
+    sample_and_update_phi(false);
+    if (!m_samples.empty()) m_profile.contact_stress = m_samples.back().profile.contact_stress;
+    const auto budget =
+        m_column.advance(collected, m_config.fluid_time_step, m_drag.sink(collected));
     m_drag_from_fluid += budget.drag_impulse * m_config.length_x * m_config.length_y;
     m_drag.reset();
   }
+
+  /// \brief A recorded instant of the last period.
+  struct Sample {
+    /// \brief Time at the start of the recorded step, s.
+    double time;
+    /// \brief Profiles of that step, contact stress included.
+    averaging::Profile profile;
+  };
+  /// \brief The instants recorded by the last advance_period(samples).
+  [[nodiscard]] const std::vector<Sample>& samples() const noexcept { return m_samples; }
 
   /// \brief Advance \p duration (s) in whole periods, calling \p observer(*this) after each.
   template <class Observer>
@@ -243,15 +279,16 @@ class Simulation {
     }
     flux /= m_config.length_x * m_config.length_y;
     const double d = m_config.diameter;
-    const double scale = std::sqrt((m_config.particle_density / m_config.fluid.density - 1.0) * m_config.gravity *
-                                   std::cos(m_config.slope) * d * d * d);
+    const double scale = std::sqrt((m_config.particle_density / m_config.fluid.density - 1.0) *
+                                   m_config.gravity * std::cos(m_config.slope) * d * d * d);
     return flux / scale;
   }
 
   /// \brief Shields number of the current fluid profile, θ = τ_b/((ρ_p − ρ_f) g cos α d).
   [[nodiscard]] double shields_number() const {
-    return fluid::shields_number(m_column.bed_shear_stress(), m_config.particle_density, m_config.fluid.density,
-                                 m_config.gravity, m_config.slope, m_config.diameter);
+    return fluid::shields_number(m_column.bed_shear_stress(), m_config.particle_density,
+                                 m_config.fluid.density, m_config.gravity, m_config.slope,
+                                 m_config.diameter);
   }
 
   /// \brief Particle-steps done by the DEM so far.
@@ -272,9 +309,10 @@ class Simulation {
       lp.restitution = c.restitution;
       lp.friction = c.friction;
       lp.tangential_stiffness_ratio = c.tangential_stiffness_ratio;
-      lp.normal_stiffness = c.normal_stiffness > 0.0 ? c.normal_stiffness
-                                                     : dem::default_normal_stiffness(bed_parameters(c), c.fluid.density,
-                                                                                     c.gravity, c.slope);
+      lp.normal_stiffness = c.normal_stiffness > 0.0
+                                ? c.normal_stiffness
+                                : dem::default_normal_stiffness(bed_parameters(c), c.fluid.density,
+                                                                c.gravity, c.slope);
       return ContactLawType(lp);
     } else {
       return ContactLawType{};
@@ -303,7 +341,8 @@ class Simulation {
       if (p.fixed[i]) mean += p.position.z[i], ++fixed;
     }
     mean /= static_cast<double>(fixed);
-    for (double& z : p.position.z) z -= mean;
+    for (double& z : p.position.z)
+      z -= mean;
     return p;
   }
 
@@ -344,9 +383,11 @@ class Simulation {
   }
 
   void sample_and_update_phi(bool with_contacts) {
-    m_profile = m_sampler.sample(m_dem.particles(), m_grain_drag, with_contacts ? &m_contacts : nullptr);
+    m_profile =
+        m_sampler.sample(m_dem.particles(), m_grain_drag, with_contacts ? &m_contacts : nullptr);
     std::vector<double> phi(m_column.cells());
-    for (std::size_t c = 0; c < phi.size(); ++c) phi[c] = m_profile.phi[m_first_fluid_slab + c];
+    for (std::size_t c = 0; c < phi.size(); ++c)
+      phi[c] = m_profile.phi[m_first_fluid_slab + c];
     m_column.set_solid_fraction(phi);
   }
 
@@ -360,6 +401,7 @@ class Simulation {
   averaging::ContactRecorder m_contacts;
   averaging::Profile m_profile;
   std::vector<double> m_grain_drag;
+  std::vector<Sample> m_samples;
   std::size_t m_first_fluid_slab = 0;
   double m_drag_to_grains = 0.0;
   double m_drag_from_fluid = 0.0;

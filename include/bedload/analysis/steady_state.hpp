@@ -15,7 +15,8 @@ namespace bedload::analysis {
 class SteadyStateDetector {
  public:
   /// \brief Compare windows of \p window seconds (> 0) with relative tolerance \p tolerance (> 0).
-  SteadyStateDetector(double window, double tolerance = 0.05) : m_window(window), m_tolerance(tolerance) {
+  SteadyStateDetector(double window, double tolerance = 0.05)
+      : m_window(window), m_tolerance(tolerance) {
     require_positive("steady_window", window);
     require_positive("steady_tolerance", tolerance);
   }

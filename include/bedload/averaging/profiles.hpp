@@ -67,6 +67,19 @@ struct Profile {
   [[nodiscard]] double shear_stress(std::size_t k) const { return stress(k)(0, 2); }
 };
 
+/// \brief How a contact's f b is shared among the slabs.
+enum class ContactSharing {
+  /// \brief In proportion to the length of the branch vector inside each slab (the classic
+  /// choice; exact for the step kernel).
+  branch_length,
+  /// \brief By the kernel's own weight of a grain-sized sphere slid along the branch,
+  /// ∫₀¹ W(z₁ + s b_z)/V ds: the same weighting as the grains' mass and body forces, so the
+  /// divergence of the averaged stress balances the averaged forces exactly, and the mixture
+  /// momentum balance (Eq. 12) closes without the O(d²) smoothing mismatch that the length share
+  /// leaves where the profiles bend (about 1 Pa at the bed surface of a θ ≈ 0.25 run).
+  grain_volume
+};
+
 /// \brief Computes the Profile of one instant with an AveragingKernel.
 ///
 /// Every grain counts in each slab with the volume the kernel gives it there (fixed grains too,
@@ -80,8 +93,12 @@ class ProfileSampler {
  public:
   /// \brief Sample on \p grid over the periodic area \p area (m²).
   ProfileSampler(const SlabGrid& grid, double area, const Kernel& kernel = {},
-                 bool include_fixed = true)
-      : m_grid(grid), m_area(area), m_kernel(kernel), m_include_fixed(include_fixed) {
+                 bool include_fixed = true, ContactSharing sharing = ContactSharing::branch_length)
+      : m_grid(grid),
+        m_area(area),
+        m_kernel(kernel),
+        m_include_fixed(include_fixed),
+        m_sharing(sharing) {
     require_positive("area", area);
     kernel.validate();
   }
@@ -168,13 +185,31 @@ class ProfileSampler {
     for (const ContactRecord& c : contacts.records()) {
       const double za = c.z1;
       const double zb = c.z1 + c.branch.z();
-      const double margin = m_kernel.reach(c.radius) - c.radius;
+      const bool by_volume = m_sharing == ContactSharing::grain_volume;
+      const double margin =
+          by_volume ? m_kernel.reach(c.radius) : m_kernel.reach(c.radius) - c.radius;
       const Tensor fb = c.force * c.branch.transpose();
       const std::size_t k_lo = m_grid.index(std::min(za, zb) - margin);
       const std::size_t k_hi = m_grid.index(std::max(za, zb) + margin);
       for (std::size_t k = k_lo; k <= k_hi; ++k) {
-        const double share =
-            m_kernel.segment(za, zb, m_grid.lower(k), m_grid.lower(k) + m_grid.dz(), c.radius);
+        const double lo = m_grid.lower(k);
+        const double hi = lo + m_grid.dz();
+        double share = 0.0;
+        if (by_volume) {
+          // 8-point Gauss–Legendre along the branch; for every node the slab weights of the
+          // sliding sphere sum to its volume, so the shares sum to 1 exactly.
+          static constexpr double x[8] = {
+              0.0198550717512319, 0.1016667612931866, 0.2372337950418355, 0.4082826787521751,
+              0.5917173212478249, 0.7627662049581645, 0.8983332387068134, 0.9801449282487681};
+          static constexpr double w[8] = {
+              0.0506142681451881, 0.1111905172266872, 0.1568533229389436, 0.1813418916891810,
+              0.1813418916891810, 0.1568533229389436, 0.1111905172266872, 0.0506142681451881};
+          const double v = constants::sphere_volume(c.radius);
+          for (int q = 0; q < 8; ++q)
+            share += w[q] * m_kernel.volume(za + x[q] * (zb - za), c.radius, lo, hi) / v;
+        } else {
+          share = m_kernel.segment(za, zb, lo, hi, c.radius);
+        }
         if (share != 0.0) out.contact_stress[k] -= share * fb / slab_volume;
       }
     }
@@ -184,6 +219,7 @@ class ProfileSampler {
   double m_area;
   Kernel m_kernel;
   bool m_include_fixed;
+  ContactSharing m_sharing;
   mutable std::vector<Weight> m_weights;
 };
 

@@ -181,3 +181,86 @@ class TimeAverage {
 };
 
 }  // namespace bedload::averaging
+
+namespace bedload::averaging {
+
+/// \brief Plain time means of a vector of values over the window [start, start + window) with
+/// batch-means standard errors, for fields outside Profile (the fluid's stresses, say).
+class BatchMeans {
+ public:
+  /// \brief \p size values per sample, window and batches as TimeAverage.
+  BatchMeans(std::size_t size, double start, double window, std::size_t batches = 10)
+      : m_size(size),
+        m_start(start),
+        m_window(window),
+        m_batches(batches),
+        m_sum(batches, std::vector<double>(size, 0.0)),
+        m_counts(batches, 0) {
+    require_positive("averaging_window", window);
+    if (batches < 2) throw_parameter_error("batches", static_cast<double>(batches), ">= 2");
+  }
+
+  /// \brief Add the values \p v sampled at time \p t.
+  void add(double t, const std::vector<double>& v) {
+    if (!(t >= m_start && t < m_start + m_window)) {
+      throw ParameterError("sample_time", detail::format_value(t), "inside the averaging window");
+    }
+    if (v.size() != m_size)
+      throw ParameterError("values.size", std::to_string(v.size()), "= " + std::to_string(m_size));
+    auto b = static_cast<std::size_t>((t - m_start) / m_window * static_cast<double>(m_batches));
+    b = b < m_batches ? b : m_batches - 1;
+    for (std::size_t k = 0; k < m_size; ++k)
+      m_sum[b][k] += v[k];
+    ++m_counts[b];
+  }
+
+  /// \brief Time means.
+  [[nodiscard]] std::vector<double> mean() const {
+    std::vector<double> m(m_size, 0.0);
+    std::size_t n = 0;
+    for (std::size_t b = 0; b < m_batches; ++b) {
+      for (std::size_t k = 0; k < m_size; ++k)
+        m[k] += m_sum[b][k];
+      n += m_counts[b];
+    }
+    for (double& x : m)
+      x = n ? x / static_cast<double>(n) : 0.0;
+    return m;
+  }
+
+  /// \brief Standard errors of the means (zero with fewer than two batches).
+  [[nodiscard]] std::vector<double> standard_error() const {
+    std::vector<std::vector<double>> means;
+    for (std::size_t b = 0; b < m_batches; ++b) {
+      if (m_counts[b] == 0) continue;
+      std::vector<double> m(m_size);
+      for (std::size_t k = 0; k < m_size; ++k)
+        m[k] = m_sum[b][k] / static_cast<double>(m_counts[b]);
+      means.push_back(std::move(m));
+    }
+    std::vector<double> se(m_size, 0.0);
+    const double nb = static_cast<double>(means.size());
+    if (means.size() < 2) return se;
+    for (std::size_t k = 0; k < m_size; ++k) {
+      double mu = 0.0;
+      for (const auto& m : means)
+        mu += m[k];
+      mu /= nb;
+      double var = 0.0;
+      for (const auto& m : means)
+        var += (m[k] - mu) * (m[k] - mu);
+      se[k] = std::sqrt(var / (nb - 1.0) / nb);
+    }
+    return se;
+  }
+
+ private:
+  std::size_t m_size;
+  double m_start;
+  double m_window;
+  std::size_t m_batches;
+  std::vector<std::vector<double>> m_sum;
+  std::vector<std::size_t> m_counts;
+};
+
+}  // namespace bedload::averaging

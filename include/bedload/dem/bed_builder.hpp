@@ -180,7 +180,8 @@ struct DepositionReport {
 /// the threshold again. \p external adds forces each step as in System::step() (for example
 /// buoyancy and drag in still water). Throws StateError if either phase exceeds max_time.
 template <class System, class External = NoExternalForce>
-DepositionReport deposit(System& system, const DepositionParameters& p = {}, External&& external = {}) {
+DepositionReport deposit(System& system, const DepositionParameters& p = {},
+                         External&& external = {}) {
   require_in_range("damping", p.damping, 0.0, 1.0, Bounds::right_open);
   require_positive("kinetic_energy_threshold", p.kinetic_energy_threshold);
   require_positive("max_time", p.max_time);

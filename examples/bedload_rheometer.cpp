@@ -1,0 +1,430 @@
+// The bedload "rheometer" of the paper, end to end: a bed of glass beads under a turbulent
+// water flow down a slope, run to a statistically steady transport and averaged, writing the
+// depth profiles from which the granular rheology is read.
+//
+//   bedload_rheometer --preset quick --out quick-run
+//   bedload_rheometer --preset paper-theta-0.5 --duration 100 --out theta-0.5
+//
+// Outputs in --out: profiles.csv (time-averaged, one row per slab, with standard errors),
+// timeseries.csv (t, transport_rate, shields), summary.json (every parameter, the seed, θ, q*,
+// wall time, particle-steps per second), and VTK snapshots with --vtk-every.
+#include <CLI/CLI.hpp>
+#include <bedload/analysis/steady_state.hpp>
+#include <bedload/averaging/time_average.hpp>
+#include <bedload/io/vtk.hpp>
+#include <bedload/simulation.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace {
+
+using bedload::SimulationConfig;
+namespace fs = std::filesystem;
+
+struct Protocol {
+  double spinup = 1.0;            // s of coupled flow before looking for a steady state
+  double duration = 5.0;          // s of averaging
+  double steady_window = 0.5;     // s, windows compared by the steady-state detector
+  double max_steady_wait = 20.0;  // s after the spin-up before averaging starts anyway
+  int batches = 10;
+  int threads = 1;
+  double vtk_every = 0.0;
+  double samples_per_period = 10;
+  std::string out = "bedload-output";
+};
+
+// The presets: the paper's configuration (§3) and a quick case. Lengths in d where the flags
+// take d.
+void apply_preset(const std::string& name, SimulationConfig& c, Protocol& p) {
+  c = SimulationConfig{};
+  p = Protocol{};
+  const double d = c.diameter;
+  if (name == "quick") {
+    c.length_x = c.length_y = 10 * d;
+    c.layers = 4;
+    c.water_depth = 6;
+    c.dz = d / 20;
+    p.spinup = 1.0;
+    p.duration = 4.0;
+    p.steady_window = 0.5;
+    p.max_steady_wait = 4.0;
+  } else if (name == "paper-theta-0.25" || name == "paper-theta-0.5") {
+    c.length_x = c.length_y = 30 * d;
+    c.layers = 10;
+    c.dz = d / 30;
+    c.water_depth = name == "paper-theta-0.5" ? 11.0 : 6.0;
+    p.spinup = 5.0;
+    p.duration = 100.0;
+    p.steady_window = 5.0;
+    p.max_steady_wait = 100.0;
+  } else {
+    throw bedload::ParameterError("preset", name, "quick, paper-theta-0.25 or paper-theta-0.5");
+  }
+}
+
+void write_atomically(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) throw bedload::Error("bedload_rheometer: cannot write '" + tmp.string() + "'");
+  }
+  fs::rename(tmp, path);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Run the bedload rheometer: DEM grains under a 1D turbulent flow, averaged depth profiles"};
+  std::string preset = "quick";
+  std::map<std::string, std::optional<double>> value;  // every numeric flag, to override the preset
+  const std::vector<std::pair<std::string, std::string>> numeric = {
+      {"diameter", "grain diameter d, m"},
+      {"particle-density", "grain density, kg/m^3"},
+      {"fluid-density", "fluid density, kg/m^3"},
+      {"viscosity", "kinematic viscosity, m^2/s"},
+      {"restitution", "normal restitution e_n, (0, 1]"},
+      {"friction", "Coulomb friction coefficient"},
+      {"stiffness", "normal stiffness k_n, N/m (0: rigid-grain rule 1e4 P_max d)"},
+      {"slope", "slope angle, rad"},
+      {"length", "periodic length l_x, in d"},
+      {"width", "periodic width l_y, in d"},
+      {"layers", "mobile layers"},
+      {"phi-max", "maximum solid fraction (grain count, mixing length)"},
+      {"water-depth", "water depth above the mobile layers, in d"},
+      {"dz", "fluid cells and averaging slabs, in d"},
+      {"coupling-period", "coupling period, s"},
+      {"dt", "DEM time step, s (default: contact time / steps-per-contact)"},
+      {"steps-per-contact", "DEM steps per contact"},
+      {"fluid-dt", "fluid time step, s"},
+      {"spinup", "coupled flow before the steady-state search, s"},
+      {"duration", "averaging time, s"},
+      {"steady-window", "windows compared to detect a steady transport rate, s"},
+      {"max-steady-wait", "longest wait for a steady state after the spin-up, s"},
+      {"vtk-every", "interval of VTK particle snapshots, s (0: none)"},
+      {"samples-per-period", "DEM steps recorded per coupling period for the averages"}};
+  app.add_option("--preset", preset,
+                 "quick, paper-theta-0.25 or paper-theta-0.5; later flags override it")
+      ->capture_default_str();
+  for (const auto& [name, help] : numeric)
+    app.add_option("--" + name, value[name], help);
+  std::optional<std::uint64_t> seed;
+  std::optional<int> threads;
+  std::optional<int> batches;
+  std::optional<std::string> out_dir;
+  app.add_option("--seed", seed, "random seed of the bed");
+  app.add_option("--threads", threads, "threads (OpenMP)");
+  app.add_option("--batches", batches, "batches for the standard errors, >= 2");
+  app.add_option("--out", out_dir, "output directory");
+  CLI11_PARSE(app, argc, argv);
+
+  SimulationConfig c;
+  Protocol p;
+  try {
+    apply_preset(preset, c, p);
+    const double d0 = value["diameter"].value_or(c.diameter);
+    auto set = [&](const char* name, double& target, double scale = 1.0) {
+      if (value[name]) target = *value[name] * scale;
+    };
+    // Lengths given in d follow the (possibly changed) diameter.
+    c.length_x = c.length_x / c.diameter * d0;
+    c.length_y = c.length_y / c.diameter * d0;
+    c.dz = c.dz / c.diameter * d0;
+    c.diameter = d0;
+    set("particle-density", c.particle_density);
+    set("fluid-density", c.fluid.density);
+    set("viscosity", c.fluid.kinematic_viscosity);
+    set("restitution", c.restitution);
+    set("friction", c.friction);
+    set("stiffness", c.normal_stiffness);
+    set("slope", c.slope);
+    set("length", c.length_x, d0);
+    set("width", c.length_y, d0);
+    set("layers", c.layers);
+    set("phi-max", c.phi_max);
+    set("water-depth", c.water_depth);
+    set("dz", c.dz, d0);
+    set("coupling-period", c.coupling_period);
+    set("dt", c.time_step);
+    set("steps-per-contact", c.steps_per_contact);
+    set("fluid-dt", c.fluid_time_step);
+    set("spinup", p.spinup);
+    set("duration", p.duration);
+    set("steady-window", p.steady_window);
+    set("max-steady-wait", p.max_steady_wait);
+    set("vtk-every", p.vtk_every);
+    set("samples-per-period", p.samples_per_period);
+    if (seed) c.seed = *seed;
+    if (threads) p.threads = *threads;
+    if (batches) p.batches = *batches;
+    if (out_dir) p.out = *out_dir;
+    // Everything is checked before anything is written.
+    c.validate();
+    bedload::require_non_negative("spinup", p.spinup);
+    bedload::require_positive("duration", p.duration);
+    bedload::require_positive("steady-window", p.steady_window);
+    bedload::require_non_negative("max-steady-wait", p.max_steady_wait);
+    bedload::require_non_negative("vtk-every", p.vtk_every);
+    bedload::require_in_range("threads", p.threads, 1, 1024);
+    bedload::require_in_range("batches", p.batches, 2, 100000);
+    bedload::require_in_range("samples-per-period", p.samples_per_period, 1, 100000);
+    if (p.duration < p.batches * c.coupling_period) {
+      bedload::throw_parameter_error(
+          "duration", p.duration,
+          ">= batches x coupling-period = " +
+              bedload::detail::format_value(p.batches * c.coupling_period) + " s");
+    }
+    if (fs::exists(p.out) && !fs::is_directory(p.out)) {
+      throw bedload::ParameterError("out", p.out, "a directory (a file of that name exists)");
+    }
+  } catch (const bedload::Error& e) {
+    std::cerr << "bedload_rheometer: " << e.what() << '\n';
+    return 2;
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(p.threads);
+#endif
+
+  try {
+    const auto wall_start = std::chrono::steady_clock::now();
+    auto wall = [&] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    };
+    bedload::Simulation<bedload::PaperModel> sim(c);
+    const double d = c.diameter;
+    const fs::path out = p.out;
+    fs::create_directories(out);
+    if (p.vtk_every > 0) fs::create_directories(out / "vtk");
+    std::fprintf(
+        stderr,
+        "bedload_rheometer: %zu grains (%zu mobile), seed %llu, dt %.3g s, %zu fluid cells\n",
+        sim.grains().particles().size(), sim.grains().particles().mobile_count(),
+        static_cast<unsigned long long>(c.seed), sim.grains().time_step(), sim.column().cells());
+    const auto deposition = sim.deposit();
+    std::fprintf(stderr, "deposited in %.2f s of simulated time\n", sim.time());
+
+    std::string timeseries = "t,transport_rate,shields\n";
+    double last_report = 0.0;
+    double next_vtk = sim.time();
+    int vtk_index = 0;
+    const double flow_start = sim.time();
+    auto after_period = [&](const char* phase, double phase_end) {
+      char line[128];
+      std::snprintf(line, sizeof line, "%.6g,%.8g,%.8g\n", sim.time() - flow_start,
+                    sim.transport_rate(), sim.shields_number());
+      timeseries += line;
+      if (p.vtk_every > 0 && sim.time() >= next_vtk) {
+        char name[64];
+        std::snprintf(name, sizeof name, "particles_%05d.vtk", vtk_index++);
+        bedload::io::write_vtk(out / "vtk" / name, sim.grains().particles(), sim.time(), c.seed);
+        next_vtk += p.vtk_every;
+      }
+      if (wall() - last_report > 2.0) {
+        last_report = wall();
+        const double rate = sim.particle_steps() / wall();
+        const double remaining = std::max(0.0, phase_end - sim.time()) +
+                                 (std::string(phase) == "averaging" ? 0.0 : p.duration);
+        const double seconds_per_sim_second = wall() / std::max(1e-9, sim.time());
+        std::fprintf(
+            stderr, "[%s] t = %.2f s, %.3g particle-steps/s, q* = %.4f, theta = %.4f, ETA %.0f s\n",
+            phase, sim.time() - flow_start, rate, sim.transport_rate(), sim.shields_number(),
+            remaining * seconds_per_sim_second);
+      }
+    };
+
+    // Spin-up, then wait for a steady transport rate.
+    bedload::analysis::SteadyStateDetector detector(p.steady_window);
+    const double spin_end = sim.time() + p.spinup;
+    while (sim.time() + 0.5 * c.coupling_period < spin_end) {
+      sim.advance_period();
+      after_period("spin-up", spin_end);
+    }
+    const double wait_end = sim.time() + p.max_steady_wait;
+    bool steady = p.max_steady_wait == 0.0;
+    while (!steady && sim.time() + 0.5 * c.coupling_period < wait_end) {
+      sim.advance_period();
+      detector.add(sim.time(), sim.transport_rate());
+      after_period("steady?", wait_end);
+      steady = detector.steady();
+    }
+    if (!steady)
+      std::fprintf(stderr, "warning: no steady transport rate after %.1f s; averaging anyway\n",
+                   p.max_steady_wait);
+    const double steady_time = sim.time() - flow_start;
+
+    // Averaging window: every period is a sample, with its last step's contacts.
+    const auto& grid = sim.grid();
+    const std::size_t n = grid.size();
+    const double start = sim.time();
+    bedload::averaging::TimeAverage average(n, start, p.duration,
+                                            static_cast<std::size_t>(p.batches));
+    bedload::averaging::BatchMeans fluid(3 * n, start, p.duration,
+                                         static_cast<std::size_t>(p.batches));
+    double q_sum = 0.0, theta_sum = 0.0;
+    std::vector<double> q_samples;
+    std::size_t samples = 0;
+    const double end = start + p.duration;
+    while (sim.time() + 0.5 * c.coupling_period < end) {
+      const double t = sim.time();
+      sim.advance_period(static_cast<std::size_t>(p.samples_per_period));
+      for (const auto& sample : sim.samples())
+        average.add(sample.time, sample.profile);
+      std::vector<double> f(3 * n, 0.0);
+      const auto& column = sim.column();
+      for (std::size_t k = 0; k < n; ++k) {
+        const double z = grid.centre(k);
+        if (z < 0.0 || z > column.height()) continue;
+        const std::size_t cell = k - sim.first_fluid_slab();
+        f[k] = column.velocity_at(z);
+        f[n + k] = 0.5 * (column.viscous_stress(cell) + column.viscous_stress(cell + 1));
+        f[2 * n + k] = 0.5 * (column.reynolds_stress(cell) + column.reynolds_stress(cell + 1));
+      }
+      fluid.add(t, f);
+      q_sum += sim.transport_rate();
+      q_samples.push_back(sim.transport_rate());
+      theta_sum += sim.shields_number();
+      ++samples;
+      after_period("averaging", end);
+    }
+    const auto result = average.result();
+    const auto fm = fluid.mean();
+    const auto fse = fluid.standard_error();
+    const auto& m = result.mean;
+    const auto& se = result.standard_error;
+
+    // Derived profiles: shear rate by central differences of the mean grain velocity (one-sided
+    // at the ends, no smoothing), I = γ̇ d/√(P/ρ_p), μ = τ_xz/P, and the weight term of Eq. 12.
+    const double rho_p = c.particle_density;
+    const double rho_f = c.fluid.density;
+    const double g_sin = c.gravity * std::sin(c.slope);
+    std::vector<double> gravity_xz(n, 0.0);
+    double integral = 0.0;
+    for (std::size_t k = n; k-- > 0;) {
+      const double z = grid.centre(k);
+      const double fluid_fraction = (z >= 0.0 && z <= c.surface_height()) ? 1.0 - m.phi[k] : 0.0;
+      const double density = rho_p * m.phi[k] + rho_f * fluid_fraction;
+      gravity_xz[k] = g_sin * (integral + 0.5 * density * grid.dz());
+      integral += density * grid.dz();
+    }
+    double tau_b = 0.0;
+    for (std::size_t k = 0; k < n; ++k)
+      tau_b = std::max(tau_b, fm[n + k] + fm[2 * n + k]);
+    double worst_residual = 0.0;
+    std::string profiles =
+        "z,z_over_d,phi,vp_x,uf_x,tau_p_xz,p_p,tau_f_xz,reynolds_xz,gravity_xz,shear_rate,inertial_"
+        "number,mu,"
+        "momentum_residual,phi_se,vp_x_se,uf_x_se,tau_p_xz_se,p_p_se,tau_f_xz_se,reynolds_xz_se\n";
+    for (std::size_t k = 0; k < n; ++k) {
+      const double z = grid.centre(k);
+      const std::size_t lo = k == 0 ? 0 : k - 1;
+      const std::size_t hi = k + 1 == n ? k : k + 1;
+      const double rate =
+          (m.velocity[hi].x() - m.velocity[lo].x()) / (grid.centre(hi) - grid.centre(lo));
+      const double pressure = m.pressure(k);
+      const double shear = m.shear_stress(k);
+      const double inertial =
+          pressure > 0.0 ? std::abs(rate) * d / std::sqrt(pressure / rho_p) : 0.0;
+      const double mu = pressure > 0.0 ? shear / pressure : 0.0;
+      const double residual = gravity_xz[k] - (fm[n + k] + fm[2 * n + k] + shear);
+      if (z >= d && z <= c.surface_height())
+        worst_residual = std::max(worst_residual, std::abs(residual));
+      char row[1024];
+      std::snprintf(row, sizeof row,
+                    "%.8g,%.6g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.4g,%."
+                    "4g,%.4g,%.4g,%.4g,%.4g,%.4g\n",
+                    z, z / d, m.phi[k], m.velocity[k].x(), fm[k], shear, pressure, fm[n + k],
+                    fm[2 * n + k], gravity_xz[k], rate, inertial, mu, residual, se.phi[k],
+                    se.velocity[k].x(), fse[k], se.stress(k)(0, 2),
+                    se.kinetic_stress[k](2, 2) + se.contact_stress[k](2, 2), fse[n + k],
+                    fse[2 * n + k]);
+      profiles += row;
+    }
+
+    const double q_mean = q_sum / static_cast<double>(samples);
+    double q_var = 0.0;
+    const std::size_t per_batch =
+        std::max<std::size_t>(1, q_samples.size() / static_cast<std::size_t>(p.batches));
+    std::vector<double> q_batches;
+    for (std::size_t b = 0; b + per_batch <= q_samples.size(); b += per_batch) {
+      double s = 0.0;
+      for (std::size_t i = b; i < b + per_batch; ++i)
+        s += q_samples[i];
+      q_batches.push_back(s / static_cast<double>(per_batch));
+    }
+    for (double qb : q_batches)
+      q_var += (qb - q_mean) * (qb - q_mean);
+    const double q_se =
+        q_batches.size() > 1 ? std::sqrt(q_var / (q_batches.size() - 1.0) / q_batches.size()) : 0.0;
+
+    nlohmann::json summary;
+    summary["preset"] = preset;
+    summary["seed"] = c.seed;
+    summary["parameters"] = {{"diameter", c.diameter},
+                             {"particle_density", c.particle_density},
+                             {"fluid_density", c.fluid.density},
+                             {"viscosity", c.fluid.kinematic_viscosity},
+                             {"restitution", c.restitution},
+                             {"friction", c.friction},
+                             {"tangential_stiffness_ratio", c.tangential_stiffness_ratio},
+                             {"normal_stiffness", sim.grains().law().parameters().normal_stiffness},
+                             {"slope", c.slope},
+                             {"length_x", c.length_x},
+                             {"length_y", c.length_y},
+                             {"layers", c.layers},
+                             {"phi_max", c.phi_max},
+                             {"water_depth_over_d", c.water_depth},
+                             {"free_surface_height", c.surface_height()},
+                             {"dz", c.dz},
+                             {"coupling_period", c.coupling_period},
+                             {"time_step", sim.grains().time_step()},
+                             {"steps_per_contact", c.steps_per_contact},
+                             {"fluid_time_step", c.fluid_time_step},
+                             {"spinup", p.spinup},
+                             {"duration", p.duration},
+                             {"steady_window", p.steady_window},
+                             {"max_steady_wait", p.max_steady_wait},
+                             {"batches", p.batches},
+                             {"threads", p.threads}};
+    summary["grains"] = sim.grains().particles().size();
+    summary["mobile_grains"] = sim.grains().particles().mobile_count();
+    summary["deposition_time"] = deposition.damped_time + deposition.undamped_time;
+    summary["steady_state_reached"] = steady;
+    summary["averaging_start"] = steady_time;
+    summary["samples"] = samples;
+    summary["shields"] = theta_sum / static_cast<double>(samples);
+    summary["shields_from_mean_profile"] =
+        tau_b / ((rho_p - rho_f) * c.gravity * std::cos(c.slope) * d);
+    summary["transport_rate"] = q_mean;
+    summary["transport_rate_standard_error"] = q_se;
+    summary["momentum_balance_max_residual_over_bed_shear_stress"] =
+        tau_b > 0.0 ? worst_residual / tau_b : 0.0;
+    summary["drag_impulse_to_grains"] = sim.drag_impulse_to_grains();
+    summary["drag_impulse_from_fluid"] = sim.drag_impulse_from_fluid();
+    summary["wall_time"] = wall();
+    summary["particle_steps_per_second"] = sim.particle_steps() / wall();
+    write_atomically(out / "profiles.csv", profiles);
+    write_atomically(out / "timeseries.csv", timeseries);
+    write_atomically(out / "summary.json", summary.dump(2) + "\n");
+    std::fprintf(
+        stderr, "done: theta = %.4f, q* = %.4f +- %.4f, %.0f s wall, %.3g particle-steps/s -> %s\n",
+        summary["shields"].get<double>(), q_mean, q_se, wall(), sim.particle_steps() / wall(),
+        out.string().c_str());
+  } catch (const bedload::Error& e) {
+    std::cerr << "bedload_rheometer: " << e.what() << '\n';
+    return 3;
+  }
+  return 0;
+}
