@@ -40,6 +40,15 @@ if(BEDLOAD_BUILD_TESTS)
   set_tests_properties(example_static_bed PROPERTIES PASS_REGULAR_EXPRESSION "settled at t = [0-9.]+ s.*\nz,phi,p_p,tau_p_xz\n")
   add_test(NAME example_static_bed_too_steep COMMAND static_bed --slope 0.5)
   set_tests_properties(example_static_bed_too_steep PROPERTIES PASS_REGULAR_EXPRESSION "parameter 'slope' = 0.5")
+  add_test(NAME rheometer_quick_run
+    COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick
+            -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_quick_run.cmake)
+  set_tests_properties(rheometer_quick_run PROPERTIES TIMEOUT 900)
+  add_test(NAME rheometer_bad_flags
+    COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_bad
+            -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_bad_flags.cmake)
   add_test(NAME example_open_channel_bad_cells COMMAND open_channel --cells 1)
   set_tests_properties(example_open_channel_bad_cells PROPERTIES PASS_REGULAR_EXPRESSION "parameter 'cells' = 1")
 endif()

@@ -80,3 +80,12 @@ bedload_add_test(test_dem dem/test_neighbor_list.cpp dem/test_system.cpp dem/tes
 bedload_add_test(test_fluid fluid/test_column.cpp fluid/test_coupling.cpp)
 bedload_add_test(test_drag drag/test_drag.cpp)
 bedload_add_test(test_averaging averaging/test_averaging.cpp)
+bedload_add_test(test_simulation simulation/test_simulation.cpp)
+
+# A policy that lacks a required member must fail to compile, with the concept's message.
+add_executable(compile_fail_missing_member EXCLUDE_FROM_ALL simulation/compile_fail_missing_member.cpp)
+target_link_libraries(compile_fail_missing_member PRIVATE bedload_project_options)
+add_test(NAME compile_fail_missing_member
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target compile_fail_missing_member)
+set_tests_properties(compile_fail_missing_member PROPERTIES
+  PASS_REGULAR_EXPRESSION "Model::drag must satisfy bedload::DragClosure")

@@ -2,7 +2,14 @@
 /// \file
 /// \brief Umbrella header: includes the whole public API of bedload.
 
+#include <bedload/analysis/steady_state.hpp>
+#include <bedload/averaging/contact_recorder.hpp>
+#include <bedload/averaging/gaussian_kernel.hpp>
+#include <bedload/averaging/profiles.hpp>
+#include <bedload/averaging/slab_grid.hpp>
+#include <bedload/averaging/slab_kernel.hpp>
 #include <bedload/averaging/sphere_slab.hpp>
+#include <bedload/averaging/time_average.hpp>
 #include <bedload/contact/contact_geometry.hpp>
 #include <bedload/contact/linear_spring_dashpot.hpp>
 #include <bedload/contact/restitution.hpp>
@@ -28,4 +35,7 @@
 #include <bedload/fluid/laminar.hpp>
 #include <bedload/fluid/li_sawamoto.hpp>
 #include <bedload/fluid/prandtl.hpp>
+#include <bedload/io/vtk.hpp>
+#include <bedload/model.hpp>
+#include <bedload/simulation.hpp>
 #include <bedload/version.hpp>

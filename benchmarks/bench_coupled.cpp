@@ -1,0 +1,63 @@
+// The full coupled step of Simulation<PaperModel>: one coupling period (DEM with fluid forces,
+// averaging for φ, fluid solve), on the quick preset's bed and on the paper's 30 d × 30 d bed,
+// with the shares of the fluid solve and of one averaging pass.
+#include <benchmark/benchmark.h>
+
+#include <bedload/simulation.hpp>
+#include <chrono>
+
+namespace {
+
+bedload::SimulationConfig config_for(int cells) {
+  bedload::SimulationConfig c;
+  const double d = c.diameter;
+  c.length_x = c.length_y = cells * d;
+  if (cells <= 10) {  // the rheometer's quick preset
+    c.layers = 4;
+    c.water_depth = 6;
+    c.dz = d / 20;
+  } else {  // paper-theta-0.5
+    c.layers = 10;
+    c.water_depth = 11;
+    c.dz = d / 30;
+  }
+  return c;
+}
+
+void coupled_period(benchmark::State& state) {
+  using namespace bedload;
+  Simulation<PaperModel> sim(config_for(static_cast<int>(state.range(0))));
+  sim.deposit();
+  for (int k = 0; k < 50; ++k)
+    sim.advance_period();  // let the flow start
+  double fluid_seconds = 0.0;
+  double averaging_seconds = 0.0;
+  double period_seconds = 0.0;
+  const double steps_before = sim.particle_steps();
+  for (auto _ : state) {
+    auto t0 = std::chrono::steady_clock::now();
+    sim.advance_period();
+    period_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // The two non-DEM parts of the period, timed alone on copies of the same state.
+    auto column = sim.column();
+    t0 = std::chrono::steady_clock::now();
+    column.advance(sim.config().coupling_period, sim.config().fluid_time_step);
+    fluid_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    t0 = std::chrono::steady_clock::now();
+    auto profile = sim.sampler().sample(sim.grains().particles(), sim.grain_drag());
+    averaging_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    benchmark::DoNotOptimize(profile);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(sim.particle_steps() - steps_before));
+  state.counters["grains"] = static_cast<double>(sim.grains().particles().size());
+  state.counters["fluid_share"] = fluid_seconds / period_seconds;
+  state.counters["averaging_share"] = averaging_seconds / period_seconds;
+  state.counters["transport_rate"] = sim.transport_rate();
+  state.counters["shields"] = sim.shields_number();
+}
+
+}  // namespace
+
+BENCHMARK(coupled_period)->Arg(10)->Unit(benchmark::kMillisecond)->MinTime(5.0);
+BENCHMARK(coupled_period)->Arg(30)->Unit(benchmark::kMillisecond)->Iterations(10);

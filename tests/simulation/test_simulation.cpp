@@ -1,0 +1,93 @@
+#include <bedload/simulation.hpp>
+#include <cmath>
+
+#include "support/catch.hpp"
+
+using namespace bedload;
+
+namespace {
+
+// A user-written drag closure: Stokes drag with a constant C_D floor, plugged into the paper's
+// model by deriving the bundle.
+struct FloorDrag {
+  double floor = 0.5;
+  void validate() const { require_non_negative("floor", floor); }
+  [[nodiscard]] double drag_coefficient(double re, double phi) const noexcept {
+    return (24.0 / re + floor) * std::pow(1.0 - phi, -3.1);
+  }
+};
+
+struct MyModel : PaperModel {
+  using drag = FloorDrag;
+};
+
+SimulationConfig small_config() {
+  SimulationConfig c;
+  const double d = c.diameter;
+  c.length_x = c.length_y = 6 * d;
+  c.layers = 3;
+  c.water_depth = 5;
+  c.dz = d / 10;
+  return c;
+}
+
+}  // namespace
+
+static_assert(ModelBundle<PaperModel>);
+static_assert(ModelBundle<MyModel>);
+static_assert(std::is_same_v<MyModel::contact_law, contact::LinearSpringDashpot>);
+
+TEST_CASE("a user-written drag closure plugs into the paper's model") {
+  Simulation<MyModel> sim(small_config(), FloorDrag{.floor = 0.44});
+  sim.deposit();
+  for (int k = 0; k < 20; ++k)
+    sim.advance_period();
+  REQUIRE(sim.column().surface_velocity() > 0.0);
+  REQUIRE(sim.drag_impulse_to_grains() > 0.0);
+  REQUIRE(sim.drag_impulse_from_fluid() == Approx(sim.drag_impulse_to_grains()).epsilon(1e-12));
+  BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<MyModel>(small_config(), FloorDrag{.floor = -1}),
+                                "floor");
+}
+
+TEST_CASE("the coupled run conserves momentum between the phases and puts z = 0 at the bed") {
+  Simulation<PaperModel> sim(small_config());
+  // z = 0 is the mean height of the fixed grains' centres.
+  double mean = 0.0;
+  std::size_t fixed = 0;
+  const auto& p = sim.grains().particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.fixed[i]) mean += p.position.z[i], ++fixed;
+  }
+  REQUIRE(std::abs(mean / fixed) < 1e-15);
+  sim.deposit();
+  REQUIRE(sim.column().height() == Approx(8 * sim.config().diameter).epsilon(1e-12));
+  for (int k = 0; k < 50; ++k)
+    sim.advance_period(k % 10 == 9 ? 3 : 0);
+  // Every newton-second of drag the grains received, the fluid lost, to round-off.
+  REQUIRE(sim.drag_impulse_from_fluid() == Approx(sim.drag_impulse_to_grains()).epsilon(1e-12));
+  REQUIRE(sim.drag_impulse_to_grains() > 0.0);
+  REQUIRE(sim.samples().size() == 3);
+  REQUIRE(sim.shields_number() > 0.0);
+  REQUIRE(sim.transport_rate() > 0.0);  // the bed moves downstream
+}
+
+TEST_CASE("bad simulation parameters are refused before anything is built") {
+  auto bad = [](auto change) {
+    SimulationConfig c = small_config();
+    change(c);
+    return Simulation<PaperModel>(c);
+  };
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.diameter = 0; }), "diameter");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.particle_density = 900; }), "particle_density");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.restitution = 0; }), "restitution");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.friction = -1; }), "friction");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.water_depth = 0; }), "water_depth");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.dz = 0.01; }), "dz");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.length_x = 0.01; }), "length_x");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.coupling_period = 0; }), "coupling_period");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.fluid_time_step = -1; }), "fluid_time_step");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.time_step = 1.0; }), "time_step");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.slope = -0.1; }), "slope");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.fluid.kinematic_viscosity = 0; }), "viscosity");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.phi_max = 1; }), "phi_max");
+}
