@@ -42,6 +42,7 @@ struct Protocol {
   int threads = 1;
   double vtk_every = 0.0;
   double samples_per_period = 10;
+  double checkpoint_every = 0.0;
   std::string out = "bedload-output";
 };
 
@@ -115,7 +116,8 @@ int main(int argc, char** argv) {
       {"steady-window", "windows compared to detect a steady transport rate, s"},
       {"max-steady-wait", "longest wait for a steady state after the spin-up, s"},
       {"vtk-every", "interval of VTK particle snapshots, s (0: none)"},
-      {"samples-per-period", "DEM steps recorded per coupling period for the averages"}};
+      {"samples-per-period", "DEM steps recorded per coupling period for the averages"},
+      {"checkpoint-every", "interval of checkpoints (DIR/checkpoint.bin), s (0: none)"}};
   app.add_option("--preset", preset,
                  "quick, paper-theta-0.25 or paper-theta-0.5; later flags override it")
       ->capture_default_str();
@@ -129,6 +131,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "threads (OpenMP)");
   app.add_option("--batches", batches, "batches for the standard errors, >= 2");
   app.add_option("--out", out_dir, "output directory");
+  std::optional<std::string> restart;
+  app.add_option("--restart", restart, "continue the run saved in this checkpoint (same flags)");
   CLI11_PARSE(app, argc, argv);
 
   SimulationConfig c;
@@ -167,6 +171,7 @@ int main(int argc, char** argv) {
     set("max-steady-wait", p.max_steady_wait);
     set("vtk-every", p.vtk_every);
     set("samples-per-period", p.samples_per_period);
+    set("checkpoint-every", p.checkpoint_every);
     if (seed) c.seed = *seed;
     if (threads) p.threads = *threads;
     if (batches) p.batches = *batches;
@@ -181,6 +186,9 @@ int main(int argc, char** argv) {
     bedload::require_in_range("threads", p.threads, 1, 1024);
     bedload::require_in_range("batches", p.batches, 2, 100000);
     bedload::require_in_range("samples-per-period", p.samples_per_period, 1, 100000);
+    bedload::require_non_negative("checkpoint-every", p.checkpoint_every);
+    if (restart && !fs::is_regular_file(*restart))
+      throw bedload::ParameterError("restart", *restart, "an existing checkpoint file");
     if (p.duration < p.batches * c.coupling_period) {
       bedload::throw_parameter_error(
           "duration", p.duration,
@@ -206,21 +214,17 @@ int main(int argc, char** argv) {
     bedload::Simulation<bedload::PaperModel> sim(c);
     const double d = c.diameter;
     const fs::path out = p.out;
-    fs::create_directories(out);
-    if (p.vtk_every > 0) fs::create_directories(out / "vtk");
     std::fprintf(
         stderr,
         "bedload_rheometer: %zu grains (%zu mobile), seed %llu, dt %.3g s, %zu fluid cells\n",
         sim.grains().particles().size(), sim.grains().particles().mobile_count(),
         static_cast<unsigned long long>(c.seed), sim.grains().time_step(), sim.column().cells());
-    const auto deposition = sim.deposit();
-    std::fprintf(stderr, "deposited in %.2f s of simulated time\n", sim.time());
-
     std::string timeseries = "t,transport_rate,shields\n";
     double last_report = 0.0;
-    double next_vtk = sim.time();
+    double next_vtk = 0.0;
     int vtk_index = 0;
-    const double flow_start = sim.time();
+    double flow_start = 0.0;
+    double deposition_time = 0.0;
     auto after_period = [&](const char* phase, double phase_end) {
       char line[128];
       std::snprintf(line, sizeof line, "%.6g,%.8g,%.8g\n", sim.time() - flow_start,
@@ -234,7 +238,7 @@ int main(int argc, char** argv) {
       }
       if (wall() - last_report > 2.0) {
         last_report = wall();
-        const double rate = sim.particle_steps() / wall();
+        const double rate = sim.particle_steps() / wall();  // includes deposition
         const double remaining = std::max(0.0, phase_end - sim.time()) +
                                  (std::string(phase) == "averaging" ? 0.0 : p.duration);
         const double seconds_per_sim_second = wall() / std::max(1e-9, sim.time());
@@ -245,60 +249,136 @@ int main(int argc, char** argv) {
       }
     };
 
-    // Spin-up, then wait for a steady transport rate.
+    // The protocol as a state machine over coupling periods, so that a checkpoint taken at any
+    // period boundary resumes it exactly: spin-up, wait for a steady transport rate, average.
+    enum Phase : std::uint32_t { spin_up = 0, steady_wait = 1, averaging = 2 };
+    struct State {
+      std::uint32_t phase = spin_up;
+      double spin_end = 0.0, wait_end = 0.0, average_start = 0.0, average_end = 0.0;
+      std::uint8_t steady = 0;
+      double q_sum = 0.0, theta_sum = 0.0;
+      std::uint64_t samples = 0;
+    } state;
     bedload::analysis::SteadyStateDetector detector(p.steady_window);
-    const double spin_end = sim.time() + p.spinup;
-    while (sim.time() + 0.5 * c.coupling_period < spin_end) {
-      sim.advance_period();
-      after_period("spin-up", spin_end);
-    }
-    const double wait_end = sim.time() + p.max_steady_wait;
-    bool steady = p.max_steady_wait == 0.0;
-    while (!steady && sim.time() + 0.5 * c.coupling_period < wait_end) {
-      sim.advance_period();
-      detector.add(sim.time(), sim.transport_rate());
-      after_period("steady?", wait_end);
-      steady = detector.steady();
-    }
-    if (!steady)
-      std::fprintf(stderr, "warning: no steady transport rate after %.1f s; averaging anyway\n",
-                   p.max_steady_wait);
-    const double steady_time = sim.time() - flow_start;
-
-    // Averaging window: every period is a sample, with its last step's contacts.
     const auto& grid = sim.grid();
     const std::size_t n = grid.size();
-    const double start = sim.time();
-    bedload::averaging::TimeAverage average(n, start, p.duration,
-                                            static_cast<std::size_t>(p.batches));
-    bedload::averaging::BatchMeans fluid(3 * n, start, p.duration,
-                                         static_cast<std::size_t>(p.batches));
-    double q_sum = 0.0, theta_sum = 0.0;
+    std::optional<bedload::averaging::TimeAverage> average_opt;
+    std::optional<bedload::averaging::BatchMeans> fluid_opt;
     std::vector<double> q_samples;
-    std::size_t samples = 0;
-    const double end = start + p.duration;
-    while (sim.time() + 0.5 * c.coupling_period < end) {
-      const double t = sim.time();
-      sim.advance_period(static_cast<std::size_t>(p.samples_per_period));
-      for (const auto& sample : sim.samples())
-        average.add(sample.time, sample.profile);
-      std::vector<double> f(3 * n, 0.0);
-      const auto& column = sim.column();
-      for (std::size_t k = 0; k < n; ++k) {
-        const double z = grid.centre(k);
-        if (z < 0.0 || z > column.height()) continue;
-        const std::size_t cell = k - sim.first_fluid_slab();
-        f[k] = column.velocity_at(z);
-        f[n + k] = 0.5 * (column.viscous_stress(cell) + column.viscous_stress(cell + 1));
-        f[2 * n + k] = 0.5 * (column.reynolds_stress(cell) + column.reynolds_stress(cell + 1));
+    auto start_averaging = [&](double start) {
+      state.average_start = start;
+      state.average_end = start + p.duration;
+      average_opt.emplace(n, start, p.duration, static_cast<std::size_t>(p.batches));
+      fluid_opt.emplace(3 * n, start, p.duration, static_cast<std::size_t>(p.batches));
+    };
+    // The caller's part of a checkpoint: everything the protocol has gathered so far.
+    auto save_protocol = [&](bedload::io::BinaryWriter& w) {
+      w.put(state);
+      w.put(flow_start);
+      w.put(deposition_time);
+      w.put(next_vtk);
+      w.put(vtk_index);
+      std::vector<char> text(timeseries.begin(), timeseries.end());
+      w.put(text);
+      detector.save(w);
+      w.put(q_samples);
+      if (state.phase == averaging) {
+        average_opt->save(w);
+        fluid_opt->save(w);
       }
-      fluid.add(t, f);
-      q_sum += sim.transport_rate();
-      q_samples.push_back(sim.transport_rate());
-      theta_sum += sim.shields_number();
-      ++samples;
-      after_period("averaging", end);
+    };
+    if (restart) {
+      sim.load_checkpoint(*restart, [&](bedload::io::BinaryReader& r) {
+        r.get(state);
+        r.get(flow_start);
+        r.get(deposition_time);
+        r.get(next_vtk);
+        r.get(vtk_index);
+        std::vector<char> text;
+        r.get(text);
+        timeseries.assign(text.begin(), text.end());
+        detector.load(r);
+        r.get(q_samples);
+        if (state.phase == averaging) {
+          start_averaging(state.average_start);
+          average_opt->load(r);
+          fluid_opt->load(r);
+        }
+      });
+      std::fprintf(stderr, "restarted from %s at t = %.3f s\n", restart->c_str(),
+                   sim.time() - flow_start);
+    } else {
+      const auto deposition = sim.deposit();
+      deposition_time = deposition.damped_time + deposition.undamped_time;
+      std::fprintf(stderr, "deposited in %.2f s of simulated time\n", sim.time());
+      flow_start = sim.time();
+      next_vtk = sim.time();
+      state.spin_end = sim.time() + p.spinup;
     }
+    // Outputs only once the input and any checkpoint have been accepted.
+    fs::create_directories(out);
+    if (p.vtk_every > 0) fs::create_directories(out / "vtk");
+    const double steps_at_start = sim.particle_steps();
+    auto steps_per_second = [&] { return (sim.particle_steps() - steps_at_start) / wall(); };
+    double next_checkpoint = sim.time() + p.checkpoint_every;
+    const double half = 0.5 * c.coupling_period;
+    for (;;) {
+      if (state.phase == spin_up && sim.time() + half >= state.spin_end) {
+        state.phase = steady_wait;
+        state.wait_end = sim.time() + p.max_steady_wait;
+        state.steady = p.max_steady_wait == 0.0;
+      }
+      if (state.phase == steady_wait && (state.steady || sim.time() + half >= state.wait_end)) {
+        if (!state.steady) {
+          std::fprintf(stderr, "warning: no steady transport rate after %.1f s; averaging anyway\n",
+                       p.max_steady_wait);
+        }
+        state.phase = averaging;
+        start_averaging(sim.time());
+      }
+      if (state.phase == averaging && sim.time() + half >= state.average_end) break;
+      const double t = sim.time();
+      if (state.phase == averaging) {
+        sim.advance_period(static_cast<std::size_t>(p.samples_per_period));
+        for (const auto& sample : sim.samples())
+          average_opt->add(sample.time, sample.profile);
+        std::vector<double> f(3 * n, 0.0);
+        const auto& column = sim.column();
+        for (std::size_t k = 0; k < n; ++k) {
+          const double z = grid.centre(k);
+          if (z < 0.0 || z > column.height()) continue;
+          const std::size_t cell = k - sim.first_fluid_slab();
+          f[k] = column.velocity_at(z);
+          f[n + k] = 0.5 * (column.viscous_stress(cell) + column.viscous_stress(cell + 1));
+          f[2 * n + k] = 0.5 * (column.reynolds_stress(cell) + column.reynolds_stress(cell + 1));
+        }
+        fluid_opt->add(t, f);
+        state.q_sum += sim.transport_rate();
+        q_samples.push_back(sim.transport_rate());
+        state.theta_sum += sim.shields_number();
+        ++state.samples;
+        after_period("averaging", state.average_end);
+      } else {
+        sim.advance_period();
+        if (state.phase == steady_wait) {
+          detector.add(sim.time(), sim.transport_rate());
+          state.steady = detector.steady();
+        }
+        after_period(state.phase == spin_up ? "spin-up" : "steady?",
+                     state.phase == spin_up ? state.spin_end : state.wait_end);
+      }
+      if (p.checkpoint_every > 0.0 && sim.time() + half >= next_checkpoint) {
+        sim.save_checkpoint(out / "checkpoint.bin", save_protocol);
+        next_checkpoint += p.checkpoint_every;
+      }
+    }
+    const bool steady = state.steady != 0;
+    const double steady_time = state.average_start - flow_start;
+    const double q_sum = state.q_sum;
+    const double theta_sum = state.theta_sum;
+    const std::size_t samples = static_cast<std::size_t>(state.samples);
+    auto& average = *average_opt;
+    auto& fluid = *fluid_opt;
     const auto result = average.result();
     const auto fm = fluid.mean();
     const auto fse = fluid.standard_error();
@@ -400,7 +480,7 @@ int main(int argc, char** argv) {
                              {"threads", p.threads}};
     summary["grains"] = sim.grains().particles().size();
     summary["mobile_grains"] = sim.grains().particles().mobile_count();
-    summary["deposition_time"] = deposition.damped_time + deposition.undamped_time;
+    summary["deposition_time"] = deposition_time;
     summary["steady_state_reached"] = steady;
     summary["averaging_start"] = steady_time;
     summary["samples"] = samples;
@@ -414,7 +494,7 @@ int main(int argc, char** argv) {
     summary["drag_impulse_to_grains"] = sim.drag_impulse_to_grains();
     summary["drag_impulse_from_fluid"] = sim.drag_impulse_from_fluid();
     summary["wall_time"] = wall();
-    summary["particle_steps_per_second"] = sim.particle_steps() / wall();
+    summary["particle_steps_per_second"] = steps_per_second();
     write_atomically(out / "profiles.csv", profiles);
     write_atomically(out / "timeseries.csv", timeseries);
     write_atomically(out / "summary.json", summary.dump(2) + "\n");

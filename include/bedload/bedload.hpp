@@ -35,6 +35,7 @@
 #include <bedload/fluid/laminar.hpp>
 #include <bedload/fluid/li_sawamoto.hpp>
 #include <bedload/fluid/prandtl.hpp>
+#include <bedload/io/binary.hpp>
 #include <bedload/io/vtk.hpp>
 #include <bedload/model.hpp>
 #include <bedload/simulation.hpp>

@@ -13,10 +13,13 @@
 #include <bedload/fluid/column.hpp>
 #include <bedload/fluid/fluid_forces.hpp>
 #include <bedload/fluid/laminar.hpp>
+#include <bedload/io/binary.hpp>
 #include <bedload/model.hpp>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <cstring>
+#include <filesystem>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -289,6 +292,46 @@ class Simulation {
     return fluid::shields_number(m_column.bed_shear_stress(), m_config.particle_density,
                                  m_config.fluid.density, m_config.gravity, m_config.slope,
                                  m_config.diameter);
+  }
+
+  /// \brief Format version of checkpoints.
+  static constexpr std::uint32_t checkpoint_version = 1;
+
+  /// \brief Write the whole state at a period boundary to \p path (atomically, checksummed);
+  /// \p extra, if given, is called with the writer to append the caller's own state.
+  template <class Extra = std::nullptr_t>
+  void save_checkpoint(const std::filesystem::path& path, Extra&& extra = nullptr) const {
+    io::BinaryWriter w;
+    w.put(m_config);
+    m_dem.save(w);
+    m_column.save(w);
+    w.put(m_grain_drag);
+    w.put(m_drag_to_grains);
+    w.put(m_drag_from_fluid);
+    if constexpr (!std::is_same_v<std::decay_t<Extra>, std::nullptr_t>) extra(w);
+    w.write_file(path, checkpoint_version);
+  }
+
+  /// \brief Restore a state written by save_checkpoint() for the same configuration; \p extra,
+  /// if given, reads the caller's own state. Throws Error for a file that is not a checkpoint,
+  /// of another version, truncated, corrupt or written for another configuration.
+  template <class Extra = std::nullptr_t>
+  void load_checkpoint(const std::filesystem::path& path, Extra&& extra = nullptr) {
+    io::BinaryReader r(path, checkpoint_version);
+    SimulationConfig saved;
+    r.get(saved);
+    if (std::memcmp(&saved, &m_config, sizeof saved) != 0) {
+      throw Error("bedload: checkpoint '" + path.string() +
+                  "' was written for another configuration " + "(parameters or seed differ)");
+    }
+    m_dem.load(r);
+    m_column.load(r);
+    r.get(m_grain_drag);
+    r.get(m_drag_to_grains);
+    r.get(m_drag_from_fluid);
+    if constexpr (!std::is_same_v<std::decay_t<Extra>, std::nullptr_t>) extra(r);
+    r.finish();
+    m_profile = m_sampler.sample(m_dem.particles(), m_grain_drag);
   }
 
   /// \brief Particle-steps done by the DEM so far.

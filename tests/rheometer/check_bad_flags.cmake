@@ -21,6 +21,8 @@ set(cases
   "--threads=0|threads"
   "--samples-per-period=0|samples-per-period"
   "--diameter=abc|diameter"
+  "--checkpoint-every=-1|checkpoint-every"
+  "--restart=/nonexistent/checkpoint.bin|restart"
   "--no-such-flag|no-such-flag")
 set(index 0)
 foreach(case IN LISTS cases)

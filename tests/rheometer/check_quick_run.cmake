@@ -1,9 +1,11 @@
 # Runs bedload_rheometer on the quick preset and checks what it wrote: the grains moved, the
 # fluid lost exactly the drag the grains received, and once averaged the mixture momentum
-# balance (paper Eq. 12) closes within 5% of the bed shear stress at every depth.
+# balance (paper Eq. 12) closes within 5% of the bed shear stress at every depth. Then a second
+# run is killed part-way and restarted from its last checkpoint: its outputs must be identical.
 cmake_minimum_required(VERSION 3.25)
 file(REMOVE_RECURSE ${WORK_DIR})
-execute_process(COMMAND ${RHEOMETER} --preset quick --out ${WORK_DIR} RESULT_VARIABLE rc ERROR_VARIABLE log)
+execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 --out ${WORK_DIR}
+                RESULT_VARIABLE rc ERROR_VARIABLE log)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "bedload_rheometer failed (${rc}):\n${log}")
 endif()
@@ -41,3 +43,34 @@ file(STRINGS ${WORK_DIR}/profiles.csv header LIMIT_COUNT 1)
 if(NOT header MATCHES "^z,z_over_d,phi,vp_x,uf_x,tau_p_xz,p_p,tau_f_xz,reynolds_xz,gravity_xz,shear_rate,inertial_number,mu")
   message(FATAL_ERROR "profiles.csv header: ${header}")
 endif()
+
+# Kill a second run once it has written a checkpoint, then restart it.
+set(killed ${WORK_DIR}-killed)
+file(REMOVE_RECURSE ${killed})
+foreach(seconds 15 30 60)
+  execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 --out ${killed}
+                  TIMEOUT ${seconds} RESULT_VARIABLE rc ERROR_QUIET)
+  if(EXISTS ${killed}/checkpoint.bin)
+    break()
+  endif()
+endforeach()
+if(NOT EXISTS ${killed}/checkpoint.bin)
+  message(FATAL_ERROR "the killed run left no checkpoint")
+endif()
+if(EXISTS ${killed}/summary.json)
+  message(STATUS "the second run finished before it was killed; restarting from its last checkpoint anyway")
+endif()
+execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 --out ${killed}
+                        --restart ${killed}/checkpoint.bin
+                RESULT_VARIABLE rc ERROR_VARIABLE log)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "the restarted run failed (${rc}):\n${log}")
+endif()
+foreach(name profiles.csv timeseries.csv)
+  file(SHA256 ${WORK_DIR}/${name} a)
+  file(SHA256 ${killed}/${name} b)
+  if(NOT a STREQUAL b)
+    message(FATAL_ERROR "${name} of the restarted run differs from the uninterrupted run's")
+  endif()
+endforeach()
+message(STATUS "killed and restarted run: outputs identical")

@@ -1,5 +1,9 @@
 #include <bedload/simulation.hpp>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <vector>
 
 #include "support/catch.hpp"
 
@@ -90,4 +94,60 @@ TEST_CASE("bad simulation parameters are refused before anything is built") {
   BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.slope = -0.1; }), "slope");
   BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.fluid.kinematic_viscosity = 0; }), "viscosity");
   BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.phi_max = 1; }), "phi_max");
+}
+
+TEST_CASE("a run restarted from a checkpoint continues bit for bit") {
+  const auto dir = std::filesystem::temp_directory_path() / "bedload_test_checkpoint";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "state.bin";
+  Simulation<PaperModel> a(small_config());
+  a.deposit();
+  for (int k = 0; k < 10; ++k)
+    a.advance_period();
+  a.save_checkpoint(file);
+  for (int k = 0; k < 15; ++k)
+    a.advance_period();
+
+  Simulation<PaperModel> b(small_config());  // a fresh run, not deposited
+  b.load_checkpoint(file);
+  for (int k = 0; k < 15; ++k)
+    b.advance_period();
+  const auto& pa = a.grains().particles();
+  const auto& pb = b.grains().particles();
+  REQUIRE(a.time() == b.time());
+  REQUIRE(pa.position.x == pb.position.x);
+  REQUIRE(pa.position.z == pb.position.z);
+  REQUIRE(pa.velocity.x == pb.velocity.x);
+  REQUIRE(pa.angular_velocity.y == pb.angular_velocity.y);
+  REQUIRE(std::vector<double>(a.column().velocity().begin(), a.column().velocity().end()) ==
+          std::vector<double>(b.column().velocity().begin(), b.column().velocity().end()));
+  REQUIRE(a.drag_impulse_to_grains() == b.drag_impulse_to_grains());
+
+  // Refused: another configuration, a truncated file, a corrupted byte, not a checkpoint.
+  auto other = small_config();
+  other.seed = 2;
+  Simulation<PaperModel> c(other);
+  REQUIRE_THROWS_WITH(c.load_checkpoint(file), bedload_test::contains("another configuration"));
+  std::vector<char> bytes;
+  {
+    std::ifstream in(file, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  auto write = [&](const std::vector<char>& content) {
+    std::ofstream out(dir / "bad.bin", std::ios::binary);
+    out.write(content.data(), static_cast<std::streamsize>(content.size()));
+  };
+  write(std::vector<char>(bytes.begin(), bytes.begin() + bytes.size() / 2));
+  REQUIRE_THROWS_WITH(b.load_checkpoint(dir / "bad.bin"), bedload_test::contains("truncated"));
+  auto flipped = bytes;
+  flipped[bytes.size() / 2] ^= 0x10;
+  write(flipped);
+  REQUIRE_THROWS_WITH(b.load_checkpoint(dir / "bad.bin"), bedload_test::contains("corrupt"));
+  write(std::vector<char>{'h', 'e', 'l', 'l', 'o', ' ', 'w', 'o', 'r', 'l',
+                          'd', '!', '!', '!', '!', '!', '!', '!', '!', '!'});
+  REQUIRE_THROWS_WITH(b.load_checkpoint(dir / "bad.bin"),
+                      bedload_test::contains("not a bedload checkpoint"));
+  REQUIRE_THROWS_WITH(b.load_checkpoint(dir / "missing.bin"),
+                      bedload_test::contains("cannot open"));
+  std::filesystem::remove_all(dir);
 }

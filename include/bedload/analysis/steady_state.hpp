@@ -52,6 +52,19 @@ class SteadyStateDetector {
     return std::abs(m1 - m2) <= 2.0 * se && std::abs(m1 - m2) <= 4.0 * m_tolerance * scale;
   }
 
+  /// \brief Write the series to a checkpoint.
+  template <class Writer>
+  void save(Writer& w) const {
+    w.put(m_t);
+    w.put(m_q);
+  }
+  /// \brief Restore what save() wrote.
+  template <class Reader>
+  void load(Reader& r) {
+    r.get(m_t);
+    r.get(m_q);
+  }
+
   /// \brief Mean of the last window.
   [[nodiscard]] double last_window_mean() const noexcept {
     if (m_t.empty()) return 0.0;

@@ -6,6 +6,7 @@
 #include <bedload/core/error.hpp>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -60,6 +61,28 @@ class TimeAverage {
     b = b < m_batches ? b : m_batches - 1;
     m_sum[b].add(p);
     ++m_counts[b];
+  }
+
+  /// \brief Write the accumulated sums to a checkpoint.
+  template <class Writer>
+  void save(Writer& w) const {
+    for (const Sums& b : m_sum)
+      b.save(w);
+    std::vector<std::uint64_t> counts(m_counts.begin(), m_counts.end());
+    w.put(counts);
+  }
+  /// \brief Restore what save() wrote (same slabs and batches).
+  template <class Reader>
+  void load(Reader& r) {
+    for (Sums& b : m_sum)
+      b.load(r);
+    std::vector<std::uint64_t> counts;
+    r.get(counts);
+    if (counts.size() != m_batches)
+      throw Error("bedload: checkpoint has " + std::to_string(counts.size()) +
+                  " batches, this run " + std::to_string(m_batches));
+    for (std::size_t b = 0; b < m_batches; ++b)
+      m_counts[b] = static_cast<std::size_t>(counts[b]);
   }
 
   /// \brief Number of samples added.
@@ -153,6 +176,33 @@ class TimeAverage {
         volume_fluctuation[k] += o.volume_fluctuation[k];
       }
     }
+    template <class Writer>
+    void save(Writer& w) const {
+      w.put(plain.volume);
+      w.put(plain.phi);
+      w.put(plain.drag);
+      w.put(plain.centres);
+      w.put_raw(plain.kinetic_stress);
+      w.put_raw(plain.contact_stress);
+      w.put_raw(volume_velocity);
+      w.put_raw(volume_fluctuation);
+    }
+    template <class Reader>
+    void load(Reader& r) {
+      const std::size_t n = plain.size();
+      r.get(plain.volume);
+      r.get(plain.phi);
+      r.get(plain.drag);
+      r.get(plain.centres);
+      r.get_raw(plain.kinetic_stress);
+      r.get_raw(plain.contact_stress);
+      r.get_raw(volume_velocity);
+      r.get_raw(volume_fluctuation);
+      if (plain.phi.size() != n || volume_velocity.size() != n ||
+          plain.contact_stress.size() != n) {
+        throw Error("bedload: checkpoint's averaging grid does not match this run's");
+      }
+    }
     [[nodiscard]] Profile mean(std::size_t count) const {
       const double c = static_cast<double>(count);
       Profile m(plain.size());
@@ -212,6 +262,30 @@ class BatchMeans {
     for (std::size_t k = 0; k < m_size; ++k)
       m_sum[b][k] += v[k];
     ++m_counts[b];
+  }
+
+  /// \brief Write the accumulated sums to a checkpoint.
+  template <class Writer>
+  void save(Writer& w) const {
+    for (const auto& b : m_sum)
+      w.put(b);
+    std::vector<std::uint64_t> counts(m_counts.begin(), m_counts.end());
+    w.put(counts);
+  }
+  /// \brief Restore what save() wrote.
+  template <class Reader>
+  void load(Reader& r) {
+    for (auto& b : m_sum) {
+      r.get(b);
+      if (b.size() != m_size)
+        throw Error("bedload: checkpoint's averaged fields do not match this run's");
+    }
+    std::vector<std::uint64_t> counts;
+    r.get(counts);
+    if (counts.size() != m_batches)
+      throw Error("bedload: checkpoint's batches do not match this run's");
+    for (std::size_t b = 0; b < m_batches; ++b)
+      m_counts[b] = static_cast<std::size_t>(counts[b]);
   }
 
   /// \brief Time means.

@@ -184,6 +184,41 @@ class NeighborList {
     ++m_builds;
   }
 
+  /// \brief Write the list, its history and its reference positions to a checkpoint.
+  template <class Writer>
+  void save(Writer& w) const {
+    w.put(m_skin);
+    w.put(static_cast<std::uint64_t>(m_builds));
+    w.put(m_offsets);
+    w.put(m_neighbors);
+    w.put(m_image_x);
+    w.put(m_image_y);
+    w.put_raw(m_history);
+    w.put(m_reference_x);
+    w.put(m_reference_y);
+    w.put(m_reference_z);
+  }
+  /// \brief Restore what save() wrote.
+  template <class Reader>
+  void load(Reader& r) {
+    double skin = 0.0;
+    std::uint64_t builds = 0;
+    r.get(skin);
+    if (skin != m_skin)
+      throw Error("bedload: checkpoint has a neighbor skin of " + detail::format_value(skin) +
+                  " m, this run " + detail::format_value(m_skin) + " m");
+    r.get(builds);
+    m_builds = static_cast<std::size_t>(builds);
+    r.get(m_offsets);
+    r.get(m_neighbors);
+    r.get(m_image_x);
+    r.get(m_image_y);
+    r.get_raw(m_history);
+    r.get(m_reference_x);
+    r.get(m_reference_y);
+    r.get(m_reference_z);
+  }
+
   /// \brief Bytes held by the list, the cells and the reference positions.
   [[nodiscard]] std::size_t bytes() const noexcept {
     return (m_offsets.capacity() + m_old_offsets.capacity() + m_neighbors.capacity() +

@@ -172,6 +172,65 @@ class System {
   /// \brief Mark the stored forces stale, after the caller changed positions or velocities.
   void invalidate_forces() noexcept { m_forces_valid = false; }
 
+  /// \brief Write the whole state (grains, forces, neighbor list with history, clock) to a
+  /// checkpoint: a run restored from it continues bit for bit.
+  template <class Writer>
+  void save(Writer& w) const {
+    const ParticleStore& p = m_particles;
+    for (const Vec3Array* a :
+         {&p.position, &p.velocity, &p.angular_velocity, &p.force, &p.torque}) {
+      w.put(a->x);
+      w.put(a->y);
+      w.put(a->z);
+    }
+    for (const std::vector<double>* a :
+         {&p.radius, &p.mass, &p.inverse_mass, &p.inertia, &p.inverse_inertia})
+      w.put(*a);
+    w.put(p.fixed);
+    w.put(p.id);
+    w.put(m_dt);
+    w.put(m_time);
+    w.put(static_cast<std::uint64_t>(m_steps));
+    w.put(static_cast<std::uint8_t>(m_forces_valid));
+    w.put(m_parameters.local_damping);
+    m_list.save(w);
+  }
+  /// \brief Restore what save() wrote; the grains must be as many as now and the time step the
+  /// same.
+  template <class Reader>
+  void load(Reader& r) {
+    ParticleStore& p = m_particles;
+    for (Vec3Array* a : {&p.position, &p.velocity, &p.angular_velocity, &p.force, &p.torque}) {
+      r.get(a->x);
+      r.get(a->y);
+      r.get(a->z);
+    }
+    for (std::vector<double>* a :
+         {&p.radius, &p.mass, &p.inverse_mass, &p.inertia, &p.inverse_inertia})
+      r.get(*a);
+    r.get(p.fixed);
+    r.get(p.id);
+    double dt = 0.0;
+    r.get(dt);
+    if (dt != m_dt)
+      throw Error("bedload: checkpoint has a time step of " + detail::format_value(dt) +
+                  " s, this run " + detail::format_value(m_dt) + " s");
+    std::uint64_t steps = 0;
+    std::uint8_t valid = 0;
+    r.get(m_time);
+    r.get(steps);
+    r.get(valid);
+    r.get(m_parameters.local_damping);
+    m_steps = static_cast<std::size_t>(steps);
+    m_forces_valid = valid != 0;
+    m_list.load(r);
+    const std::size_t n = p.position.x.size();
+    for (std::size_t size : {p.velocity.x.size(), p.radius.size(), p.fixed.size(), p.id.size()}) {
+      if (size != n)
+        throw Error("bedload: checkpoint is malformed (grain arrays of different lengths)");
+    }
+  }
+
   /// \brief Throw StateError naming the grain and the field if any position, velocity or
   /// angular velocity is NaN or infinite.
   void check_state() const {

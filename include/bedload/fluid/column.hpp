@@ -216,6 +216,23 @@ class Column {
     return budget;
   }
 
+  /// \brief Write the velocity and solid fraction to a checkpoint.
+  template <class Writer>
+  void save(Writer& w) const {
+    w.put(m_u);
+    w.put(m_phi);
+  }
+  /// \brief Restore what save() wrote (the same number of cells).
+  template <class Reader>
+  void load(Reader& r) {
+    std::vector<double> u;
+    std::vector<double> phi;
+    r.get(u);
+    r.get(phi);
+    set_velocity(u);
+    set_solid_fraction(phi);
+  }
+
   /// \brief Fluid momentum per unit bed area, ρ_f Σ ε u dz, N s/m².
   [[nodiscard]] double momentum() const noexcept {
     double sum = 0.0;
