@@ -49,6 +49,9 @@ if(BEDLOAD_BUILD_TESTS)
     COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_bad
             -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_bad_flags.cmake)
+  add_test(NAME example_open_channel_coarse_warning COMMAND open_channel --mixing-length prandtl --cells 50)
+  set_tests_properties(example_open_channel_coarse_warning PROPERTIES
+    PASS_REGULAR_EXPRESSION "viscous sublayer is not resolved")
   add_test(NAME example_open_channel_bad_cells COMMAND open_channel --cells 1)
   set_tests_properties(example_open_channel_bad_cells PROPERTIES PASS_REGULAR_EXPRESSION "parameter 'cells' = 1")
 endif()

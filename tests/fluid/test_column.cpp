@@ -19,18 +19,7 @@ double half_poiseuille(double z, double h, double g_sin, double nu) {
 
 template <class Model>
 void run_to_steady(fluid::Column<Model>& column, double dt, double tol = 1e-13) {
-  for (int k = 0; k < 100000; ++k) {
-    const std::vector<double> before(column.velocity().begin(), column.velocity().end());
-    column.advance(dt, dt);
-    double change = 0.0;
-    double scale = 0.0;
-    for (std::size_t c = 0; c < column.cells(); ++c) {
-      change = std::max(change, std::abs(column.velocity()[c] - before[c]));
-      scale = std::max(scale, std::abs(column.velocity()[c]));
-    }
-    if (change <= tol * scale) return;
-  }
-  FAIL("no steady state");
+  REQUIRE(column.advance_to_steady_state(dt, tol, 100000) > 0);
 }
 
 double laminar_error(std::size_t cells) {

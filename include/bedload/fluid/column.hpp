@@ -216,6 +216,29 @@ class Column {
     return budget;
   }
 
+  /// \brief Advance in steps of \p dt (s) until no velocity changes by more than \p tolerance
+  /// times the largest velocity in a step; returns the number of steps. Throws StateError if
+  /// that takes more than \p max_steps.
+  std::size_t advance_to_steady_state(double dt, double tolerance = 1e-10,
+                                      std::size_t max_steps = 1000000) {
+    require_positive("fluid_dt", dt);
+    require_positive("tolerance", tolerance);
+    std::vector<double> before(m_n);
+    for (std::size_t step = 1; step <= max_steps; ++step) {
+      std::copy(m_u.begin(), m_u.end(), before.begin());
+      advance(dt, dt);
+      double change = 0.0;
+      double scale = 0.0;
+      for (std::size_t c = 0; c < m_n; ++c) {
+        change = std::max(change, std::abs(m_u[c] - before[c]));
+        scale = std::max(scale, std::abs(m_u[c]));
+      }
+      if (change <= tolerance * scale) return step;
+    }
+    throw StateError("bedload: the fluid column did not reach a steady state in " +
+                     std::to_string(max_steps) + " steps of " + detail::format_value(dt) + " s");
+  }
+
   /// \brief Write the velocity and solid fraction to a checkpoint.
   template <class Writer>
   void save(Writer& w) const {
