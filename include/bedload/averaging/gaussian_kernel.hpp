@@ -3,8 +3,8 @@
 /// \brief Gaussian coarse-graining in z: the step kernel smoothed by a truncated Gaussian.
 
 #include <algorithm>
-#include <array>
 #include <bedload/averaging/slab_kernel.hpp>
+#include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
 #include <cmath>
 
@@ -15,10 +15,11 @@ namespace bedload::averaging {
 /// The weight of a grain in a slab is the step kernel's (exact sphere volume in the slab)
 /// averaged over shifts s of the slab with a Gaussian density of standard deviation
 /// w = width × d (d the grain's diameter), truncated at ±3w and renormalised:
-/// W = Σ_q ω_q V_slab(z_lo + s_q, z_hi + s_q) / Σ_q ω_q, with 24-point Gauss–Legendre nodes s_q on
-/// [−3w, 3w] and ω_q their weights times the Gaussian. For every node the slab volumes of a grain
-/// telescope to its volume, so a grain's weights sum to its volume to round-off; as w → 0 the
-/// kernel becomes the step kernel. Branch vectors are shared the same way.
+/// W(lo, hi) = F(hi) − F(lo), F(z) = E[C(z + S)], S ~ N(0, w²) on [−3w, 3w], with C(z) the grain
+/// volume below z. C is piecewise cubic, so F has a closed form in the partial moments of the
+/// normal distribution (no quadrature). The weights of a grain telescope to its volume exactly
+/// and, as w → 0, the kernel becomes the step kernel. Branch vectors are shared the same way,
+/// with the length of the branch below z in place of C.
 struct Gaussian {
   /// \brief Standard deviation of the Gaussian, in grain diameters (> 0).
   double width = 0.5;
@@ -32,12 +33,7 @@ struct Gaussian {
   /// \brief Volume of the grain (centre \p zc, radius \p r) counted in [z_lo, z_hi), m³.
   [[nodiscard]] double volume(double zc, double r, double z_lo, double z_hi) const noexcept {
     const double w = width * 2.0 * r;
-    double sum = 0.0;
-    for (int q = 0; q < nodes; ++q) {
-      const double s = 3.0 * w * abscissa()[q];
-      sum += weight(q) * sphere_slab_volume(zc, r, z_lo + s, z_hi + s);
-    }
-    return sum / total_weight();
+    return smoothed_volume_below(z_hi - zc, r, w) - smoothed_volume_below(z_lo - zc, r, w);
   }
 
   /// \brief Fraction of the branch segment from \p za to \p zb (between grains of mean radius
@@ -45,62 +41,62 @@ struct Gaussian {
   [[nodiscard]] double segment(double za, double zb, double z_lo, double z_hi,
                                double r) const noexcept {
     const double w = width * 2.0 * r;
-    double sum = 0.0;
-    for (int q = 0; q < nodes; ++q) {
-      const double s = 3.0 * w * abscissa()[q];
-      sum += weight(q) * Slab{}.segment(za, zb, z_lo + s, z_hi + s, r);
-    }
-    return sum / total_weight();
+    return smoothed_fraction_below(z_hi, za, zb, w) - smoothed_fraction_below(z_lo, za, zb, w);
   }
-
-  /// \brief Number of quadrature nodes.
-  static constexpr int nodes = 24;
 
  private:
-  // Gauss–Legendre nodes and weights on [−1, 1], computed once by Newton's method.
-  struct Rule {
-    std::array<double, nodes> x{};
-    std::array<double, nodes> w{};
-    Rule() {
-      for (int i = 0; i < nodes; ++i) {
-        double t = std::cos(3.141592653589793 * (i + 0.75) / (nodes + 0.5));
-        double dp = 0.0;
-        for (int it = 0; it < 100; ++it) {
-          double p0 = 1.0;
-          double p1 = t;
-          for (int k = 2; k <= nodes; ++k) {
-            const double p2 = ((2.0 * k - 1.0) * t * p1 - (k - 1.0) * p0) / k;
-            p0 = p1;
-            p1 = p2;
-          }
-          dp = nodes * (t * p1 - p0) / (t * t - 1.0);
-          const double step = p1 / dp;
-          t -= step;
-          if (std::abs(step) < 1e-16) break;
-        }
-        x[i] = t;
-        w[i] = 2.0 / ((1.0 - t * t) * dp * dp);
-      }
-    }
+  // Partial moments ∫_a^b y^k φ(y) dy of the standard normal, k = 0…3, over [a, b] ⊂ [−3, 3].
+  struct Moments {
+    double m0 = 0.0, m1 = 0.0, m2 = 0.0, m3 = 0.0;
   };
-  static const Rule& rule() {
-    static const Rule r;
-    return r;
+  static double pdf(double y) noexcept { return 0.3989422804014327 * std::exp(-0.5 * y * y); }
+  static double cdf(double y) noexcept { return 0.5 * std::erfc(-y * 0.7071067811865476); }
+  static Moments moments(double a, double b) noexcept {
+    a = std::clamp(a, -3.0, 3.0);
+    b = std::clamp(b, -3.0, 3.0);
+    Moments m;
+    if (b <= a) return m;
+    const double pa = pdf(a);
+    const double pb = pdf(b);
+    m.m0 = cdf(b) - cdf(a);
+    m.m1 = pa - pb;
+    m.m2 = m.m0 + a * pa - b * pb;
+    m.m3 = 2.0 * m.m1 + a * a * pa - b * b * pb;
+    return m;
   }
-  static const std::array<double, nodes>& abscissa() { return rule().x; }
-  // Gauss–Legendre weight times the standard Gaussian at s = 3 x (in units of w).
-  static double weight(int q) {
-    const double x = 3.0 * rule().x[q];
-    return rule().w[q] * std::exp(-0.5 * x * x);
+  static double truncation() noexcept { return cdf(3.0) - cdf(-3.0); }
+  // Probability that x + S > t.
+  static double above(double x, double t, double w) noexcept {
+    const double y = (t - x) / w;
+    if (y >= 3.0) return 0.0;
+    if (y <= -3.0) return 1.0;
+    return (cdf(3.0) - cdf(y)) / truncation();
   }
-  static double total_weight() {
-    static const double total = [] {
-      double t = 0.0;
-      for (int q = 0; q < nodes; ++q)
-        t += weight(q);
-      return t;
-    }();
-    return total;
+
+  // E[C(x + S)] for a sphere of radius r centred at 0: C = 0 below −r, V above r and
+  // (π/3)(2r³ + 3r² X − X³) between.
+  static double smoothed_volume_below(double x, double r, double w) noexcept {
+    const double v = constants::sphere_volume(r);
+    const Moments m = moments((-r - x) / w, (r - x) / w);
+    // E[X^k 1{|X| ≤ r}] with X = x + w Y.
+    const double e0 = m.m0;
+    const double e1 = x * m.m0 + w * m.m1;
+    const double e3 =
+        x * x * x * m.m0 + 3.0 * x * x * w * m.m1 + 3.0 * x * w * w * m.m2 + w * w * w * m.m3;
+    const double inside =
+        constants::pi / 3.0 * (2.0 * r * r * r * e0 + 3.0 * r * r * e1 - e3) / truncation();
+    return v * above(x, r, w) + inside;
+  }
+
+  // E[L(x + S)] with L(z) the fraction of the segment [za, zb] below z.
+  static double smoothed_fraction_below(double x, double za, double zb, double w) noexcept {
+    const double lo = std::min(za, zb);
+    const double hi = std::max(za, zb);
+    const double length = hi - lo;
+    if (length <= 0.0) return above(x, lo, w);  // a horizontal branch: a step at its height
+    const Moments m = moments((lo - x) / w, (hi - x) / w);
+    const double inside = ((x - lo) * m.m0 + w * m.m1) / length / truncation();
+    return above(x, hi, w) + inside;
   }
 };
 
