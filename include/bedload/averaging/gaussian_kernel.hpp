@@ -36,6 +36,17 @@ struct Gaussian {
     return smoothed_volume_below(z_hi - zc, r, w) - smoothed_volume_below(z_lo - zc, r, w);
   }
 
+  /// \brief Volume of the grain (centre \p zc, radius \p r) counted below \p z, m³: volume()
+  /// is the difference of two of these, and a sampler that walks the slab boundaries in order
+  /// evaluates each boundary once.
+  [[nodiscard]] double volume_below(double zc, double r, double z) const noexcept {
+    return smoothed_volume_below(z - zc, r, width * 2.0 * r);
+  }
+  /// \brief Fraction of the branch segment from \p za to \p zb counted below \p z.
+  [[nodiscard]] double segment_below(double za, double zb, double z, double r) const noexcept {
+    return smoothed_fraction_below(z, za, zb, width * 2.0 * r);
+  }
+
   /// \brief Fraction of the branch segment from \p za to \p zb (between grains of mean radius
   /// \p r) counted in [z_lo, z_hi).
   [[nodiscard]] double segment(double za, double zb, double z_lo, double z_hi,

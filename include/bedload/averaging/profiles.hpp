@@ -134,8 +134,18 @@ class ProfileSampler {
       const Vec3 v = grains.velocity[i];
       const double f = drag_x.empty() ? 0.0 : drag_x[i];
       out.centres[m_grid.index(z)] += 1.0;
-      for (std::size_t k = m_grid.index(z - reach); k <= m_grid.index(z + reach); ++k) {
-        const double w = m_kernel.volume(z, r, m_grid.lower(k), m_grid.lower(k) + m_grid.dz());
+      const std::size_t k_first = m_grid.index(z - reach);
+      double below = cumulative_volume(z, r, m_grid.lower(k_first));
+      for (std::size_t k = k_first; k <= m_grid.index(z + reach); ++k) {
+        double w;
+        if constexpr (has_cumulative_volume) {
+          // Walk the boundaries once: the weight is the difference of the cumulative volumes.
+          const double next = m_kernel.volume_below(z, r, m_grid.lower(k) + m_grid.dz());
+          w = next - below;
+          below = next;
+        } else {
+          w = m_kernel.volume(z, r, m_grid.lower(k), m_grid.lower(k) + m_grid.dz());
+        }
         if (w == 0.0) continue;
         m_weights.push_back({i, k, w});
         out.volume[k] += w;
@@ -171,6 +181,21 @@ class ProfileSampler {
     double volume;
   };
 
+  static constexpr bool has_cumulative_volume = requires(const Kernel& k, double z) {
+    k.volume_below(z, z, z);
+  };
+  static constexpr bool has_cumulative_segment = requires(const Kernel& k, double z) {
+    k.segment_below(z, z, z, z);
+  };
+
+  [[nodiscard]] double cumulative_volume(double z, double r, double at) const noexcept {
+    if constexpr (has_cumulative_volume) {
+      return m_kernel.volume_below(z, r, at);
+    } else {
+      return 0.0;
+    }
+  }
+
   [[nodiscard]] Vec3 mean_velocity_at(const Profile& p, double z) const noexcept {
     const std::size_t n = m_grid.size();
     const double s = (z - m_grid.bottom()) / m_grid.dz() - 0.5;
@@ -191,6 +216,10 @@ class ProfileSampler {
       const Tensor fb = c.force * c.branch.transpose();
       const std::size_t k_lo = m_grid.index(std::min(za, zb) - margin);
       const std::size_t k_hi = m_grid.index(std::max(za, zb) + margin);
+      double segment_below = 0.0;
+      if constexpr (has_cumulative_segment) {
+        segment_below = m_kernel.segment_below(za, zb, m_grid.lower(k_lo), c.radius);
+      }
       for (std::size_t k = k_lo; k <= k_hi; ++k) {
         const double lo = m_grid.lower(k);
         const double hi = lo + m_grid.dz();
@@ -207,6 +236,10 @@ class ProfileSampler {
           const double v = constants::sphere_volume(c.radius);
           for (int q = 0; q < 8; ++q)
             share += w[q] * m_kernel.volume(za + x[q] * (zb - za), c.radius, lo, hi) / v;
+        } else if constexpr (has_cumulative_segment) {
+          const double next = m_kernel.segment_below(za, zb, hi, c.radius);
+          share = next - segment_below;
+          segment_below = next;
         } else {
           share = m_kernel.segment(za, zb, lo, hi, c.radius);
         }
