@@ -44,7 +44,7 @@ if(BEDLOAD_BUILD_TESTS)
     COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick
             -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_quick_run.cmake)
-  set_tests_properties(rheometer_quick_run PROPERTIES TIMEOUT 900)
+  set_tests_properties(rheometer_quick_run PROPERTIES TIMEOUT 2400)
   add_test(NAME rheometer_bad_flags
     COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_bad

@@ -44,10 +44,14 @@ if(NOT header MATCHES "^z,z_over_d,phi,vp_x,uf_x,tau_p_xz,p_p,tau_f_xz,reynolds_
   message(FATAL_ERROR "profiles.csv header: ${header}")
 endif()
 
-# Kill a second run once it has written a checkpoint, then restart it.
+# Kill a second run half-way through (by the first run's wall time, so that it works on slow
+# machines and under sanitizers too), then restart it from its last checkpoint.
+string(JSON wall GET "${summary}" wall_time)
+string(REGEX REPLACE "\\..*" "" wall_seconds "${wall}")
+math(EXPR half "${wall_seconds} / 2 + 1")
 set(killed ${WORK_DIR}-killed)
 file(REMOVE_RECURSE ${killed})
-foreach(seconds 15 30 60)
+foreach(seconds ${half} ${wall_seconds})
   execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 --out ${killed}
                   TIMEOUT ${seconds} RESULT_VARIABLE rc ERROR_QUIET)
   if(EXISTS ${killed}/checkpoint.bin)
