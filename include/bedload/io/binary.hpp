@@ -142,7 +142,8 @@ class BinaryReader {
       throw Error("bedload: checkpoint '" + m_name + "' is malformed (a length runs past its end)");
     }
     values.resize(n);
-    std::memcpy(values.data(), m_bytes.data() + m_pos, n * sizeof(T));
+    if (n > 0)
+      std::memcpy(values.data(), m_bytes.data() + m_pos, n * sizeof(T));  // data() may be null
     m_pos += n * sizeof(T);
   }
   /// \brief Read what put_raw() wrote.
@@ -154,7 +155,8 @@ class BinaryReader {
       throw Error("bedload: checkpoint '" + m_name + "' is malformed (a length runs past its end)");
     }
     values.resize(n);
-    std::memcpy(static_cast<void*>(values.data()), m_bytes.data() + m_pos, n * sizeof(T));
+    if (n > 0)
+      std::memcpy(static_cast<void*>(values.data()), m_bytes.data() + m_pos, n * sizeof(T));
     m_pos += n * sizeof(T);
   }
   /// \brief Throw unless everything was read.
