@@ -151,3 +151,29 @@ TEST_CASE("a run restarted from a checkpoint continues bit for bit") {
                       bedload_test::contains("cannot open"));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("the checkpoint container round-trips values, empty arrays included") {
+  const auto file = std::filesystem::temp_directory_path() / "bedload_test_binary.bin";
+  io::BinaryWriter w;
+  w.put(42.5);
+  w.put(std::vector<double>{});
+  w.put(std::vector<std::int32_t>{1, -2, 3});
+  w.put_raw(std::vector<Vec3>{});
+  w.write_file(file, 7);
+  io::BinaryReader r(file, 7);
+  double x = 0;
+  std::vector<double> empty{1.0};
+  std::vector<std::int32_t> ints;
+  std::vector<Vec3> vecs{Vec3::Ones()};
+  r.get(x);
+  r.get(empty);
+  r.get(ints);
+  r.get_raw(vecs);
+  r.finish();
+  REQUIRE(x == 42.5);
+  REQUIRE(empty.empty());
+  REQUIRE(ints == std::vector<std::int32_t>{1, -2, 3});
+  REQUIRE(vecs.empty());
+  REQUIRE_THROWS_WITH(io::BinaryReader(file, 8), bedload_test::contains("format version 7"));
+  std::filesystem::remove(file);
+}
