@@ -21,12 +21,7 @@ string(JSON to_grains GET "${summary}" drag_impulse_to_grains)
 string(JSON from_fluid GET "${summary}" drag_impulse_from_fluid)
 string(JSON seed GET "${summary}" seed)
 message(STATUS "q* = ${q}, max residual / tau_b = ${residual}, drag ${to_grains} vs ${from_fluid}, seed ${seed}")
-math(EXPR dummy "0")  # CMake has no float math: compare with a helper expression below
-execute_process(COMMAND ${CMAKE_COMMAND} -E echo "${q} ${residual} ${to_grains} ${from_fluid}" OUTPUT_VARIABLE line)
-separate_arguments(values UNIX_COMMAND "${line}")
-list(GET values 0 q)
-list(GET values 1 residual)
-# Floats as text: q* > 0.1 and residual < 0.05.
+# CMake has no floating-point comparison: test the numbers as text, q* > 0.1 and residual < 0.05.
 if(q MATCHES "^0\\.0" OR q MATCHES "^-" OR q MATCHES "e-")
   message(FATAL_ERROR "the bed did not move: q* = ${q}")
 endif()
