@@ -26,7 +26,7 @@ void dem_step_settled_bed(benchmark::State& state) {
   state.counters["contacts_per_grain"] = 2.0 * sys.contact_count() / n;
   state.counters["list_pairs_per_grain"] = sys.neighbor_list().pair_count() / n;
   state.counters["rebuilds"] = static_cast<double>(sys.neighbor_list().build_count() - builds);
-  state.counters["bytes_per_grain"] = (sys.particles().bytes() + sys.neighbor_list().bytes()) / n;
+  state.counters["bytes_per_grain"] = static_cast<double>(sys.bytes()) / n;
 }
 
 }  // namespace

@@ -98,8 +98,8 @@ class LinearSpringDashpot {
   }
 
   /// \brief Force and torques of one touching pair; updates the tangential spring \p h.
-  [[nodiscard]] ContactForce force(const ContactGeometry& g, history_type& h,
-                                   double dt) const noexcept {
+  [[nodiscard]] BEDLOAD_INLINE ContactForce force(const ContactGeometry& g, history_type& h,
+                                                  double dt) const noexcept {
     const Vec3& n = g.normal;
     const double sqrt_m = std::sqrt(g.effective_mass);
     const double approach = g.relative_velocity.dot(n);
@@ -126,11 +126,20 @@ class LinearSpringDashpot {
       // second order in dt, so the delivered restitution converges as (dt/t_c)².
       const double approach_now = 1.5 * approach - 0.5 * h.previous_approach;
       fn = kn * g.overlap + cn * approach_now;
-      // Rotate the spring into the current tangent plane, keeping its length.
+      // Rotate the spring into the current tangent plane, keeping its length: project, then
+      // rescale by f = (1 − c)^(−1/2), c = (ξ·n)²/|ξ|². The normal turns little in one step
+      // (c ~ 1e-6), where the series 1 + c/2 + 3c²/8 + 5c³/16 is exact to round-off (the next
+      // term, 35c⁴/128, is below 3e-17 for c < 1e-4) and saves a square root.
       const double xi_len2 = xi.squaredNorm();
-      xi -= xi.dot(n) * n;
-      const double rotated_len2 = xi.squaredNorm();
-      if (rotated_len2 > 0.0) xi *= std::sqrt(xi_len2 / rotated_len2);
+      const double xi_n = xi.dot(n);
+      if (xi_len2 > 0.0) {
+        xi -= xi_n * n;
+        const double c = xi_n * xi_n / xi_len2;
+        const double f = c < 1e-4  ? 1.0 + c * (0.5 + c * (0.375 + c * 0.3125))
+                         : c < 1.0 ? 1.0 / std::sqrt(1.0 - c)
+                                   : 0.0;  // ξ along n: nothing left in the plane
+        xi *= f;
+      }
       xi += vt * dt;
     }
     h.touching = true;

@@ -6,6 +6,14 @@
 #include <Eigen/Geometry>  // cross products
 #include <cstdint>
 
+/// \brief Asks the compiler to inline a small hot kernel (a contact law's force) into the loop
+/// that calls it, where it would otherwise be called out of line.
+#if defined(__GNUC__) || defined(__clang__)
+#define BEDLOAD_INLINE [[gnu::always_inline]] inline
+#else
+#define BEDLOAD_INLINE inline
+#endif
+
 namespace bedload {
 
 /// \brief A 3-vector in SI units; x streamwise, y spanwise, z bed-normal (up).

@@ -5,19 +5,22 @@
 
 #include <algorithm>
 #include <bedload/core/error.hpp>
+#include <bedload/core/parallel.hpp>
 #include <bedload/dem/domain.hpp>
 #include <bedload/dem/particle_store.hpp>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
 namespace bedload::dem {
 
-/// \brief Verlet half list: each pair (i, j) with i < j that may touch before the next
+/// \brief Verlet half list: each pair (i, j) with id_i < id_j that may touch before the next
 /// rebuild is stored once, in row i, with the periodic image of j it refers to and the
-/// contact law's history for that pair.
+/// contact law's history for that pair; a transpose lists, for each grain, the entries in
+/// which it is the partner, so that forces can be gathered without write conflicts.
 ///
 /// Pairs of two fixed grains are never listed: they never interact. A build wraps every
 /// grain back into the box, bins the grains into cells at least one interaction range wide
@@ -29,13 +32,26 @@ namespace bedload::dem {
 template <class History>
 class NeighborList {
  public:
-  /// \brief A list with skin \p skin (m, > 0).
-  explicit NeighborList(double skin) : m_skin(skin) { require_positive("skin", skin); }
+  /// \brief A list with skin \p skin (m, > 0) that sorts the grains by cell every
+  /// \p sort_interval builds (0: never; see build()).
+  explicit NeighborList(double skin, std::size_t sort_interval = 0)
+      : m_skin(skin), m_sort_interval(sort_interval) {
+    require_positive("skin", skin);
+  }
 
   /// \brief The skin, m.
   [[nodiscard]] double skin() const noexcept { return m_skin; }
+  /// \brief Builds between two spatial sorts of the grains (0: never sorted).
+  [[nodiscard]] std::size_t sort_interval() const noexcept { return m_sort_interval; }
   /// \brief How many times the list has been built.
   [[nodiscard]] std::size_t build_count() const noexcept { return m_builds; }
+  /// \brief How many builds have reordered the grains.
+  [[nodiscard]] std::size_t sort_count() const noexcept { return m_sorts; }
+  /// \brief If the last build reordered the grains: the old index of each grain's new place
+  /// (new i held old permutation()[i]); empty otherwise.
+  [[nodiscard]] const std::vector<std::int32_t>& permutation() const noexcept {
+    return m_permutation;
+  }
   /// \brief Number of listed pairs.
   [[nodiscard]] std::size_t pair_count() const noexcept { return m_neighbors.size(); }
 
@@ -51,6 +67,15 @@ class NeighborList {
   [[nodiscard]] std::vector<History>& history() noexcept { return m_history; }
   /// \brief Contact history of each entry.
   [[nodiscard]] const std::vector<History>& history() const noexcept { return m_history; }
+  /// \brief The transpose: the entries in which grain j is the partner are
+  /// partner_entries()[partner_offsets()[j] … partner_offsets()[j+1]), in increasing order.
+  [[nodiscard]] const std::vector<std::int32_t>& partner_offsets() const noexcept {
+    return m_partner_offsets;
+  }
+  /// \brief See partner_offsets().
+  [[nodiscard]] const std::vector<std::int32_t>& partner_entries() const noexcept {
+    return m_partner_entries;
+  }
 
   /// \brief Whether some grain moved more than half the skin since the last build (or the list
   /// was never built for this many grains). A NaN position also asks for a build, which then
@@ -62,20 +87,30 @@ class NeighborList {
     const double* x = p.position.x.data();
     const double* y = p.position.y.data();
     const double* z = p.position.z.data();
-    double worst = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const double dx = x[i] - m_reference_x[i];
-      const double dy = y[i] - m_reference_y[i];
-      const double dz = z[i] - m_reference_z[i];
-      const double d2 = dx * dx + dy * dy + dz * dz;
-      worst = d2 > worst ? d2 : worst;
-      if (d2 != d2) return true;  // NaN
+    const double* rx = m_reference_x.data();
+    const double* ry = m_reference_y.data();
+    const double* rz = m_reference_z.data();
+    const auto count = static_cast<std::ptrdiff_t>(n);
+    int moved = 0;
+    BEDLOAD_OMP(parallel for simd schedule(static) reduction(| : moved))
+    for (std::ptrdiff_t i = 0; i < count; ++i) {
+      const double dx = x[i] - rx[i];
+      const double dy = y[i] - ry[i];
+      const double dz = z[i] - rz[i];
+      // Written so that a NaN also counts as moved.
+      moved |= !(dx * dx + dy * dy + dz * dz <= limit) ? 1 : 0;
     }
-    return !(worst <= limit);
+    return moved != 0;
   }
 
   /// \brief Rebuild: wrap the grains into the box, bin them, list the candidate pairs and carry
-  /// each surviving pair's history over. Throws StateError for a non-finite position.
+  /// each surviving pair's history over. Every sort_interval() builds (the first included)
+  /// the grains are first reordered by cell, so that grains close in space are close in memory
+  /// (see permutation()). Throws StateError for a non-finite position.
+  ///
+  /// A pair is listed in the row of the grain with the smaller id, so it keeps its orientation,
+  /// and its history keeps its meaning, whatever order the grains are in. The rows are built in
+  /// parallel; their content does not depend on the thread count.
   void build(ParticleStore& p, const Domain& domain) {
     const std::size_t n = p.size();
     const double lx = domain.length_x();
@@ -95,9 +130,6 @@ class NeighborList {
       zmin = i == 0 || z[i] < zmin ? z[i] : zmin;
       zmax = i == 0 || z[i] > zmax ? z[i] : zmax;
     }
-    m_reference_x.assign(x, x + n);
-    m_reference_y.assign(y, y + n);
-    m_reference_z.assign(z, z + n);
 
     // Cells at least one interaction range wide in every direction.
     const double range = 2.0 * p.max_radius() + m_skin;
@@ -136,51 +168,122 @@ class NeighborList {
     m_old_neighbors.swap(m_neighbors);
     m_old_history.swap(m_history);
     const bool have_old = m_old_offsets.size() == n + 1;
-    m_offsets.assign(n + 1, 0);
-    m_neighbors.clear();
-    m_image_x.clear();
-    m_image_y.clear();
-    m_history.clear();
 
+    // Spatial sort: the counting sort above already ordered the grains by cell.
+    m_permutation.clear();
+    if (m_sort_interval > 0 && m_builds % m_sort_interval == 0 && n > 1) {
+      m_permutation = m_cell_members;  // new → old, also for the history carry-over below
+      p.permute(m_permutation);
+      for (std::size_t c = 0; c < ncells; ++c) {
+        for (std::int32_t m = m_cell_start[c]; m < m_cell_start[c + 1]; ++m) {
+          m_cell_members[m] = m;
+          m_cell_of[m] = static_cast<std::int32_t>(c);
+        }
+      }
+      ++m_sorts;
+    }
+    const bool sorted = !m_permutation.empty();
+    m_reference_x.assign(x, x + n);
+    m_reference_y.assign(y, y + n);
+    m_reference_z.assign(z, z + n);
+
+    // Rows in parallel: each thread lists a contiguous block of rows into its own buffers,
+    // which are then laid end to end.
+    const int threads = parallel::thread_count();
+    if (m_chunks.size() < static_cast<std::size_t>(threads)) m_chunks.resize(threads);
+    m_offsets.assign(n + 1, 0);
     const double* r = p.radius.data();
     const std::uint8_t* fixed = p.fixed.data();
-    for (std::size_t i = 0; i < n; ++i) {
-      const int c = m_cell_of[i];
-      const int cx = c % ncx;
-      const int cy = (c / ncx) % ncy;
-      const int cz = c / (ncx * ncy);
-      for (int oz = -1; oz <= 1; ++oz) {
-        const int kz = cz + oz;
-        if (kz < 0 || kz >= ncz) continue;
-        for (int oy = -1; oy <= 1; ++oy) {
-          int ky = cy + oy;
-          int shift_y = 0;
-          if (ky < 0) ky += ncy, shift_y = -1;
-          if (ky >= ncy) ky -= ncy, shift_y = 1;
-          for (int ox = -1; ox <= 1; ++ox) {
-            int kx = cx + ox;
-            int shift_x = 0;
-            if (kx < 0) kx += ncx, shift_x = -1;
-            if (kx >= ncx) kx -= ncx, shift_x = 1;
-            const std::size_t k = (static_cast<std::size_t>(kz) * ncy + ky) * ncx + kx;
-            for (std::int32_t m = m_cell_start[k]; m < m_cell_start[k + 1]; ++m) {
-              const std::int32_t j = m_cell_members[m];
-              if (static_cast<std::size_t>(j) <= i || (fixed[i] && fixed[j])) continue;
-              const double dx = x[j] + shift_x * lx - x[i];
-              const double dy = y[j] + shift_y * ly - y[i];
-              const double dz = z[j] - z[i];
-              const double reach = r[i] + r[j] + m_skin;
-              if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
-              m_neighbors.push_back(j);
-              m_image_x.push_back(static_cast<std::int8_t>(shift_x));
-              m_image_y.push_back(static_cast<std::int8_t>(shift_y));
-              m_history.push_back(have_old ? carried_history(i, j) : History{});
+    const std::int64_t* id = p.id.data();
+    int team_used = 1;
+    BEDLOAD_OMP(parallel num_threads(threads)) {
+      const int t = parallel::thread_index();
+      const int team = parallel::team_size();
+      if (t == 0) team_used = team;
+      Chunk& out = m_chunks[t];
+      out.clear();
+      const std::size_t begin = parallel::block_begin(n, t, team);
+      const std::size_t end = parallel::block_begin(n, t + 1, team);
+      for (std::size_t i = begin; i < end; ++i) {
+        const int c = m_cell_of[i];
+        const int cx = c % ncx;
+        const int cy = (c / ncx) % ncy;
+        const int cz = c / (ncx * ncy);
+        for (int oz = -1; oz <= 1; ++oz) {
+          const int kz = cz + oz;
+          if (kz < 0 || kz >= ncz) continue;
+          for (int oy = -1; oy <= 1; ++oy) {
+            int ky = cy + oy;
+            int shift_y = 0;
+            if (ky < 0) ky += ncy, shift_y = -1;
+            if (ky >= ncy) ky -= ncy, shift_y = 1;
+            for (int ox = -1; ox <= 1; ++ox) {
+              int kx = cx + ox;
+              int shift_x = 0;
+              if (kx < 0) kx += ncx, shift_x = -1;
+              if (kx >= ncx) kx -= ncx, shift_x = 1;
+              const std::size_t k = (static_cast<std::size_t>(kz) * ncy + ky) * ncx + kx;
+              for (std::int32_t m = m_cell_start[k]; m < m_cell_start[k + 1]; ++m) {
+                const std::int32_t j = m_cell_members[m];
+                if (id[j] <= id[i] || (fixed[i] && fixed[j])) continue;
+                const double dx = x[j] + shift_x * lx - x[i];
+                const double dy = y[j] + shift_y * ly - y[i];
+                const double dz = z[j] - z[i];
+                const double reach = r[i] + r[j] + m_skin;
+                if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
+                out.neighbors.push_back(j);
+                out.image_x.push_back(static_cast<std::int8_t>(shift_x));
+                out.image_y.push_back(static_cast<std::int8_t>(shift_y));
+                History h{};
+                if (have_old) {
+                  h = sorted ? carried_history(m_permutation[i], m_permutation[j])
+                             : carried_history(static_cast<std::int32_t>(i), j);
+                }
+                out.history.push_back(h);
+              }
             }
           }
         }
+        m_offsets[i + 1] = static_cast<std::int32_t>(out.neighbors.size());
       }
-      m_offsets[i + 1] = static_cast<std::int32_t>(m_neighbors.size());
     }
+    // Lay the blocks end to end; a block's row offsets are shifted by what comes before it.
+    const int blocks = team_used;
+    std::size_t total = 0;
+    for (int t = 0; t < blocks; ++t) {
+      const std::size_t begin = parallel::block_begin(n, t, blocks);
+      const std::size_t end = parallel::block_begin(n, t + 1, blocks);
+      for (std::size_t i = begin; i < end; ++i)
+        m_offsets[i + 1] += static_cast<std::int32_t>(total);
+      total += m_chunks[t].neighbors.size();
+    }
+    if (total > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
+      throw StateError("bedload: the neighbor list holds " + std::to_string(total) +
+                       " pairs, more than the 32-bit entry index allows");
+    }
+    if (blocks == 1) {
+      Chunk& only = m_chunks[0];
+      m_neighbors.swap(only.neighbors);
+      m_image_x.swap(only.image_x);
+      m_image_y.swap(only.image_y);
+      m_history.swap(only.history);
+    } else {
+      m_neighbors.resize(total);
+      m_image_x.resize(total);
+      m_image_y.resize(total);
+      m_history.resize(total);
+      BEDLOAD_OMP(parallel for num_threads(blocks) schedule(static, 1))
+      for (int t = 0; t < blocks; ++t) {
+        const Chunk& c = m_chunks[t];
+        const std::size_t at =
+            static_cast<std::size_t>(m_offsets[parallel::block_begin(n, t, blocks)]);
+        std::copy(c.neighbors.begin(), c.neighbors.end(), m_neighbors.begin() + at);
+        std::copy(c.image_x.begin(), c.image_x.end(), m_image_x.begin() + at);
+        std::copy(c.image_y.begin(), c.image_y.end(), m_image_y.begin() + at);
+        std::copy(c.history.begin(), c.history.end(), m_history.begin() + at);
+      }
+    }
+    build_transpose(n);
     ++m_builds;
   }
 
@@ -217,35 +320,88 @@ class NeighborList {
     r.get(m_reference_x);
     r.get(m_reference_y);
     r.get(m_reference_z);
+    const std::size_t n = m_reference_x.size();
+    const std::size_t pairs = m_neighbors.size();
+    bool valid =
+        m_offsets.size() == n + 1 && m_image_x.size() == pairs && m_image_y.size() == pairs &&
+        m_history.size() == pairs && m_reference_y.size() == n && m_reference_z.size() == n &&
+        (n == 0 || (m_offsets.front() == 0 && static_cast<std::size_t>(m_offsets.back()) == pairs));
+    for (std::size_t i = 0; valid && i < n; ++i)
+      valid = m_offsets[i] <= m_offsets[i + 1];
+    for (std::size_t e = 0; valid && e < pairs; ++e)
+      valid = m_neighbors[e] >= 0 && static_cast<std::size_t>(m_neighbors[e]) < n;
+    if (!valid) throw Error("bedload: checkpoint is malformed (inconsistent neighbor list)");
+    m_permutation.clear();
+    build_transpose(n);
   }
 
   /// \brief Bytes held by the list, the cells and the reference positions.
   [[nodiscard]] std::size_t bytes() const noexcept {
+    std::size_t chunk_bytes = 0;
+    for (const Chunk& c : m_chunks) {
+      chunk_bytes += c.neighbors.capacity() * sizeof(std::int32_t) + c.image_x.capacity() +
+                     c.image_y.capacity() + c.history.capacity() * sizeof(History);
+    }
     return (m_offsets.capacity() + m_old_offsets.capacity() + m_neighbors.capacity() +
             m_old_neighbors.capacity() + m_cell_of.capacity() + m_cell_start.capacity() +
-            m_cell_members.capacity() + m_fill.capacity()) *
+            m_cell_members.capacity() + m_fill.capacity() + m_partner_offsets.capacity() +
+            m_partner_entries.capacity() + m_permutation.capacity()) *
                sizeof(std::int32_t) +
            m_image_x.capacity() + m_image_y.capacity() +
            (m_history.capacity() + m_old_history.capacity()) * sizeof(History) +
            (m_reference_x.capacity() + m_reference_y.capacity() + m_reference_z.capacity()) *
-               sizeof(double);
+               sizeof(double) +
+           chunk_bytes;
   }
 
  private:
-  History carried_history(std::size_t i, std::int32_t j) const {
+  // One thread's share of a build.
+  struct Chunk {
+    std::vector<std::int32_t> neighbors;
+    std::vector<std::int8_t> image_x;
+    std::vector<std::int8_t> image_y;
+    std::vector<History> history;
+    void clear() noexcept {
+      neighbors.clear();
+      image_x.clear();
+      image_y.clear();
+      history.clear();
+    }
+  };
+
+  History carried_history(std::int32_t i, std::int32_t j) const {
+    // Pairs are oriented by id, so the old row of the pair is the old index of i.
     for (std::int32_t e = m_old_offsets[i]; e < m_old_offsets[i + 1]; ++e) {
       if (m_old_neighbors[e] == j) return m_old_history[e];
     }
     return History{};
   }
 
+  // Counting sort of the entries by partner.
+  void build_transpose(std::size_t n) {
+    m_partner_offsets.assign(n + 1, 0);
+    for (std::int32_t j : m_neighbors)
+      ++m_partner_offsets[static_cast<std::size_t>(j) + 1];
+    for (std::size_t j = 0; j < n; ++j)
+      m_partner_offsets[j + 1] += m_partner_offsets[j];
+    m_partner_entries.resize(m_neighbors.size());
+    m_fill.assign(m_partner_offsets.begin(), m_partner_offsets.end() - 1);
+    for (std::size_t e = 0; e < m_neighbors.size(); ++e) {
+      m_partner_entries[m_fill[m_neighbors[e]]++] = static_cast<std::int32_t>(e);
+    }
+  }
+
   double m_skin;
+  std::size_t m_sort_interval = 0;
   std::size_t m_builds = 0;
+  std::size_t m_sorts = 0;
   std::vector<std::int32_t> m_offsets;
   std::vector<std::int32_t> m_neighbors;
   std::vector<std::int8_t> m_image_x;
   std::vector<std::int8_t> m_image_y;
   std::vector<History> m_history;
+  std::vector<std::int32_t> m_partner_offsets;
+  std::vector<std::int32_t> m_partner_entries;
   std::vector<std::int32_t> m_old_offsets;
   std::vector<std::int32_t> m_old_neighbors;
   std::vector<History> m_old_history;
@@ -253,9 +409,11 @@ class NeighborList {
   std::vector<std::int32_t> m_cell_start;
   std::vector<std::int32_t> m_cell_members;
   std::vector<std::int32_t> m_fill;
+  std::vector<std::int32_t> m_permutation;
   std::vector<double> m_reference_x;
   std::vector<double> m_reference_y;
   std::vector<double> m_reference_z;
+  std::vector<Chunk> m_chunks;
 };
 
 }  // namespace bedload::dem

@@ -2,6 +2,7 @@
 /// \file
 /// \brief Grains stored as a structure of arrays.
 
+#include <algorithm>
 #include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/types.hpp>
@@ -55,6 +56,20 @@ struct Vec3Array {
     z.reserve(n);
   }
   /// \brief Bytes held (capacity, not size).
+  /// \brief Reorder: element k becomes the old element \p order[k] (a permutation of [0, size)).
+  void permute(const std::vector<std::int32_t>& order) {
+    permute_vector(x, order);
+    permute_vector(y, order);
+    permute_vector(z, order);
+  }
+  /// \brief Reorder any array the same way: element k becomes the old \p order[k].
+  template <class T>
+  static void permute_vector(std::vector<T>& values, const std::vector<std::int32_t>& order) {
+    std::vector<T> reordered(values.size());
+    for (std::size_t k = 0; k < order.size(); ++k)
+      reordered[k] = values[static_cast<std::size_t>(order[k])];
+    values.swap(reordered);
+  }
   [[nodiscard]] std::size_t bytes() const noexcept {
     return (x.capacity() + y.capacity() + z.capacity()) * sizeof(double);
   }
@@ -143,6 +158,17 @@ class ParticleStore {
   }
 
   /// \brief Largest radius, m (0 for an empty store).
+  /// \brief Reorder every array: grain k becomes the old grain \p order[k], which must be a
+  /// permutation of [0, size()). Identities (id) travel with the grains.
+  void permute(const std::vector<std::int32_t>& order) {
+    for (Vec3Array* a : {&position, &velocity, &angular_velocity, &force, &torque})
+      a->permute(order);
+    for (std::vector<double>* a : {&radius, &mass, &inverse_mass, &inertia, &inverse_inertia})
+      Vec3Array::permute_vector(*a, order);
+    Vec3Array::permute_vector(fixed, order);
+    Vec3Array::permute_vector(id, order);
+  }
+
   [[nodiscard]] double max_radius() const noexcept {
     double r = 0.0;
     for (double value : radius)

@@ -7,6 +7,7 @@
 #include <bedload/contact/contact_geometry.hpp>
 #include <bedload/core/concepts.hpp>
 #include <bedload/core/error.hpp>
+#include <bedload/core/parallel.hpp>
 #include <bedload/dem/domain.hpp>
 #include <bedload/dem/neighbor_list.hpp>
 #include <bedload/dem/particle_store.hpp>
@@ -14,7 +15,9 @@
 #include <cstddef>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <utility>
+#include <vector>
 
 namespace bedload::dem {
 
@@ -32,6 +35,10 @@ struct SystemParameters {
   /// \brief Largest initial overlap allowed between two grains, as a fraction of the smaller
   /// diameter; pairs of fixed grains are not checked (they never interact).
   double max_initial_overlap = 0.01;
+  /// \brief Reorder the grains by neighbor cell every this many list builds (0, the default:
+  /// never), so that grains close in space are close in memory. Grains then change index;
+  /// ParticleStore::id stays with each grain. Worth it for large or mixing systems.
+  std::size_t sort_interval = 0;
 };
 
 /// \brief Adds no force: the default external-force callable of System::step().
@@ -71,11 +78,15 @@ class System {
         m_domain(domain),
         m_law(law),
         m_parameters(parameters),
-        m_list(resolved_skin(parameters, m_particles)) {
+        m_list(resolved_skin(parameters, m_particles), parameters.sort_interval) {
     require_in_range("local_damping", parameters.local_damping, 0.0, 1.0, Bounds::right_open);
     require_non_negative("max_initial_overlap", parameters.max_initial_overlap);
     require_non_negative("time_step", parameters.time_step);
     if (m_particles.size() == 0) throw_parameter_error("particle_count", 0, ">= 1");
+    if (m_particles.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
+      throw_parameter_error("particle_count", m_particles.size(), "<= 2^31 - 1");
+    }
+    check_unique_ids();
 
     const double range = 2.0 * m_particles.max_radius() + m_list.skin();
     const std::string periodic_range =
@@ -105,7 +116,7 @@ class System {
             ">= " + detail::format_value(m_contact_time / stable) + " (stability limit)");
       }
     }
-    m_list.build(m_particles, m_domain);
+    rebuild_list();
     check_initial_overlaps();
   }
 
@@ -117,7 +128,7 @@ class System {
     if (!m_forces_valid) compute_forces(external, visit);
     kick();
     drift();
-    if (m_list.needs_rebuild(m_particles)) m_list.build(m_particles, m_domain);
+    if (m_list.needs_rebuild(m_particles)) rebuild_list();
     compute_forces(external, visit);
     kick();
     m_time += m_dt;
@@ -153,6 +164,13 @@ class System {
   [[nodiscard]] double lightest_pair_mass() const noexcept { return m_lightest_pair_mass; }
   /// \brief Number of pairs in contact (positive normal force) at the last force evaluation.
   [[nodiscard]] std::size_t contact_count() const noexcept { return m_contacts; }
+
+  /// \brief Bytes held by the grains, the neighbor list (history included) and the per-pair
+  /// force buffer.
+  [[nodiscard]] std::size_t bytes() const noexcept {
+    return m_particles.bytes() + m_list.bytes() + m_pair.capacity() * sizeof(PairForce) +
+           m_was_touching.capacity();
+  }
 
   /// \brief Tilt gravity to the slope \p alpha (rad), keeping the box; e.g. to load a settled bed.
   void set_slope(double alpha) {
@@ -224,6 +242,7 @@ class System {
     m_steps = static_cast<std::size_t>(steps);
     m_forces_valid = valid != 0;
     m_list.load(r);
+    reset_pair_buffers();
     const std::size_t n = p.position.x.size();
     for (std::size_t size : {p.velocity.x.size(), p.radius.size(), p.fixed.size(), p.id.size()}) {
       if (size != n)
@@ -305,9 +324,32 @@ class System {
             p.position.z[j] - p.position.z[i]};
   }
 
+  void rebuild_list() {
+    m_list.build(m_particles, m_domain);
+    reset_pair_buffers();
+  }
+
+  // After a build or a restore: every entry counts as touching at the last step, so that the
+  // next force pass clears the history and the stored force of each entry not touching then
+  // (clearing twice changes nothing, so a restored run continues bit for bit).
+  void reset_pair_buffers() {
+    m_pair.assign(m_list.pair_count(), PairForce{});
+    m_was_touching.assign(m_list.pair_count(), 1);
+  }
+
+  void check_unique_ids() const {
+    std::vector<std::int64_t> ids = m_particles.id;
+    std::sort(ids.begin(), ids.end());
+    const auto repeated = std::adjacent_find(ids.begin(), ids.end());
+    if (repeated != ids.end()) {
+      throw_parameter_error("id", *repeated, "unique per grain (pairs are oriented by id)");
+    }
+  }
+
+  // Half kick: v += dt/2 F/m, ω += dt/2 T/I. Element-wise, so threads change nothing.
   void kick() noexcept {
     ParticleStore& p = m_particles;
-    const std::size_t n = p.size();
+    const auto n = static_cast<std::ptrdiff_t>(p.size());
     const double h = 0.5 * m_dt;
     double* vx = p.velocity.x.data();
     double* vy = p.velocity.y.data();
@@ -323,7 +365,8 @@ class System {
     const double* tz = p.torque.z.data();
     const double* im = p.inverse_mass.data();
     const double* ii = p.inverse_inertia.data();
-    for (std::size_t i = 0; i < n; ++i) {
+    BEDLOAD_OMP(parallel for simd schedule(static))
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
       vx[i] += h * fx[i] * im[i];
       vy[i] += h * fy[i] * im[i];
       vz[i] += h * fz[i] * im[i];
@@ -335,26 +378,35 @@ class System {
 
   void drift() noexcept {
     ParticleStore& p = m_particles;
-    const std::size_t n = p.size();
+    const auto n = static_cast<std::ptrdiff_t>(p.size());
+    const double dt = m_dt;
     double* x = p.position.x.data();
     double* y = p.position.y.data();
     double* z = p.position.z.data();
     const double* vx = p.velocity.x.data();
     const double* vy = p.velocity.y.data();
     const double* vz = p.velocity.z.data();
-    for (std::size_t i = 0; i < n; ++i) {
-      x[i] += m_dt * vx[i];
-      y[i] += m_dt * vy[i];
-      z[i] += m_dt * vz[i];
+    BEDLOAD_OMP(parallel for simd schedule(static))
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+      x[i] += dt * vx[i];
+      y[i] += dt * vy[i];
+      z[i] += dt * vz[i];
     }
   }
 
-  template <class External, class Visitor>
-  void compute_forces(External& external, Visitor& visit) {
+  // What a pair hands to its partner j: the force on j is −force.
+  struct PairForce {
+    double force[3];
+    double torque_j[3];
+  };
+
+  // The contacts of row i: the force and torque on i are summed here in entry order, and each
+  // entry's share for its partner is stored for gather_partner_forces(). Returns the contacts.
+  // An entry that stops touching has its history and stored force cleared once, not at every
+  // step it stays apart.
+  template <class Visitor>
+  std::size_t row_forces(std::size_t i, Visitor& visit) noexcept {
     ParticleStore& p = m_particles;
-    const std::size_t n = p.size();
-    p.force.zero();
-    p.torque.zero();
     const double* x = p.position.x.data();
     const double* y = p.position.y.data();
     const double* z = p.position.z.data();
@@ -366,72 +418,131 @@ class System {
     const double* wz = p.angular_velocity.z.data();
     const double* r = p.radius.data();
     const double* im = p.inverse_mass.data();
+    const std::int32_t* neighbors = m_list.neighbors().data();
+    const std::int8_t* image_x = m_list.image_x().data();
+    const std::int8_t* image_y = m_list.image_y().data();
+    History* history = m_list.history().data();
+    PairForce* pair = m_pair.data();
+    std::uint8_t* was_touching = m_was_touching.data();
+    const double lx = m_domain.length_x();
+    const double ly = m_domain.length_y();
+    const std::int32_t first = m_list.offsets()[i];
+    const std::int32_t last = m_list.offsets()[i + 1];
+
+    const double xi = x[i];
+    const double yi = y[i];
+    const double zi = z[i];
+    const double ri = r[i];
+    const double imi = im[i];
+    const Vec3 vi(vx[i], vy[i], vz[i]);
+    const Vec3 wri = Vec3(wx[i], wy[i], wz[i]) * ri;
+    Vec3 fi = Vec3::Zero();
+    Vec3 ti = Vec3::Zero();
+    std::size_t contacts = 0;
+
+    for (std::int32_t e = first; e < last; ++e) {
+      const std::size_t j = static_cast<std::size_t>(neighbors[e]);
+      const double dx = x[j] + image_x[e] * lx - xi;
+      const double dy = y[j] + image_y[e] * ly - yi;
+      const double dz = z[j] - zi;
+      const double reach = ri + r[j];
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      if (!(d2 < reach * reach)) {
+        if (was_touching[e]) {
+          history[e] = History{};
+          pair[e] = PairForce{};
+          was_touching[e] = 0;
+        }
+        continue;
+      }
+      was_touching[e] = 1;
+      const double inverse_distance = 1.0 / std::sqrt(d2);
+      contact::ContactGeometry g;
+      g.normal = d2 > 0.0
+                     ? Vec3(dx * inverse_distance, dy * inverse_distance, dz * inverse_distance)
+                     : Vec3(0.0, 0.0, 1.0);
+      g.overlap = reach - d2 * inverse_distance;
+      g.relative_velocity =
+          vi - Vec3(vx[j], vy[j], vz[j]) + (wri + Vec3(wx[j], wy[j], wz[j]) * r[j]).cross(g.normal);
+      g.effective_mass = 1.0 / (imi + im[j]);
+      g.radius_i = ri;
+      g.radius_j = r[j];
+      const contact::ContactForce c = m_law.force(g, history[e], m_dt);
+      fi += c.force;
+      ti += c.torque_i;
+      pair[e] = PairForce{{c.force.x(), c.force.y(), c.force.z()},
+                          {c.torque_j.x(), c.torque_j.y(), c.torque_j.z()}};
+      contacts += c.normal_force > 0.0 ? 1 : 0;
+      visit(i, j, Vec3(dx, dy, dz), c);
+    }
+    p.force.x[i] = fi.x();
+    p.force.y[i] = fi.y();
+    p.force.z[i] = fi.z();
+    p.torque.x[i] = ti.x();
+    p.torque.y[i] = ti.y();
+    p.torque.z[i] = ti.z();
+    return contacts;
+  }
+
+  // Each grain adds what its partners' rows stored for it, in entry order, and its weight.
+  void gather_partner_forces() noexcept {
+    ParticleStore& p = m_particles;
+    const auto n = static_cast<std::ptrdiff_t>(p.size());
+    const std::int32_t* offsets = m_list.partner_offsets().data();
+    const std::int32_t* entries = m_list.partner_entries().data();
+    const PairForce* pair = m_pair.data();
+    const Vec3 g = m_domain.gravity();
+    const double* m = p.mass.data();
+    const std::uint8_t* fixed = p.fixed.data();
     double* fx = p.force.x.data();
     double* fy = p.force.y.data();
     double* fz = p.force.z.data();
     double* tx = p.torque.x.data();
     double* ty = p.torque.y.data();
     double* tz = p.torque.z.data();
-    const std::int32_t* offsets = m_list.offsets().data();
-    const std::int32_t* neighbors = m_list.neighbors().data();
-    const std::int8_t* image_x = m_list.image_x().data();
-    const std::int8_t* image_y = m_list.image_y().data();
-    History* history = m_list.history().data();
-    const double lx = m_domain.length_x();
-    const double ly = m_domain.length_y();
-    std::size_t contacts = 0;
-
-    for (std::size_t i = 0; i < n; ++i) {
-      const Vec3 vi(vx[i], vy[i], vz[i]);
-      const Vec3 wi(wx[i], wy[i], wz[i]);
-      for (std::int32_t e = offsets[i]; e < offsets[i + 1]; ++e) {
-        const std::size_t j = static_cast<std::size_t>(neighbors[e]);
-        const double dx = x[j] + image_x[e] * lx - x[i];
-        const double dy = y[j] + image_y[e] * ly - y[i];
-        const double dz = z[j] - z[i];
-        const double reach = r[i] + r[j];
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        if (d2 >= reach * reach) {
-          history[e] = History{};
-          continue;
-        }
-        const double distance = std::sqrt(d2);
-        contact::ContactGeometry g;
-        g.normal = distance > 0.0 ? Vec3(dx, dy, dz) / distance : Vec3(0.0, 0.0, 1.0);
-        g.overlap = reach - distance;
-        g.relative_velocity = vi - Vec3(vx[j], vy[j], vz[j]) +
-                              (wi * r[i] + Vec3(wx[j], wy[j], wz[j]) * r[j]).cross(g.normal);
-        g.effective_mass = 1.0 / (im[i] + im[j]);
-        g.radius_i = r[i];
-        g.radius_j = r[j];
-        const contact::ContactForce c = m_law.force(g, history[e], m_dt);
-        fx[i] += c.force.x();
-        fy[i] += c.force.y();
-        fz[i] += c.force.z();
-        fx[j] -= c.force.x();
-        fy[j] -= c.force.y();
-        fz[j] -= c.force.z();
-        tx[i] += c.torque_i.x();
-        ty[i] += c.torque_i.y();
-        tz[i] += c.torque_i.z();
-        tx[j] += c.torque_j.x();
-        ty[j] += c.torque_j.y();
-        tz[j] += c.torque_j.z();
-        contacts += c.normal_force > 0.0 ? 1 : 0;
-        visit(i, j, Vec3(dx, dy, dz), c);
+    BEDLOAD_OMP(parallel for schedule(static))
+    for (std::ptrdiff_t j = 0; j < n; ++j) {
+      double f[3] = {0.0, 0.0, 0.0};
+      double t[3] = {0.0, 0.0, 0.0};
+      for (std::int32_t k = offsets[j]; k < offsets[j + 1]; ++k) {
+        const PairForce& q = pair[entries[k]];
+        f[0] -= q.force[0];
+        f[1] -= q.force[1];
+        f[2] -= q.force[2];
+        t[0] += q.torque_j[0];
+        t[1] += q.torque_j[1];
+        t[2] += q.torque_j[2];
       }
+      const double weight = fixed[j] ? 0.0 : m[j];
+      fx[j] += f[0] + weight * g.x();
+      fy[j] += f[1] + weight * g.y();
+      fz[j] += f[2] + weight * g.z();
+      tx[j] += t[0];
+      ty[j] += t[1];
+      tz[j] += t[2];
     }
-    m_contacts = contacts;
+  }
 
-    const Vec3 g = m_domain.gravity();
-    const double* m = p.mass.data();
-    const std::uint8_t* fixed = p.fixed.data();
-    for (std::size_t i = 0; i < n; ++i) {
-      const double weight = fixed[i] ? 0.0 : m[i];
-      fx[i] += weight * g.x();
-      fy[i] += weight * g.y();
-      fz[i] += weight * g.z();
+  // Contacts without write conflicts: rows in parallel (each writes only its own grain and
+  // its own entries), then a gather over the transpose. Every sum runs in an order fixed by
+  // the indices, so the forces are bit-identical for any thread count. A visitor (not
+  // thread-safe in general) makes the row pass serial, with the same arithmetic.
+  template <class External, class Visitor>
+  void compute_forces(External& external, Visitor& visit) {
+    ParticleStore& p = m_particles;
+    const std::size_t n = p.size();
+    std::size_t contacts = 0;
+    if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
+      const auto rows = static_cast<std::ptrdiff_t>(n);
+      BEDLOAD_OMP(parallel for schedule(static) reduction(+ : contacts))
+      for (std::ptrdiff_t i = 0; i < rows; ++i)
+        contacts += row_forces(static_cast<std::size_t>(i), visit);
+    } else {
+      for (std::size_t i = 0; i < n; ++i)
+        contacts += row_forces(i, visit);
     }
+    gather_partner_forces();
+    m_contacts = contacts;
     external(p);
     if (m_parameters.local_damping > 0.0) apply_local_damping();
     m_forces_valid = true;
@@ -443,7 +554,9 @@ class System {
     auto damp = [lambda](double& f, double v) {
       f -= lambda * std::abs(f) * (v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0));
     };
-    for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto n = static_cast<std::ptrdiff_t>(p.size());
+    BEDLOAD_OMP(parallel for schedule(static))
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
       damp(p.force.x[i], p.velocity.x[i]);
       damp(p.force.y[i], p.velocity.y[i]);
       damp(p.force.z[i], p.velocity.z[i]);
@@ -458,6 +571,8 @@ class System {
   Law m_law;
   SystemParameters m_parameters;
   NeighborList<History> m_list;
+  std::vector<PairForce> m_pair;
+  std::vector<std::uint8_t> m_was_touching;
   double m_dt = 0.0;
   double m_time = 0.0;
   std::size_t m_steps = 0;
