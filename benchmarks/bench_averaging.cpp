@@ -1,6 +1,7 @@
 // One averaging pass (all profiles and the Eq. 10 stress tensor) of the settled 30 d × 30 d,
 // 10-layer bed on slabs of d/30, next to one DEM step of the same bed. Reported in grains per
-// second; the ratio of the two times is what docs/performance.md quotes.
+// second; the ratio of the two times is what docs/performance.md quotes. OMP_NUM_THREADS sets
+// the threads.
 #include <benchmark/benchmark.h>
 
 #include <bedload/averaging/contact_recorder.hpp>
@@ -12,7 +13,8 @@
 
 namespace {
 
-template <class Kernel>
+template <class Kernel, bedload::averaging::ContactSharing Sharing =
+                            bedload::averaging::ContactSharing::branch_length>
 void averaging_pass(benchmark::State& state) {
   using namespace bedload;
   const double d = bedload_bench::diameter;
@@ -21,11 +23,12 @@ void averaging_pass(benchmark::State& state) {
                                       dem::Domain(length, length, 0.1),
                                       bedload_bench::paper_law(10));
   averaging::ContactRecorder contacts(sys.particles());
+  sys.step();  // the first step evaluates the forces twice; record the contacts of one
   sys.step(dem::NoExternalForce{}, contacts);
   const Kernel kernel{};
   const double reach = kernel.reach(0.5 * d);
   const auto grid = averaging::SlabGrid::covering(-d - reach, 20 * d, d / 30);
-  const averaging::ProfileSampler<Kernel> sampler(grid, length * length, kernel);
+  const averaging::ProfileSampler<Kernel> sampler(grid, length * length, kernel, true, Sharing);
   for (auto _ : state) {
     auto profile = sampler.sample(sys.particles(), {}, &contacts);
     benchmark::DoNotOptimize(profile);
@@ -39,3 +42,7 @@ void averaging_pass(benchmark::State& state) {
 
 BENCHMARK(averaging_pass<bedload::averaging::Slab>)->Unit(benchmark::kMillisecond);
 BENCHMARK(averaging_pass<bedload::averaging::Gaussian>)->Unit(benchmark::kMillisecond);
+// What Simulation samples: the Slab kernel with contacts shared by grain volume.
+BENCHMARK(
+    averaging_pass<bedload::averaging::Slab, bedload::averaging::ContactSharing::grain_volume>)
+    ->Unit(benchmark::kMillisecond);

@@ -24,9 +24,6 @@
 #include <optional>
 #include <string>
 #include <vector>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 namespace {
 
@@ -39,7 +36,7 @@ struct Protocol {
   double steady_window = 0.5;     // s, windows compared by the steady-state detector
   double max_steady_wait = 20.0;  // s after the spin-up before averaging starts anyway
   int batches = 10;
-  int threads = 1;
+  int threads = bedload::parallel::thread_count();  // OMP_NUM_THREADS, else every core
   double vtk_every = 0.0;
   double samples_per_period = 10;
   double checkpoint_every = 0.0;
@@ -128,7 +125,9 @@ int main(int argc, char** argv) {
   std::optional<int> batches;
   std::optional<std::string> out_dir;
   app.add_option("--seed", seed, "random seed of the bed");
-  app.add_option("--threads", threads, "threads (OpenMP)");
+  app.add_option("--threads", threads,
+                 "threads (OpenMP; default OMP_NUM_THREADS or every core); the DEM step gives "
+                 "the same bits for any count");
   app.add_option("--batches", batches, "batches for the standard errors, >= 2");
   app.add_option("--out", out_dir, "output directory");
   std::optional<std::string> restart;
@@ -202,9 +201,7 @@ int main(int argc, char** argv) {
     std::cerr << "bedload_rheometer: " << e.what() << '\n';
     return 2;
   }
-#ifdef _OPENMP
-  omp_set_num_threads(p.threads);
-#endif
+  bedload::parallel::set_thread_count(p.threads);
 
   try {
     const auto wall_start = std::chrono::steady_clock::now();

@@ -8,6 +8,7 @@
 #include <bedload/averaging/slab_grid.hpp>
 #include <bedload/core/concepts.hpp>
 #include <bedload/core/error.hpp>
+#include <bedload/core/parallel.hpp>
 #include <bedload/dem/bed_builder.hpp>
 #include <bedload/dem/system.hpp>
 #include <bedload/fluid/column.hpp>
@@ -71,6 +72,15 @@ struct SimulationConfig {
   double steps_per_contact = 10.0;
   /// \brief Fluid time step, s (error against it: docs/fluid.md).
   double fluid_time_step = 1e-3;
+  /// \brief Reorder the grains in memory by neighbor cell every this many neighbor-list builds
+  /// (0: never). Grains keep their ParticleStore::id.
+  std::size_t sort_interval = 20;
+  /// \brief DEM steps between two spreadings of the grains' drag impulses over the fluid cells
+  /// (≥ 1). Each grain's impulse is summed at every step and spread over the cells from its
+  /// position at the end of the interval (and of the period), so the momentum handed to the
+  /// fluid stays exact; only where it lands can be off, by a grain's travel over the interval
+  /// (at 10 steps, below 1e-2 d for grains slower than 1 m/s at dt = 5e-6 s).
+  std::size_t drag_spread_interval = 10;
 
   /// \brief The free-surface height (layers + water_depth) d, m.
   [[nodiscard]] double surface_height() const noexcept { return (layers + water_depth) * diameter; }
@@ -102,6 +112,7 @@ struct SimulationConfig {
     require_non_negative("time_step", time_step);
     require_positive("steps_per_contact", steps_per_contact);
     require_positive("fluid_time_step", fluid_time_step);
+    if (drag_spread_interval < 1) throw_parameter_error("drag_spread_interval", 0, ">= 1");
     // The periodic cell must hold at least two interaction ranges (2 d + skin) of a grain.
     const double least = 2.0 * 1.1 * diameter;
     if (length_x < least)
@@ -230,8 +241,10 @@ class Simulation {
     const std::size_t every = samples > 0 ? std::max<std::size_t>(1, steps / samples) : 0;
     m_samples.clear();
     double collected = 0.0;
+    m_grain_impulse.assign(m_dem.particles().size(), 0.0);
     for (std::size_t s = 1; m_dem.time() + 0.5 * m_dem.time_step() < end; ++s) {
       const bool record = every > 0 && s % every == 0 && m_samples.size() < samples;
+      const std::size_t sorts = m_dem.neighbor_list().sort_count();
       if (record) {
         m_contacts.clear();
         const double t = m_dem.time();
@@ -240,9 +253,14 @@ class Simulation {
       } else {
         m_dem.step(add_fluid);
       }
-      m_drag.add(m_dem.particles(), m_grain_drag, m_dem.time_step());
+      if (m_dem.neighbor_list().sort_count() != sorts) {  // the grains were reordered
+        dem::Vec3Array::permute_vector(m_grain_impulse, m_dem.neighbor_list().permutation());
+      }
+      collect_drag(m_dem.time_step());
       collected += m_dem.time_step();
+      if (s % m_config.drag_spread_interval == 0) spread_drag();
     }
+    spread_drag();
     m_drag_to_grains += m_drag.total();
     sample_and_update_phi(false);
     if (!m_samples.empty()) m_profile.contact_stress = m_samples.back().profile.contact_stress;
@@ -295,7 +313,7 @@ class Simulation {
   }
 
   /// \brief Format version of checkpoints.
-  static constexpr std::uint32_t checkpoint_version = 1;
+  static constexpr std::uint32_t checkpoint_version = 2;
 
   /// \brief Write the whole state at a period boundary to \p path (atomically, checksummed);
   /// \p extra, if given, is called with the writer to append the caller's own state.
@@ -393,6 +411,7 @@ class Simulation {
     dem::SystemParameters sp;
     sp.time_step = c.time_step;
     sp.steps_per_contact = c.steps_per_contact;
+    sp.sort_interval = c.sort_interval;
     return sp;
   }
 
@@ -425,6 +444,27 @@ class Simulation {
                                cells_below + probe.cells() + cells_above);
   }
 
+  // Sum each grain's streamwise drag impulse of this step.
+  void collect_drag(double dt) noexcept {
+    const auto n = static_cast<std::ptrdiff_t>(m_grain_impulse.size());
+    double* impulse = m_grain_impulse.data();
+    const double* drag = m_grain_drag.data();
+    BEDLOAD_OMP(parallel for simd schedule(static))
+    for (std::ptrdiff_t i = 0; i < n; ++i)
+      impulse[i] += drag[i] * dt;
+  }
+
+  // Hand the summed impulses to the fluid cells, from the grains' current positions.
+  void spread_drag() noexcept {
+    const auto& p = m_dem.particles();
+    for (std::size_t i = 0; i < m_grain_impulse.size(); ++i) {
+      if (m_grain_impulse[i] != 0.0) {
+        m_drag.add_impulse(p.position.z[i], p.radius[i], m_grain_impulse[i]);
+        m_grain_impulse[i] = 0.0;
+      }
+    }
+  }
+
   void sample_and_update_phi(bool with_contacts) {
     m_profile =
         m_sampler.sample(m_dem.particles(), m_grain_drag, with_contacts ? &m_contacts : nullptr);
@@ -444,6 +484,7 @@ class Simulation {
   averaging::ContactRecorder m_contacts;
   averaging::Profile m_profile;
   std::vector<double> m_grain_drag;
+  std::vector<double> m_grain_impulse;
   std::vector<Sample> m_samples;
   std::size_t m_first_fluid_slab = 0;
   double m_drag_to_grains = 0.0;

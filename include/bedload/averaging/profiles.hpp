@@ -10,6 +10,7 @@
 #include <bedload/core/concepts.hpp>
 #include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
+#include <bedload/core/parallel.hpp>
 #include <bedload/dem/particle_store.hpp>
 #include <cmath>
 #include <cstddef>
@@ -115,42 +116,60 @@ class ProfileSampler {
                  const ContactRecorder* contacts = nullptr) const {
     const std::size_t n = m_grid.size();
     const double slab_volume = m_area * m_grid.dz();
-    Profile out(n);
-    m_weights.clear();
-    for (std::size_t i = 0; i < grains.size(); ++i) {
-      if (grains.fixed[i] && !m_include_fixed) continue;
-      const double z = grains.position.z[i];
-      const double r = grains.radius[i];
-      const double reach = m_kernel.reach(r);
-      if (!(z - reach >= m_grid.bottom() && z + reach <= m_grid.top())) {
-        throw ParameterError("slab grid",
-                             "[" + detail::format_value(m_grid.bottom()) + ", " +
-                                 detail::format_value(m_grid.top()) + "] m",
-                             "covering grain " + std::to_string(grains.id[i]) +
-                                 " at z = " + detail::format_value(z) + " m (reach " +
-                                 detail::format_value(reach) + " m)");
-      }
-      const double grain_volume = constants::sphere_volume(r);
-      const Vec3 v = grains.velocity[i];
-      const double f = drag_x.empty() ? 0.0 : drag_x[i];
-      out.centres[m_grid.index(z)] += 1.0;
-      const std::size_t k_first = m_grid.index(z - reach);
-      double below = cumulative_volume(z, r, m_grid.lower(k_first));
-      for (std::size_t k = k_first; k <= m_grid.index(z + reach); ++k) {
-        double w;
-        if constexpr (has_cumulative_volume) {
-          // Walk the boundaries once: the weight is the difference of the cumulative volumes.
-          const double next = m_kernel.volume_below(z, r, m_grid.lower(k) + m_grid.dz());
-          w = next - below;
-          below = next;
-        } else {
-          w = m_kernel.volume(z, r, m_grid.lower(k), m_grid.lower(k) + m_grid.dz());
+    check_coverage(grains);
+    // Each thread sums a contiguous block of grains (then of contacts) into its own fields;
+    // the blocks are added in thread order, so a given thread count always gives the same bits.
+    const int threads = parallel::thread_count();
+    m_partial.resize(static_cast<std::size_t>(threads));
+    m_thread_weights.resize(static_cast<std::size_t>(threads));
+    int team_used = 1;
+    BEDLOAD_OMP(parallel num_threads(threads)) {
+      const int t = parallel::thread_index();
+      const int team = parallel::team_size();
+      if (t == 0) team_used = team;
+      Profile& part = m_partial[t];
+      part = Profile(n);
+      std::vector<Weight>& weights = m_thread_weights[t];
+      weights.clear();
+      const std::size_t end = parallel::block_begin(grains.size(), t + 1, team);
+      for (std::size_t i = parallel::block_begin(grains.size(), t, team); i < end; ++i) {
+        if (grains.fixed[i] && !m_include_fixed) continue;
+        const double z = grains.position.z[i];
+        const double r = grains.radius[i];
+        const double reach = m_kernel.reach(r);
+        const double grain_volume = constants::sphere_volume(r);
+        const Vec3 v = grains.velocity[i];
+        const double f = drag_x.empty() ? 0.0 : drag_x[i];
+        part.centres[m_grid.index(z)] += 1.0;
+        const std::size_t k_first = m_grid.index(z - reach);
+        double below = cumulative_volume(z, r, m_grid.lower(k_first));
+        for (std::size_t k = k_first; k <= m_grid.index(z + reach); ++k) {
+          double w;
+          if constexpr (has_cumulative_volume) {
+            // Walk the boundaries once: the weight is the difference of the cumulative volumes.
+            const double next = m_kernel.volume_below(z, r, m_grid.lower(k) + m_grid.dz());
+            w = next - below;
+            below = next;
+          } else {
+            w = m_kernel.volume(z, r, m_grid.lower(k), m_grid.lower(k) + m_grid.dz());
+          }
+          if (w == 0.0) continue;
+          weights.push_back({i, k, w});
+          part.volume[k] += w;
+          part.velocity[k] += w * v;
+          part.drag[k] += w / grain_volume * f;
         }
-        if (w == 0.0) continue;
-        m_weights.push_back({i, k, w});
-        out.volume[k] += w;
-        out.velocity[k] += w * v;
-        out.drag[k] += w / grain_volume * f;
+      }
+    }
+    const int team = team_used;
+    Profile out(n);
+    for (int t = 0; t < team; ++t) {
+      const Profile& part = m_partial[t];
+      for (std::size_t k = 0; k < n; ++k) {
+        out.centres[k] += part.centres[k];
+        out.volume[k] += part.volume[k];
+        out.velocity[k] += part.velocity[k];
+        out.drag[k] += part.drag[k];
       }
     }
     for (std::size_t k = 0; k < n; ++k) {
@@ -158,19 +177,35 @@ class ProfileSampler {
       out.drag[k] /= slab_volume;
       if (out.volume[k] > 0.0) out.velocity[k] /= out.volume[k];
     }
-    // Fluctuations about the mean velocity at each grain's height.
-    for (const auto& [i, k, w] : m_weights) {
-      const double r = grains.radius[i];
-      const Vec3 vp = grains.velocity[i] - mean_velocity_at(out, grains.position.z[i]);
-      const Tensor vv = vp * vp.transpose();
-      out.fluctuation[k] += w * vv;
-      out.kinetic_stress[k] -=
-          (w / constants::sphere_volume(r)) * grains.mass[i] * vv / slab_volume;
+    // Fluctuations about the mean velocity at each grain's height, and the contact stress.
+    const std::size_t records = contacts ? contacts->records().size() : 0;
+    BEDLOAD_OMP(parallel num_threads(team)) {
+      const int t = parallel::thread_index();
+      Profile& part = m_partial[t];
+      for (const auto& [i, k, w] : m_thread_weights[t]) {
+        const double r = grains.radius[i];
+        const Vec3 vp = grains.velocity[i] - mean_velocity_at(out, grains.position.z[i]);
+        const Tensor vv = vp * vp.transpose();
+        part.fluctuation[k] += w * vv;
+        part.kinetic_stress[k] -=
+            (w / constants::sphere_volume(r)) * grains.mass[i] * vv / slab_volume;
+      }
+      if (contacts) {
+        add_contact_stress(*contacts, parallel::block_begin(records, t, team),
+                           parallel::block_begin(records, t + 1, team), part, slab_volume);
+      }
+    }
+    for (int t = 0; t < team; ++t) {
+      const Profile& part = m_partial[t];
+      for (std::size_t k = 0; k < n; ++k) {
+        out.fluctuation[k] += part.fluctuation[k];
+        out.kinetic_stress[k] += part.kinetic_stress[k];
+        out.contact_stress[k] += part.contact_stress[k];
+      }
     }
     for (std::size_t k = 0; k < n; ++k) {
       if (out.volume[k] > 0.0) out.fluctuation[k] /= out.volume[k];
     }
-    if (contacts) add_contact_stress(*contacts, out, slab_volume);
     return out;
   }
 
@@ -196,6 +231,22 @@ class ProfileSampler {
     }
   }
 
+  void check_coverage(const dem::ParticleStore& grains) const {
+    for (std::size_t i = 0; i < grains.size(); ++i) {
+      if (grains.fixed[i] && !m_include_fixed) continue;
+      const double z = grains.position.z[i];
+      const double reach = m_kernel.reach(grains.radius[i]);
+      if (!(z - reach >= m_grid.bottom() && z + reach <= m_grid.top())) {
+        throw ParameterError("slab grid",
+                             "[" + detail::format_value(m_grid.bottom()) + ", " +
+                                 detail::format_value(m_grid.top()) + "] m",
+                             "covering grain " + std::to_string(grains.id[i]) +
+                                 " at z = " + detail::format_value(z) + " m (reach " +
+                                 detail::format_value(reach) + " m)");
+      }
+    }
+  }
+
   [[nodiscard]] Vec3 mean_velocity_at(const Profile& p, double z) const noexcept {
     const std::size_t n = m_grid.size();
     const double s = (z - m_grid.bottom()) / m_grid.dz() - 0.5;
@@ -206,8 +257,19 @@ class ProfileSampler {
     return (1.0 - t) * p.velocity[k] + t * p.velocity[k + 1];
   }
 
-  void add_contact_stress(const ContactRecorder& contacts, Profile& out, double slab_volume) const {
-    for (const ContactRecord& c : contacts.records()) {
+  // Nodes and weights of the 8-point Gauss–Legendre rule on [0, 1].
+  static constexpr double gauss_nodes[8] = {
+      0.0198550717512319, 0.1016667612931866, 0.2372337950418355, 0.4082826787521751,
+      0.5917173212478249, 0.7627662049581645, 0.8983332387068134, 0.9801449282487681};
+  static constexpr double gauss_weights[8] = {
+      0.0506142681451881, 0.1111905172266872, 0.1568533229389436, 0.1813418916891810,
+      0.1813418916891810, 0.1568533229389436, 0.1111905172266872, 0.0506142681451881};
+
+  void add_contact_stress(const ContactRecorder& contacts, std::size_t first, std::size_t last,
+                          Profile& out, double slab_volume) const {
+    std::vector<double> share_scratch;
+    for (std::size_t r = first; r < last; ++r) {
+      const ContactRecord& c = contacts.records()[r];
       const double za = c.z1;
       const double zb = c.z1 + c.branch.z();
       const bool by_volume = m_sharing == ContactSharing::grain_volume;
@@ -216,6 +278,34 @@ class ProfileSampler {
       const Tensor fb = c.force * c.branch.transpose();
       const std::size_t k_lo = m_grid.index(std::min(za, zb) - margin);
       const std::size_t k_hi = m_grid.index(std::max(za, zb) + margin);
+      if constexpr (has_cumulative_volume) {
+        if (by_volume) {
+          // 8-point Gauss–Legendre along the branch; for every node the slab weights of the
+          // sliding sphere sum to its volume, so the shares sum to 1 exactly. Each node's
+          // sphere is walked over the slabs it reaches only, boundary by boundary.
+          share_scratch.assign(k_hi - k_lo + 1, 0.0);
+          const double v = constants::sphere_volume(c.radius);
+          const double reach = m_kernel.reach(c.radius);
+          for (int q = 0; q < 8; ++q) {
+            const double zq = za + gauss_nodes[q] * (zb - za);
+            const std::size_t k_first = std::max(k_lo, m_grid.index(zq - reach));
+            const std::size_t k_last = std::min(k_hi, m_grid.index(zq + reach));
+            double below = m_kernel.volume_below(zq, c.radius, m_grid.lower(k_first));
+            const double scale = gauss_weights[q] / v;
+            for (std::size_t k = k_first; k <= k_last; ++k) {
+              const double next =
+                  m_kernel.volume_below(zq, c.radius, m_grid.lower(k) + m_grid.dz());
+              share_scratch[k - k_lo] += scale * (next - below);
+              below = next;
+            }
+          }
+          for (std::size_t k = k_lo; k <= k_hi; ++k) {
+            const double share = share_scratch[k - k_lo];
+            if (share != 0.0) out.contact_stress[k] -= share * fb / slab_volume;
+          }
+          continue;
+        }
+      }
       double segment_below = 0.0;
       if constexpr (has_cumulative_segment) {
         segment_below = m_kernel.segment_below(za, zb, m_grid.lower(k_lo), c.radius);
@@ -227,15 +317,10 @@ class ProfileSampler {
         if (by_volume) {
           // 8-point Gauss–Legendre along the branch; for every node the slab weights of the
           // sliding sphere sum to its volume, so the shares sum to 1 exactly.
-          static constexpr double x[8] = {
-              0.0198550717512319, 0.1016667612931866, 0.2372337950418355, 0.4082826787521751,
-              0.5917173212478249, 0.7627662049581645, 0.8983332387068134, 0.9801449282487681};
-          static constexpr double w[8] = {
-              0.0506142681451881, 0.1111905172266872, 0.1568533229389436, 0.1813418916891810,
-              0.1813418916891810, 0.1568533229389436, 0.1111905172266872, 0.0506142681451881};
           const double v = constants::sphere_volume(c.radius);
           for (int q = 0; q < 8; ++q)
-            share += w[q] * m_kernel.volume(za + x[q] * (zb - za), c.radius, lo, hi) / v;
+            share += gauss_weights[q] *
+                     m_kernel.volume(za + gauss_nodes[q] * (zb - za), c.radius, lo, hi) / v;
         } else if constexpr (has_cumulative_segment) {
           const double next = m_kernel.segment_below(za, zb, hi, c.radius);
           share = next - segment_below;
@@ -253,7 +338,8 @@ class ProfileSampler {
   Kernel m_kernel;
   bool m_include_fixed;
   ContactSharing m_sharing;
-  mutable std::vector<Weight> m_weights;
+  mutable std::vector<std::vector<Weight>> m_thread_weights;
+  mutable std::vector<Profile> m_partial;
 };
 
 }  // namespace bedload::averaging

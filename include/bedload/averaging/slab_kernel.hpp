@@ -22,6 +22,12 @@ struct Slab {
     return sphere_slab_volume(zc, r, z_lo, z_hi);
   }
 
+  /// \brief Volume of the grain below the plane z = \p z, m³: the cumulative weight, so that a
+  /// sampler walking the slab boundaries evaluates each boundary once.
+  [[nodiscard]] double volume_below(double zc, double r, double z) const noexcept {
+    return sphere_volume_below(zc, r, z);
+  }
+
   /// \brief Fraction of the branch segment from height \p za to \p zb inside [z_lo, z_hi); a
   /// horizontal branch counts entirely in the slab that holds it. (The grains' radius is not
   /// needed by this kernel.)

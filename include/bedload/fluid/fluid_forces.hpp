@@ -8,6 +8,7 @@
 #include <bedload/core/concepts.hpp>
 #include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
+#include <bedload/core/parallel.hpp>
 #include <bedload/dem/domain.hpp>
 #include <bedload/dem/particle_store.hpp>
 #include <bedload/drag/drag_formulas.hpp>
@@ -78,7 +79,8 @@ class FluidForces {
 
   /// \brief Add the fluid forces of \p field (anything with velocity_at(z),
   /// solid_fraction_at(z) and height()) to \p grains in \p domain. If \p drag_x is not null it
-  /// receives each grain's streamwise drag (N, 0 for grains above the surface).
+  /// receives each grain's streamwise drag (N, 0 for grains above the surface). The grains are
+  /// shared among the threads, so the field's const members must be safe to call concurrently.
   template <class Field>
   void apply(dem::ParticleStore& grains, const dem::Domain& domain, const Field& field,
              std::vector<double>* drag_x = nullptr) const {
@@ -88,7 +90,10 @@ class FluidForces {
     const Vec3 buoyancy_direction = m_p.full_buoyancy ? Vec3(-g) : Vec3(0.0, 0.0, -g.z());
     const double rho = m_p.fluid.density;
     const double surface = field.height();
-    for (std::size_t i = 0; i < n; ++i) {
+    const auto count = static_cast<std::ptrdiff_t>(n);
+    BEDLOAD_OMP(parallel for schedule(static))
+    for (std::ptrdiff_t k = 0; k < count; ++k) {
+      const auto i = static_cast<std::size_t>(k);
       const double z = grains.position.z[i];
       if (!(z <= surface)) continue;  // no fluid force above the free surface
       const double r = grains.radius[i];
@@ -132,21 +137,27 @@ class DragAccumulator {
   }
 
   /// \brief Add the impulse \p force × \p dt (N s) of a grain of radius \p r centred at \p z.
-  void add(double z, double r, double force, double dt) noexcept {
-    const double impulse = force * dt;
+  void add(double z, double r, double force, double dt) noexcept { add_impulse(z, r, force * dt); }
+
+  /// \brief Add the impulse \p impulse (N s) of a grain of radius \p r centred at \p z. The
+  /// cap volume below each cell top is evaluated once and differenced, so the shares telescope
+  /// to the whole impulse.
+  void add_impulse(double z, double r, double impulse) noexcept {
     const std::size_t n = m_impulse.size();
-    const double volume = constants::sphere_volume(r);
+    const double scale = impulse / constants::sphere_volume(r);
     const auto first =
         static_cast<std::size_t>(std::clamp(std::floor((z - r) / m_dz), 0.0, n - 1.0));
     const auto last =
         static_cast<std::size_t>(std::clamp(std::floor((z + r) / m_dz), 0.0, n - 1.0));
-    for (std::size_t c = first; c <= last; ++c) {
-      const double lo = c == 0 ? -std::numeric_limits<double>::infinity() : c * m_dz;
-      const double hi = c + 1 == n ? std::numeric_limits<double>::infinity() : (c + 1) * m_dz;
-      const double inside =
-          averaging::sphere_slab_volume(z, r, std::max(lo, z - r), std::min(hi, z + r));
-      m_impulse[c] += impulse * inside / volume;
+    double below = 0.0;  // the cell tops below the grain hold nothing of it
+    for (std::size_t c = first; c < last; ++c) {
+      const double v = averaging::sphere_volume_below(z, r, static_cast<double>(c + 1) * m_dz);
+      m_impulse[c] += scale * (v - below);
+      below = v;
     }
+    // The last cell takes the rest: all of the grain above its bottom, the part above the
+    // surface included.
+    m_impulse[last] += scale * (constants::sphere_volume(r) - below);
   }
 
   /// \brief Add every grain's streamwise drag \p drag_x over \p dt.
