@@ -1,34 +1,106 @@
-// One full DEM step (neighbor-list check and rebuilds, contacts, gravity, integration) on a
-// settled 10-layer bed, reported as particle-steps per second (items_per_second).
+// The DEM step (neighbor-list check and rebuilds, contacts, gravity, integration), reported as
+// particle-steps per second (items_per_second) with the bytes held per grain:
+//  - on a settled 10-layer bed of 30 d x 30 d (11 385 grains), tiled 3 x 3 (1.0e5 grains) and
+//    10 x 10 (1.1e6 grains), to show that the cost per particle-step stays flat;
+//  - on a dilute, rapid, chute-like flow of 3.2e4 grains (few contacts, frequent rebuilds),
+//    with and without the spatial sort.
+// The second argument of each run is the thread count.
 #include <benchmark/benchmark.h>
+
+#include <bedload/core/parallel.hpp>
+#include <bedload/core/random.hpp>
 
 #include "settled_bed.hpp"
 
 namespace {
 
+using bedload_bench::Law;
+
+template <class System>
+void report(benchmark::State& state, const System& sys, std::size_t builds_before) {
+  const auto n = static_cast<double>(sys.particles().size());
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * sys.particles().size()));
+  state.counters["grains"] = n;
+  state.counters["threads"] = static_cast<double>(bedload::parallel::thread_count());
+  state.counters["contacts_per_grain"] = 2.0 * static_cast<double>(sys.contact_count()) / n;
+  state.counters["list_pairs_per_grain"] =
+      static_cast<double>(sys.neighbor_list().pair_count()) / n;
+  state.counters["rebuilds_per_1000_steps"] =
+      1000.0 * static_cast<double>(sys.neighbor_list().build_count() - builds_before) /
+      static_cast<double>(state.iterations());
+  state.counters["bytes_per_grain"] = static_cast<double>(sys.bytes()) / n;
+}
+
 void dem_step_settled_bed(benchmark::State& state) {
   using namespace bedload;
-  const double cells = static_cast<double>(state.range(0));
-  auto store = bedload_bench::settled_bed(cells, 10.0);
-  const double length = cells * bedload_bench::diameter;
-  dem::System<bedload_bench::Law> sys(std::move(store), dem::Domain(length, length, 0.1),
-                                      bedload_bench::paper_law(10.0));
-  for (int s = 0; s < 200; ++s)
+  const auto tiles = static_cast<std::size_t>(state.range(0));
+  parallel::set_thread_count(static_cast<int>(state.range(1)));
+  const double tile = 30 * bedload_bench::diameter;
+  auto store = bedload_bench::tiled(bedload_bench::settled_bed(30, 10.0), tile, tiles);
+  dem::SystemParameters sp;
+  sp.sort_interval = 20;
+  dem::System<Law> sys(std::move(store), dem::Domain(tiles * tile, tiles * tile, 0.1),
+                       bedload_bench::paper_law(10.0), sp);
+  for (int s = 0; s < 20; ++s)
     sys.step();  // warm the list and the caches
   const std::size_t builds = sys.neighbor_list().build_count();
   for (auto _ : state) {
     sys.step();
     benchmark::ClobberMemory();
   }
-  const auto n = static_cast<double>(sys.particles().size());
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * sys.particles().size()));
-  state.counters["grains"] = n;
-  state.counters["contacts_per_grain"] = 2.0 * sys.contact_count() / n;
-  state.counters["list_pairs_per_grain"] = sys.neighbor_list().pair_count() / n;
-  state.counters["rebuilds"] = static_cast<double>(sys.neighbor_list().build_count() - builds);
-  state.counters["bytes_per_grain"] = static_cast<double>(sys.bytes()) / n;
+  report(state, sys, builds);
+}
+
+// 3.2e4 mobile grains released with random velocities of up to 0.5 m/s per component from a
+// loose lattice (solid fraction 0.21) over the rough bed of a 50 d x 50 d box tilted to 0.5 rad.
+void dem_step_chute_flow(benchmark::State& state) {
+  using namespace bedload;
+  parallel::set_thread_count(static_cast<int>(state.range(1)));
+  dem::BedParameters bp;
+  bp.length_x = bp.length_y = 50 * bedload_bench::diameter;
+  bp.layers = 11.0;
+  bp.cloud_spacing = 1.35;
+  bp.seed = 7;
+  dem::ParticleStore store = dem::build_bed(bp);
+  Random rng(11);
+  for (std::size_t i = 0; i < store.size(); ++i) {
+    if (!store.fixed[i]) {
+      store.velocity.set(
+          i, Vec3(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)));
+    }
+  }
+  dem::SystemParameters sp;
+  sp.sort_interval = static_cast<std::size_t>(state.range(0));
+  dem::System<Law> sys(std::move(store), dem::Domain(bp.length_x, bp.length_y, 0.5),
+                       bedload_bench::paper_law(10.0), sp);
+  for (int s = 0; s < 200; ++s)
+    sys.step();
+  const std::size_t builds = sys.neighbor_list().build_count();
+  for (auto _ : state) {
+    sys.step();
+    benchmark::ClobberMemory();
+  }
+  report(state, sys, builds);
 }
 
 }  // namespace
 
-BENCHMARK(dem_step_settled_bed)->Arg(30)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(dem_step_settled_bed)
+    ->ArgNames({"tiles", "threads"})
+    ->Args({1, 1})
+    ->Args({1, 2})
+    ->Args({3, 1})
+    ->Args({3, 2})
+    ->Args({10, 1})
+    ->Args({10, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime();
+BENCHMARK(dem_step_chute_flow)
+    ->ArgNames({"sort_interval", "threads"})
+    ->Args({0, 1})
+    ->Args({20, 1})
+    ->Args({20, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime();

@@ -62,4 +62,23 @@ inline bedload::dem::ParticleStore settled_bed(double cells, double layers) {
   return settled;
 }
 
+// \p tiles x \p tiles copies of a periodic bed of side \p side, side by side: a settled bed of
+// tiles² times the grains (the copies fit seamlessly, since the bed is periodic).
+inline bedload::dem::ParticleStore tiled(const bedload::dem::ParticleStore& bed, double side,
+                                         std::size_t tiles) {
+  using namespace bedload;
+  dem::ParticleStore out;
+  out.reserve(bed.size() * tiles * tiles);
+  for (std::size_t ty = 0; ty < tiles; ++ty) {
+    for (std::size_t tx = 0; tx < tiles; ++tx) {
+      const Vec3 shift(tx * side, ty * side, 0.0);
+      for (std::size_t i = 0; i < bed.size(); ++i) {
+        const double density = bed.mass[i] / constants::sphere_volume(bed.radius[i]);
+        out.add(bed.position[i] + shift, bed.radius[i], density, bed.fixed[i] != 0);
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace bedload_bench

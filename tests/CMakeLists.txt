@@ -76,7 +76,8 @@ if(BEDLOAD_CLANG_FORMAT)
 endif()
 
 bedload_add_test(test_contact contact/test_linear_spring_dashpot.cpp)
-bedload_add_test(test_dem dem/test_neighbor_list.cpp dem/test_system.cpp dem/test_bed.cpp)
+bedload_add_test(test_dem dem/test_neighbor_list.cpp dem/test_system.cpp dem/test_bed.cpp
+  dem/test_parallel.cpp)
 bedload_add_test(test_fluid fluid/test_column.cpp fluid/test_coupling.cpp)
 bedload_add_test(test_drag drag/test_drag.cpp)
 bedload_add_test(test_averaging averaging/test_averaging.cpp)

@@ -169,17 +169,45 @@ class NeighborList {
     m_old_history.swap(m_history);
     const bool have_old = m_old_offsets.size() == n + 1;
 
-    // Spatial sort: the counting sort above already ordered the grains by cell.
+    // Spatial sort: the columns of cells in Morton (Z-curve) order over x and y, each column
+    // bottom to top, so that the neighbors of a grain, above and below as well as beside it,
+    // sit close to it in memory even in a bed of 10^6 grains.
     m_permutation.clear();
     if (m_sort_interval > 0 && m_builds % m_sort_interval == 0 && n > 1) {
-      m_permutation = m_cell_members;  // new → old, also for the history carry-over below
-      p.permute(m_permutation);
-      for (std::size_t c = 0; c < ncells; ++c) {
-        for (std::int32_t m = m_cell_start[c]; m < m_cell_start[c + 1]; ++m) {
-          m_cell_members[m] = m;
-          m_cell_of[m] = static_cast<std::int32_t>(c);
+      auto morton = [](std::uint32_t a, std::uint32_t b) {
+        std::uint64_t code = 0;
+        for (int bit = 0; bit < 32; ++bit) {
+          code |= static_cast<std::uint64_t>((a >> bit) & 1u) << (2 * bit);
+          code |= static_cast<std::uint64_t>((b >> bit) & 1u) << (2 * bit + 1);
         }
+        return code;
+      };
+      m_cell_order.resize(ncells);
+      m_cell_key.resize(ncells);
+      for (std::size_t c = 0; c < ncells; ++c) {
+        const auto cx = static_cast<std::uint32_t>(c % ncx);
+        const auto cy = static_cast<std::uint32_t>((c / ncx) % ncy);
+        const auto cz = static_cast<std::uint64_t>(c / (static_cast<std::size_t>(ncx) * ncy));
+        m_cell_order[c] = static_cast<std::int32_t>(c);
+        m_cell_key[c] = morton(cx, cy) * static_cast<std::uint64_t>(ncz) + cz;
       }
+      std::sort(m_cell_order.begin(), m_cell_order.end(),
+                [&](std::int32_t a, std::int32_t b) { return m_cell_key[a] < m_cell_key[b]; });
+      m_permutation.reserve(n);  // new → old, also for the history carry-over below
+      for (std::int32_t c : m_cell_order) {
+        for (std::int32_t m = m_cell_start[c]; m < m_cell_start[c + 1]; ++m)
+          m_permutation.push_back(m_cell_members[m]);
+      }
+      p.permute(m_permutation);  // new arrays: the pointers below must be taken again
+      x = p.position.x.data();
+      y = p.position.y.data();
+      z = p.position.z.data();
+      ParticleStore::permute_index(m_cell_of, m_permutation);
+      m_fill.resize(n);  // old → new
+      for (std::size_t k = 0; k < n; ++k)
+        m_fill[m_permutation[k]] = static_cast<std::int32_t>(k);
+      for (std::size_t m = 0; m < n; ++m)
+        m_cell_members[m] = m_fill[m_cell_members[m]];
       ++m_sorts;
     }
     const bool sorted = !m_permutation.empty();
@@ -284,6 +312,17 @@ class NeighborList {
       }
     }
     build_transpose(n);
+    // The previous list and the threads' buffers are not needed until the next build; giving
+    // them back keeps one copy of the list (and its history) in memory, not three.
+    release(m_old_offsets);
+    release(m_old_neighbors);
+    release(m_old_history);
+    for (Chunk& c : m_chunks) {
+      release(c.neighbors);
+      release(c.image_x);
+      release(c.image_y);
+      release(c.history);
+    }
     ++m_builds;
   }
 
@@ -345,13 +384,13 @@ class NeighborList {
     return (m_offsets.capacity() + m_old_offsets.capacity() + m_neighbors.capacity() +
             m_old_neighbors.capacity() + m_cell_of.capacity() + m_cell_start.capacity() +
             m_cell_members.capacity() + m_fill.capacity() + m_partner_offsets.capacity() +
-            m_partner_entries.capacity() + m_permutation.capacity()) *
+            m_partner_entries.capacity() + m_permutation.capacity() + m_cell_order.capacity()) *
                sizeof(std::int32_t) +
            m_image_x.capacity() + m_image_y.capacity() +
            (m_history.capacity() + m_old_history.capacity()) * sizeof(History) +
            (m_reference_x.capacity() + m_reference_y.capacity() + m_reference_z.capacity()) *
                sizeof(double) +
-           chunk_bytes;
+           m_cell_key.capacity() * sizeof(std::uint64_t) + chunk_bytes;
   }
 
  private:
@@ -375,6 +414,11 @@ class NeighborList {
       if (m_old_neighbors[e] == j) return m_old_history[e];
     }
     return History{};
+  }
+
+  template <class T>
+  static void release(std::vector<T>& v) noexcept {
+    std::vector<T>().swap(v);
   }
 
   // Counting sort of the entries by partner.
@@ -410,6 +454,8 @@ class NeighborList {
   std::vector<std::int32_t> m_cell_members;
   std::vector<std::int32_t> m_fill;
   std::vector<std::int32_t> m_permutation;
+  std::vector<std::int32_t> m_cell_order;
+  std::vector<std::uint64_t> m_cell_key;
   std::vector<double> m_reference_x;
   std::vector<double> m_reference_y;
   std::vector<double> m_reference_z;

@@ -169,6 +169,12 @@ class ParticleStore {
     Vec3Array::permute_vector(id, order);
   }
 
+  /// \brief Reorder an index array the same way as permute().
+  static void permute_index(std::vector<std::int32_t>& values,
+                            const std::vector<std::int32_t>& order) {
+    Vec3Array::permute_vector(values, order);
+  }
+
   [[nodiscard]] double max_radius() const noexcept {
     double r = 0.0;
     for (double value : radius)

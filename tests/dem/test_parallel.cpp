@@ -1,0 +1,192 @@
+// Threads and memory order change nothing a user can see: the DEM step is bit-identical for
+// any thread count, a spatial sort only permutes the grains (their histories follow them), and
+// the averaging agrees across thread counts to round-off.
+#include <algorithm>
+#include <bedload/averaging/contact_recorder.hpp>
+#include <bedload/averaging/profiles.hpp>
+#include <bedload/averaging/slab_kernel.hpp>
+#include <bedload/contact/linear_spring_dashpot.hpp>
+#include <bedload/core/parallel.hpp>
+#include <bedload/dem/system.hpp>
+#include <cmath>
+#include <map>
+#include <vector>
+
+#include "support/catch.hpp"
+#include "support/random_gas.hpp"
+
+using namespace bedload;
+using Law = contact::LinearSpringDashpot;
+
+namespace {
+
+// A dense, moving, polydisperse gas with fixed grains, under gravity on a slope: every code
+// path of the step (contacts starting and ending, sliding, rebuilds across the boundaries).
+dem::System<Law> make_gas(std::size_t sort_interval, std::uint64_t seed = 3) {
+  bedload_test::GasParameters g;
+  g.seed = seed;
+  g.count = 900;
+  g.length = 0.06;
+  g.height = 0.12;  // solid fraction about 0.23
+  g.speed = 0.3;
+  g.radius_spread = 0.2;
+  g.fixed_fraction = 0.1;
+  g.min_gap = 1e-5;
+  contact::LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = 5e4;
+  dem::SystemParameters sp;
+  sp.sort_interval = sort_interval;
+  return dem::System<Law>(bedload_test::random_gas(g), dem::Domain(g.length, g.length, 0.3),
+                          Law(lp), sp);
+}
+
+// The state, in order of grain id.
+std::vector<double> state_by_id(const dem::ParticleStore& p) {
+  std::vector<std::size_t> order(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    order[static_cast<std::size_t>(p.id[i])] = i;
+  std::vector<double> s;
+  for (std::size_t i : order) {
+    for (const dem::Vec3Array* a :
+         {&p.position, &p.velocity, &p.angular_velocity, &p.force, &p.torque}) {
+      s.push_back(a->x[i]);
+      s.push_back(a->y[i]);
+      s.push_back(a->z[i]);
+    }
+  }
+  return s;
+}
+
+struct ThreadCount {
+  int saved = parallel::thread_count();
+  explicit ThreadCount(int n) { parallel::set_thread_count(n); }
+  ~ThreadCount() { parallel::set_thread_count(saved); }
+};
+
+}  // namespace
+
+TEST_CASE("the DEM step gives the same bits for one, two and three threads") {
+  std::vector<std::vector<double>> results;
+  std::size_t builds = 0;
+  for (int threads : {1, 2, 3}) {
+    ThreadCount use(threads);
+    auto sys = make_gas(5);
+    for (int s = 0; s < 1500; ++s)
+      sys.step();
+    results.push_back(state_by_id(sys.particles()));
+    builds = sys.neighbor_list().build_count();
+  }
+  REQUIRE(builds > 10);  // rebuilds and sorts were exercised
+  // Exact equality: every sum runs in an order fixed by indices, not by threads.
+  REQUIRE(results[1] == results[0]);
+  REQUIRE(results[2] == results[0]);
+  if (!parallel::enabled()) WARN("built without OpenMP: one thread only was really used");
+}
+
+TEST_CASE("a spatial sort permutes the grains and carries each contact's history with it") {
+  auto sorted = make_gas(1);  // sort at every build
+  auto plain = make_gas(0);   // never sort
+  for (int s = 0; s < 300; ++s) {
+    sorted.step();
+    plain.step();
+  }
+  REQUIRE(sorted.neighbor_list().sort_count() == sorted.neighbor_list().build_count());
+  REQUIRE(plain.neighbor_list().sort_count() == 0);
+  // The order in memory differs...
+  const auto& ps = sorted.particles();
+  std::size_t moved = 0;
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    moved += ps.id[i] != static_cast<std::int64_t>(i) ? 1 : 0;
+  REQUIRE(moved > ps.size() / 2);
+  // ... the physics does not: the two runs differ only by the order of the force sums, so by
+  // round-off amplified over 300 steps of a dense gas (bound 1e-9 of the scale of each field,
+  // against differences of order 1 if a history were lost or attached to the wrong pair).
+  const auto a = state_by_id(ps);
+  const auto b = state_by_id(plain.particles());
+  REQUIRE(a.size() == b.size());
+  double worst = 0.0;
+  for (int field = 0; field < 15; ++field) {
+    double scale = 0.0;
+    for (std::size_t k = field; k < a.size(); k += 15)
+      scale = std::max(scale, std::abs(b[k]));
+    for (std::size_t k = field; k < a.size(); k += 15)
+      worst = std::max(worst, std::abs(a[k] - b[k]) / (scale > 0.0 ? scale : 1.0));
+  }
+  REQUIRE(worst < 1e-9);
+  // Each grain keeps its own mass and radius after the reordering.
+  const auto& pp = plain.particles();
+  std::map<std::int64_t, double> radius_of;
+  for (std::size_t i = 0; i < pp.size(); ++i)
+    radius_of[pp.id[i]] = pp.radius[i];
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    REQUIRE(ps.radius[i] == radius_of[ps.id[i]]);
+}
+
+TEST_CASE("the transpose of the neighbor list holds every entry once, under its partner") {
+  auto sys = make_gas(1);
+  for (int s = 0; s < 50; ++s)
+    sys.step();
+  const auto& list = sys.neighbor_list();
+  const auto& offsets = list.partner_offsets();
+  const auto& entries = list.partner_entries();
+  REQUIRE(entries.size() == list.pair_count());
+  std::vector<int> seen(list.pair_count(), 0);
+  for (std::size_t j = 0; j + 1 < offsets.size(); ++j) {
+    for (auto k = offsets[j]; k < offsets[j + 1]; ++k) {
+      REQUIRE(list.neighbors()[entries[k]] == static_cast<std::int32_t>(j));
+      if (k > offsets[j]) REQUIRE(entries[k] > entries[k - 1]);  // in entry order
+      ++seen[entries[k]];
+    }
+  }
+  REQUIRE(std::all_of(seen.begin(), seen.end(), [](int c) { return c == 1; }));
+  // Rows are oriented by id.
+  const auto& p = sys.particles();
+  for (std::size_t i = 0; i + 1 < list.offsets().size(); ++i) {
+    for (auto e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e)
+      REQUIRE(p.id[i] < p.id[list.neighbors()[e]]);
+  }
+}
+
+TEST_CASE("grains with the same id are refused") {
+  bedload_test::GasParameters g;
+  g.count = 20;
+  auto p = bedload_test::random_gas(g);
+  p.id[5] = p.id[3];
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(p, dem::Domain(0.06, 0.06), Law{}), "id");
+}
+
+TEST_CASE("the averaging agrees across thread counts to round-off") {
+  auto sys = make_gas(0);
+  for (int s = 0; s < 200; ++s)
+    sys.step();
+  averaging::ContactRecorder contacts(sys.particles());
+  sys.step(dem::NoExternalForce{}, contacts);
+  const auto grid = averaging::SlabGrid::covering(-0.01, 0.2, 0.0002);
+  std::vector<averaging::Profile> profiles;
+  for (int threads : {1, 2, 3}) {
+    ThreadCount use(threads);
+    for (auto sharing :
+         {averaging::ContactSharing::branch_length, averaging::ContactSharing::grain_volume}) {
+      const averaging::ProfileSampler<averaging::Slab> sampler(grid, 0.06 * 0.06, {}, true,
+                                                               sharing);
+      profiles.push_back(sampler.sample(sys.particles(), {}, &contacts));
+    }
+  }
+  // Sums of the same terms in another order: relative differences of a few 1e-16 per term,
+  // bounded here by 1e-12 of each field's largest value.
+  auto close = [](const averaging::Profile& a, const averaging::Profile& b) {
+    double phi_scale = 0.0, stress_scale = 0.0;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      phi_scale = std::max(phi_scale, std::abs(a.phi[k]));
+      stress_scale = std::max(stress_scale, a.stress(k).cwiseAbs().maxCoeff());
+    }
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      if (std::abs(a.phi[k] - b.phi[k]) > 1e-12 * phi_scale) return false;
+      if ((a.stress(k) - b.stress(k)).cwiseAbs().maxCoeff() > 1e-12 * stress_scale) return false;
+      if ((a.velocity[k] - b.velocity[k]).cwiseAbs().maxCoeff() > 1e-9) return false;
+    }
+    return stress_scale > 0.0;
+  };
+  for (std::size_t k = 2; k < profiles.size(); ++k)
+    REQUIRE(close(profiles[k], profiles[k % 2]));
+}
