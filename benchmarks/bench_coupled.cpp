@@ -3,6 +3,7 @@
 // with the shares of the fluid solve and of one averaging pass.
 #include <benchmark/benchmark.h>
 
+#include <bedload/core/parallel.hpp>
 #include <bedload/simulation.hpp>
 #include <chrono>
 
@@ -24,8 +25,13 @@ bedload::SimulationConfig config_for(int cells) {
   return c;
 }
 
+// Arguments: the bed side in d (10: quick preset, 30: paper-theta-0.5), the threads, and the
+// averaging samples (contact stress included) per period, as bedload_rheometer's
+// --samples-per-period.
 void coupled_period(benchmark::State& state) {
   using namespace bedload;
+  parallel::set_thread_count(static_cast<int>(state.range(1)));
+  const auto samples = static_cast<std::size_t>(state.range(2));
   Simulation<PaperModel> sim(config_for(static_cast<int>(state.range(0))));
   sim.deposit();
   for (int k = 0; k < 50; ++k)
@@ -36,7 +42,7 @@ void coupled_period(benchmark::State& state) {
   const double steps_before = sim.particle_steps();
   for (auto _ : state) {
     auto t0 = std::chrono::steady_clock::now();
-    sim.advance_period();
+    sim.advance_period(samples);
     period_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // The two non-DEM parts of the period, timed alone on copies of the same state.
     auto column = sim.column();
@@ -51,6 +57,9 @@ void coupled_period(benchmark::State& state) {
   }
   state.SetItemsProcessed(static_cast<int64_t>(sim.particle_steps() - steps_before));
   state.counters["grains"] = static_cast<double>(sim.grains().particles().size());
+  state.counters["steps_per_period"] = sim.config().coupling_period / sim.grains().time_step();
+  state.counters["bytes_per_grain"] = static_cast<double>(sim.grains().bytes()) /
+                                      static_cast<double>(sim.grains().particles().size());
   state.counters["fluid_share"] = fluid_seconds / period_seconds;
   state.counters["averaging_share"] = averaging_seconds / period_seconds;
   state.counters["transport_rate"] = sim.transport_rate();
@@ -59,5 +68,19 @@ void coupled_period(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(coupled_period)->Arg(10)->Unit(benchmark::kMillisecond)->MinTime(5.0);
-BENCHMARK(coupled_period)->Arg(30)->Unit(benchmark::kMillisecond)->Iterations(10);
+BENCHMARK(coupled_period)
+    ->ArgNames({"side", "threads", "samples"})
+    ->Args({10, 1, 10})
+    ->Args({10, 2, 10})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(5.0)
+    ->UseRealTime();
+BENCHMARK(coupled_period)
+    ->ArgNames({"side", "threads", "samples"})
+    ->Args({30, 1, 0})
+    ->Args({30, 1, 10})
+    ->Args({30, 2, 0})
+    ->Args({30, 2, 10})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(10)
+    ->UseRealTime();

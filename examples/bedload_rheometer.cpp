@@ -38,7 +38,7 @@ struct Protocol {
   int batches = 10;
   int threads = bedload::parallel::thread_count();  // OMP_NUM_THREADS, else every core
   double vtk_every = 0.0;
-  double samples_per_period = 10;
+  double samples_per_period = 1;  // samples 1 ms apart are near copies; see docs/simulation.md
   double checkpoint_every = 0.0;
   std::string out = "bedload-output";
 };

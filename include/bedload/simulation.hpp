@@ -449,7 +449,7 @@ class Simulation {
     const auto n = static_cast<std::ptrdiff_t>(m_grain_impulse.size());
     double* impulse = m_grain_impulse.data();
     const double* drag = m_grain_drag.data();
-    BEDLOAD_OMP(parallel for simd schedule(static))
+    BEDLOAD_OMP(parallel for simd schedule(static) if (n >= parallel::min_parallel_items))
     for (std::ptrdiff_t i = 0; i < n; ++i)
       impulse[i] += drag[i] * dt;
   }

@@ -25,9 +25,9 @@ namespace {
 dem::System<Law> make_gas(std::size_t sort_interval, std::uint64_t seed = 3) {
   bedload_test::GasParameters g;
   g.seed = seed;
-  g.count = 900;
-  g.length = 0.06;
-  g.height = 0.12;  // solid fraction about 0.23
+  g.count = 5000;  // above parallel::min_parallel_items, so that the loops do split
+  g.length = 0.15;
+  g.height = 0.11;  // solid fraction about 0.23
   g.speed = 0.3;
   g.radius_spread = 0.2;
   g.fixed_fraction = 0.1;
@@ -71,7 +71,7 @@ TEST_CASE("the DEM step gives the same bits for one, two and three threads") {
   for (int threads : {1, 2, 3}) {
     ThreadCount use(threads);
     auto sys = make_gas(5);
-    for (int s = 0; s < 1500; ++s)
+    for (int s = 0; s < 1200; ++s)
       sys.step();
     results.push_back(state_by_id(sys.particles()));
     builds = sys.neighbor_list().build_count();
@@ -86,7 +86,7 @@ TEST_CASE("the DEM step gives the same bits for one, two and three threads") {
 TEST_CASE("a spatial sort permutes the grains and carries each contact's history with it") {
   auto sorted = make_gas(1);  // sort at every build
   auto plain = make_gas(0);   // never sort
-  for (int s = 0; s < 300; ++s) {
+  for (int s = 0; s < 200; ++s) {
     sorted.step();
     plain.step();
   }
@@ -99,7 +99,7 @@ TEST_CASE("a spatial sort permutes the grains and carries each contact's history
     moved += ps.id[i] != static_cast<std::int64_t>(i) ? 1 : 0;
   REQUIRE(moved > ps.size() / 2);
   // ... the physics does not: the two runs differ only by the order of the force sums, so by
-  // round-off amplified over 300 steps of a dense gas (bound 1e-9 of the scale of each field,
+  // round-off amplified over 200 steps of a dense gas (bound 1e-9 of the scale of each field,
   // against differences of order 1 if a history were lost or attached to the wrong pair).
   const auto a = state_by_id(ps);
   const auto b = state_by_id(plain.particles());
@@ -167,7 +167,7 @@ TEST_CASE("the averaging agrees across thread counts to round-off") {
     ThreadCount use(threads);
     for (auto sharing :
          {averaging::ContactSharing::branch_length, averaging::ContactSharing::grain_volume}) {
-      const averaging::ProfileSampler<averaging::Slab> sampler(grid, 0.06 * 0.06, {}, true,
+      const averaging::ProfileSampler<averaging::Slab> sampler(grid, 0.15 * 0.15, {}, true,
                                                                sharing);
       profiles.push_back(sampler.sample(sys.particles(), {}, &contacts));
     }

@@ -119,7 +119,7 @@ class ProfileSampler {
     check_coverage(grains);
     // Each thread sums a contiguous block of grains (then of contacts) into its own fields;
     // the blocks are added in thread order, so a given thread count always gives the same bits.
-    const int threads = parallel::thread_count();
+    const int threads = parallel::threads_for(grains.size());
     m_partial.resize(static_cast<std::size_t>(threads));
     m_thread_weights.resize(static_cast<std::size_t>(threads));
     int team_used = 1;

@@ -68,6 +68,15 @@ inline void set_thread_count(int threads) noexcept {
 #endif
 }
 
+/// \brief Below this many items (grains, pairs) a loop runs on one thread: starting a parallel
+/// region costs microseconds, more than a few thousand grains' worth of work.
+inline constexpr std::ptrdiff_t min_parallel_items = 4096;
+
+/// \brief Threads worth using for \p items items: thread_count(), or 1 for a small loop.
+[[nodiscard]] inline int threads_for(std::size_t items) noexcept {
+  return items >= static_cast<std::size_t>(min_parallel_items) ? thread_count() : 1;
+}
+
 /// \brief First index of block \p block of \p blocks equal blocks of [0, n).
 [[nodiscard]] constexpr std::size_t block_begin(std::size_t n, int block, int blocks) noexcept {
   return n * static_cast<std::size_t>(block) / static_cast<std::size_t>(blocks);

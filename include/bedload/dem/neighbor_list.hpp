@@ -92,7 +92,7 @@ class NeighborList {
     const double* rz = m_reference_z.data();
     const auto count = static_cast<std::ptrdiff_t>(n);
     int moved = 0;
-    BEDLOAD_OMP(parallel for simd schedule(static) reduction(| : moved))
+    BEDLOAD_OMP(parallel for simd schedule(static) reduction(| : moved) if (count >= parallel::min_parallel_items))
     for (std::ptrdiff_t i = 0; i < count; ++i) {
       const double dx = x[i] - rx[i];
       const double dy = y[i] - ry[i];
@@ -217,7 +217,7 @@ class NeighborList {
 
     // Rows in parallel: each thread lists a contiguous block of rows into its own buffers,
     // which are then laid end to end.
-    const int threads = parallel::thread_count();
+    const int threads = parallel::threads_for(n);
     if (m_chunks.size() < static_cast<std::size_t>(threads)) m_chunks.resize(threads);
     m_offsets.assign(n + 1, 0);
     const double* r = p.radius.data();

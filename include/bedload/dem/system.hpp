@@ -365,7 +365,7 @@ class System {
     const double* tz = p.torque.z.data();
     const double* im = p.inverse_mass.data();
     const double* ii = p.inverse_inertia.data();
-    BEDLOAD_OMP(parallel for simd schedule(static))
+    BEDLOAD_OMP(parallel for simd schedule(static) if (n >= parallel::min_parallel_items))
     for (std::ptrdiff_t i = 0; i < n; ++i) {
       vx[i] += h * fx[i] * im[i];
       vy[i] += h * fy[i] * im[i];
@@ -386,7 +386,7 @@ class System {
     const double* vx = p.velocity.x.data();
     const double* vy = p.velocity.y.data();
     const double* vz = p.velocity.z.data();
-    BEDLOAD_OMP(parallel for simd schedule(static))
+    BEDLOAD_OMP(parallel for simd schedule(static) if (n >= parallel::min_parallel_items))
     for (std::ptrdiff_t i = 0; i < n; ++i) {
       x[i] += dt * vx[i];
       y[i] += dt * vy[i];
@@ -500,7 +500,7 @@ class System {
     double* tx = p.torque.x.data();
     double* ty = p.torque.y.data();
     double* tz = p.torque.z.data();
-    BEDLOAD_OMP(parallel for schedule(static))
+    BEDLOAD_OMP(parallel for schedule(static) if (n >= parallel::min_parallel_items))
     for (std::ptrdiff_t j = 0; j < n; ++j) {
       double f[3] = {0.0, 0.0, 0.0};
       double t[3] = {0.0, 0.0, 0.0};
@@ -534,7 +534,7 @@ class System {
     std::size_t contacts = 0;
     if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
       const auto rows = static_cast<std::ptrdiff_t>(n);
-      BEDLOAD_OMP(parallel for schedule(static) reduction(+ : contacts))
+      BEDLOAD_OMP(parallel for schedule(static) reduction(+ : contacts) if (rows >= parallel::min_parallel_items))
       for (std::ptrdiff_t i = 0; i < rows; ++i)
         contacts += row_forces(static_cast<std::size_t>(i), visit);
     } else {
@@ -555,7 +555,7 @@ class System {
       f -= lambda * std::abs(f) * (v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0));
     };
     const auto n = static_cast<std::ptrdiff_t>(p.size());
-    BEDLOAD_OMP(parallel for schedule(static))
+    BEDLOAD_OMP(parallel for schedule(static) if (n >= parallel::min_parallel_items))
     for (std::ptrdiff_t i = 0; i < n; ++i) {
       damp(p.force.x[i], p.velocity.x[i]);
       damp(p.force.y[i], p.velocity.y[i]);

@@ -91,7 +91,7 @@ class FluidForces {
     const double rho = m_p.fluid.density;
     const double surface = field.height();
     const auto count = static_cast<std::ptrdiff_t>(n);
-    BEDLOAD_OMP(parallel for schedule(static))
+    BEDLOAD_OMP(parallel for schedule(static) if (count >= parallel::min_parallel_items))
     for (std::ptrdiff_t k = 0; k < count; ++k) {
       const auto i = static_cast<std::size_t>(k);
       const double z = grains.position.z[i];
