@@ -38,7 +38,7 @@ struct Protocol {
   int batches = 10;
   int threads = bedload::parallel::thread_count();  // OMP_NUM_THREADS, else every core
   double vtk_every = 0.0;
-  double samples_per_period = 1;  // samples 1 ms apart are near copies; see docs/simulation.md
+  double samples_per_period = 1;  // per preset below; see docs/simulation.md
   double checkpoint_every = 0.0;
   std::string out = "bedload-output";
 };
@@ -58,6 +58,9 @@ void apply_preset(const std::string& name, SimulationConfig& c, Protocol& p) {
     p.duration = 4.0;
     p.steady_window = 0.5;
     p.max_steady_wait = 4.0;
+    // A short average of a small bed: ten samples per period cost little here (566 grains)
+    // and keep the time averages smooth enough to close Eq. 12 within 5%.
+    p.samples_per_period = 10;
   } else if (name == "paper-theta-0.25" || name == "paper-theta-0.5") {
     c.length_x = c.length_y = 30 * d;
     c.layers = 10;
