@@ -79,6 +79,13 @@ TEST_CASE("the drag accumulator shares each grain's impulse by its volume in eac
   acc.add(0.2, 0.001, 1.0, 1.0);     // above the top: all in the top cell
   REQUIRE(acc.impulse()[0] == Approx(1.0).epsilon(1e-14));
   REQUIRE(acc.impulse()[9] == Approx(1.0).epsilon(1e-14));
+  // Straddling z = 0: the part below counts in the bottom cell, which holds the cap of height
+  // 1.8 r below its top, h²(3r − h)/(4r³) = 0.972 of the grain.
+  acc.reset();
+  acc.add_impulse(0.0002, 0.001, 1.0);
+  REQUIRE(acc.impulse()[0] == Approx(0.972).epsilon(1e-12));
+  REQUIRE(acc.impulse()[1] == Approx(0.028).epsilon(1e-10));
+  REQUIRE(acc.total() == Approx(1.0).epsilon(1e-14));
   BEDLOAD_REQUIRE_THROWS_NAMING(fluid::DragAccumulator(10, 0.0, 1.0), "dz");
   BEDLOAD_REQUIRE_THROWS_NAMING(acc.sink(0.0), "duration");
 }
