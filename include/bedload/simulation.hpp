@@ -254,7 +254,7 @@ class Simulation {
         m_dem.step(add_fluid);
       }
       if (m_dem.neighbor_list().sort_count() != sorts) {  // the grains were reordered
-        dem::Vec3Array::permute_vector(m_grain_impulse, m_dem.neighbor_list().permutation());
+        dem::permute(m_grain_impulse, m_dem.neighbor_list().permutation());
       }
       collect_drag(m_dem.time_step());
       collected += m_dem.time_step();

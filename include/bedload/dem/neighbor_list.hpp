@@ -182,19 +182,19 @@ class NeighborList {
         }
         return code;
       };
-      m_cell_order.resize(ncells);
-      m_cell_key.resize(ncells);
+      std::vector<std::int32_t> cell_order(ncells);
+      std::vector<std::uint64_t> cell_key(ncells);
       for (std::size_t c = 0; c < ncells; ++c) {
         const auto cx = static_cast<std::uint32_t>(c % ncx);
         const auto cy = static_cast<std::uint32_t>((c / ncx) % ncy);
         const auto cz = static_cast<std::uint64_t>(c / (static_cast<std::size_t>(ncx) * ncy));
-        m_cell_order[c] = static_cast<std::int32_t>(c);
-        m_cell_key[c] = morton(cx, cy) * static_cast<std::uint64_t>(ncz) + cz;
+        cell_order[c] = static_cast<std::int32_t>(c);
+        cell_key[c] = morton(cx, cy) * static_cast<std::uint64_t>(ncz) + cz;
       }
-      std::sort(m_cell_order.begin(), m_cell_order.end(),
-                [&](std::int32_t a, std::int32_t b) { return m_cell_key[a] < m_cell_key[b]; });
+      std::sort(cell_order.begin(), cell_order.end(),
+                [&](std::int32_t a, std::int32_t b) { return cell_key[a] < cell_key[b]; });
       m_permutation.reserve(n);  // new → old, also for the history carry-over below
-      for (std::int32_t c : m_cell_order) {
+      for (std::int32_t c : cell_order) {
         for (std::int32_t m = m_cell_start[c]; m < m_cell_start[c + 1]; ++m)
           m_permutation.push_back(m_cell_members[m]);
       }
@@ -202,7 +202,7 @@ class NeighborList {
       x = p.position.x.data();
       y = p.position.y.data();
       z = p.position.z.data();
-      ParticleStore::permute_index(m_cell_of, m_permutation);
+      permute(m_cell_of, m_permutation);
       m_fill.resize(n);  // old → new
       for (std::size_t k = 0; k < n; ++k)
         m_fill[m_permutation[k]] = static_cast<std::int32_t>(k);
@@ -384,13 +384,13 @@ class NeighborList {
     return (m_offsets.capacity() + m_old_offsets.capacity() + m_neighbors.capacity() +
             m_old_neighbors.capacity() + m_cell_of.capacity() + m_cell_start.capacity() +
             m_cell_members.capacity() + m_fill.capacity() + m_partner_offsets.capacity() +
-            m_partner_entries.capacity() + m_permutation.capacity() + m_cell_order.capacity()) *
+            m_partner_entries.capacity() + m_permutation.capacity()) *
                sizeof(std::int32_t) +
            m_image_x.capacity() + m_image_y.capacity() +
            (m_history.capacity() + m_old_history.capacity()) * sizeof(History) +
            (m_reference_x.capacity() + m_reference_y.capacity() + m_reference_z.capacity()) *
                sizeof(double) +
-           m_cell_key.capacity() * sizeof(std::uint64_t) + chunk_bytes;
+           chunk_bytes;
   }
 
  private:
@@ -454,8 +454,6 @@ class NeighborList {
   std::vector<std::int32_t> m_cell_members;
   std::vector<std::int32_t> m_fill;
   std::vector<std::int32_t> m_permutation;
-  std::vector<std::int32_t> m_cell_order;
-  std::vector<std::uint64_t> m_cell_key;
   std::vector<double> m_reference_x;
   std::vector<double> m_reference_y;
   std::vector<double> m_reference_z;

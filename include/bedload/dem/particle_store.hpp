@@ -13,6 +13,17 @@
 
 namespace bedload::dem {
 
+/// \brief Reorder \p values so that element k becomes the old element \p order[k]; \p order
+/// is a permutation of [0, values.size()), e.g. NeighborList::permutation(). Any per-grain
+/// array a caller keeps can follow a spatial sort this way.
+template <class T>
+void permute(std::vector<T>& values, const std::vector<std::int32_t>& order) {
+  std::vector<T> reordered(values.size());
+  for (std::size_t k = 0; k < order.size(); ++k)
+    reordered[k] = values[static_cast<std::size_t>(order[k])];
+  values.swap(reordered);
+}
+
 /// \brief Three contiguous arrays, one per Cartesian component, so that loops over grains
 /// stream and vectorise.
 struct Vec3Array {
@@ -55,21 +66,13 @@ struct Vec3Array {
     y.reserve(n);
     z.reserve(n);
   }
-  /// \brief Bytes held (capacity, not size).
   /// \brief Reorder: element k becomes the old element \p order[k] (a permutation of [0, size)).
   void permute(const std::vector<std::int32_t>& order) {
-    permute_vector(x, order);
-    permute_vector(y, order);
-    permute_vector(z, order);
+    dem::permute(x, order);
+    dem::permute(y, order);
+    dem::permute(z, order);
   }
-  /// \brief Reorder any array the same way: element k becomes the old \p order[k].
-  template <class T>
-  static void permute_vector(std::vector<T>& values, const std::vector<std::int32_t>& order) {
-    std::vector<T> reordered(values.size());
-    for (std::size_t k = 0; k < order.size(); ++k)
-      reordered[k] = values[static_cast<std::size_t>(order[k])];
-    values.swap(reordered);
-  }
+  /// \brief Bytes held (capacity, not size).
   [[nodiscard]] std::size_t bytes() const noexcept {
     return (x.capacity() + y.capacity() + z.capacity()) * sizeof(double);
   }
@@ -164,15 +167,9 @@ class ParticleStore {
     for (Vec3Array* a : {&position, &velocity, &angular_velocity, &force, &torque})
       a->permute(order);
     for (std::vector<double>* a : {&radius, &mass, &inverse_mass, &inertia, &inverse_inertia})
-      Vec3Array::permute_vector(*a, order);
-    Vec3Array::permute_vector(fixed, order);
-    Vec3Array::permute_vector(id, order);
-  }
-
-  /// \brief Reorder an index array the same way as permute().
-  static void permute_index(std::vector<std::int32_t>& values,
-                            const std::vector<std::int32_t>& order) {
-    Vec3Array::permute_vector(values, order);
+      dem::permute(*a, order);
+    dem::permute(fixed, order);
+    dem::permute(id, order);
   }
 
   [[nodiscard]] double max_radius() const noexcept {
