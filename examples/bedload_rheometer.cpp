@@ -5,10 +5,14 @@
 //   bedload_rheometer --preset quick --out quick-run
 //   bedload_rheometer --preset paper-theta-0.5 --duration 100 --out theta-0.5
 //
-// Outputs in --out: profiles.csv (time-averaged, one row per slab, with standard errors),
-// timeseries.csv (t, transport_rate, shields), summary.json (every parameter, the seed, θ, q*,
-// wall time, particle-steps per second), and VTK snapshots with --vtk-every.
+// Outputs in --out: profiles.csv (time-averaged, one row per slab, with standard errors, the
+// shear rate, I, μ, the Eq. 12 balance and the flow part of each slab), timeseries.csv (t,
+// transport_rate, shields), fit.csv (μ(I) and φ(I) fitted on the dense part), summary.json
+// (every parameter, the seed, θ, q*, the balance residual, the fits, wall time, particle-steps
+// per second), and VTK snapshots with --vtk-every. examples/plot_results.py draws the figures.
 #include <CLI/CLI.hpp>
+#include <bedload/analysis/rheology.hpp>
+#include <bedload/analysis/rheology_fit.hpp>
 #include <bedload/analysis/steady_state.hpp>
 #include <bedload/averaging/time_average.hpp>
 #include <bedload/io/vtk.hpp>
@@ -25,6 +29,8 @@
 #include <string>
 #include <vector>
 
+#include "rheology_report.hpp"
+
 namespace {
 
 using bedload::SimulationConfig;
@@ -40,6 +46,8 @@ struct Protocol {
   double vtk_every = 0.0;
   double samples_per_period = 1;  // per preset below; see docs/simulation.md
   double checkpoint_every = 0.0;
+  double shear_rate_window = 1.0 / 6.0;  // half-width of the γ̇ regression, in d
+  double min_inertial_number = 1e-3;     // smallest I of a dense point in the fits
   std::string out = "bedload-output";
 };
 
@@ -117,7 +125,11 @@ int main(int argc, char** argv) {
       {"max-steady-wait", "longest wait for a steady state after the spin-up, s"},
       {"vtk-every", "interval of VTK particle snapshots, s (0: none)"},
       {"samples-per-period", "DEM steps recorded per coupling period for the averages"},
-      {"checkpoint-every", "interval of checkpoints (DIR/checkpoint.bin), s (0: none)"}};
+      {"checkpoint-every", "interval of checkpoints (DIR/checkpoint.bin), s (0: none)"},
+      {"shear-rate-window",
+       "half-width of the local linear regression giving the shear rate, in d (0: central "
+       "differences)"},
+      {"min-inertial-number", "smallest I of a dense point in the mu(I) and phi(I) fits"}};
   app.add_option("--preset", preset,
                  "quick, paper-theta-0.25 or paper-theta-0.5; later flags override it")
       ->capture_default_str();
@@ -174,6 +186,8 @@ int main(int argc, char** argv) {
     set("vtk-every", p.vtk_every);
     set("samples-per-period", p.samples_per_period);
     set("checkpoint-every", p.checkpoint_every);
+    set("shear-rate-window", p.shear_rate_window);
+    set("min-inertial-number", p.min_inertial_number);
     if (seed) c.seed = *seed;
     if (threads) p.threads = *threads;
     if (batches) p.batches = *batches;
@@ -189,6 +203,9 @@ int main(int argc, char** argv) {
     bedload::require_in_range("batches", p.batches, 2, 100000);
     bedload::require_in_range("samples-per-period", p.samples_per_period, 1, 100000);
     bedload::require_non_negative("checkpoint-every", p.checkpoint_every);
+    bedload::require_in_range("shear-rate-window", p.shear_rate_window, 0.0, 10.0);
+    bedload::require_in_range("min-inertial-number", p.min_inertial_number, 0.0, 10.0,
+                              bedload::Bounds::left_open);
     if (restart && !fs::is_regular_file(*restart))
       throw bedload::ParameterError("restart", *restart, "an existing checkpoint file");
     if (p.duration < p.batches * c.coupling_period) {
@@ -385,51 +402,53 @@ int main(int argc, char** argv) {
     const auto& m = result.mean;
     const auto& se = result.standard_error;
 
-    // Derived profiles: shear rate by central differences of the mean grain velocity (one-sided
-    // at the ends, no smoothing), I = γ̇ d/√(P/ρ_p), μ = τ_xz/P, and the weight term of Eq. 12.
-    const double rho_p = c.particle_density;
-    const double rho_f = c.fluid.density;
-    const double g_sin = c.gravity * std::sin(c.slope);
-    std::vector<double> gravity_xz(n, 0.0);
-    double integral = 0.0;
-    for (std::size_t k = n; k-- > 0;) {
-      const double z = grid.centre(k);
-      const double fluid_fraction = (z >= 0.0 && z <= c.surface_height()) ? 1.0 - m.phi[k] : 0.0;
-      const double density = rho_p * m.phi[k] + rho_f * fluid_fraction;
-      gravity_xz[k] = g_sin * (integral + 0.5 * density * grid.dz());
-      integral += density * grid.dz();
+    // The rheology (analysis/rheology.hpp): γ̇ by a local linear regression over
+    // ±shear-rate-window, I = γ̇ d/√(P/ρ_p), μ = τ_xz/P, the weight term and residual of
+    // Eq. 12, the split at the shear-rate peak, and the fits of Eqs. 8-9 on the dense part.
+    bedload::analysis::MeanProfiles mean;
+    for (std::size_t k = 0; k < n; ++k) {
+      mean.z.push_back(grid.centre(k));
+      mean.phi.push_back(m.phi[k]);
+      mean.velocity.push_back(m.velocity[k].x());
+      mean.particle_shear_stress.push_back(m.shear_stress(k));
+      mean.particle_pressure.push_back(m.pressure(k));
+      mean.fluid_viscous_stress.push_back(fm[n + k]);
+      mean.reynolds_stress.push_back(fm[2 * n + k]);
+      mean.phi_se.push_back(se.phi[k]);
+      mean.velocity_se.push_back(se.velocity[k].x());
+      mean.shear_stress_se.push_back(se.stress(k)(0, 2));
+      mean.pressure_se.push_back(se.kinetic_stress[k](2, 2) + se.contact_stress[k](2, 2));
     }
-    double tau_b = 0.0;
-    for (std::size_t k = 0; k < n; ++k)
-      tau_b = std::max(tau_b, fm[n + k] + fm[2 * n + k]);
-    double worst_residual = 0.0;
+    bedload::analysis::RheologySettings settings;
+    settings.diameter = d;
+    settings.particle_density = c.particle_density;
+    settings.fluid_density = c.fluid.density;
+    settings.gravity = c.gravity;
+    settings.slope = c.slope;
+    settings.fluid_bottom = 0.0;
+    settings.surface_height = c.surface_height();
+    settings.derivative_half_width = p.shear_rate_window * d;
+    const auto rheo = bedload::analysis::analyse(mean, settings);
+    const auto dense = bedload::analysis::dense_points(mean, rheo, p.min_inertial_number);
+    const auto fits = bedload_report::fit_all(dense);
     std::string profiles =
         "z,z_over_d,phi,vp_x,uf_x,tau_p_xz,p_p,tau_f_xz,reynolds_xz,gravity_xz,shear_rate,inertial_"
         "number,mu,"
-        "momentum_residual,phi_se,vp_x_se,uf_x_se,tau_p_xz_se,p_p_se,tau_f_xz_se,reynolds_xz_se\n";
+        "momentum_residual,phi_se,vp_x_se,uf_x_se,tau_p_xz_se,p_p_se,tau_f_xz_se,reynolds_xz_se,"
+        "shear_rate_se,inertial_number_se,mu_se,part\n";
     for (std::size_t k = 0; k < n; ++k) {
       const double z = grid.centre(k);
-      const std::size_t lo = k == 0 ? 0 : k - 1;
-      const std::size_t hi = k + 1 == n ? k : k + 1;
-      const double rate =
-          (m.velocity[hi].x() - m.velocity[lo].x()) / (grid.centre(hi) - grid.centre(lo));
-      const double pressure = m.pressure(k);
-      const double shear = m.shear_stress(k);
-      const double inertial =
-          pressure > 0.0 ? std::abs(rate) * d / std::sqrt(pressure / rho_p) : 0.0;
-      const double mu = pressure > 0.0 ? shear / pressure : 0.0;
-      const double residual = gravity_xz[k] - (fm[n + k] + fm[2 * n + k] + shear);
-      if (z >= d && z <= c.surface_height())
-        worst_residual = std::max(worst_residual, std::abs(residual));
       char row[1024];
       std::snprintf(row, sizeof row,
                     "%.8g,%.6g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.4g,%."
-                    "4g,%.4g,%.4g,%.4g,%.4g,%.4g\n",
-                    z, z / d, m.phi[k], m.velocity[k].x(), fm[k], shear, pressure, fm[n + k],
-                    fm[2 * n + k], gravity_xz[k], rate, inertial, mu, residual, se.phi[k],
-                    se.velocity[k].x(), fse[k], se.stress(k)(0, 2),
-                    se.kinetic_stress[k](2, 2) + se.contact_stress[k](2, 2), fse[n + k],
-                    fse[2 * n + k]);
+                    "4g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%d\n",
+                    z, z / d, m.phi[k], m.velocity[k].x(), fm[k], mean.particle_shear_stress[k],
+                    mean.particle_pressure[k], fm[n + k], fm[2 * n + k], rheo.weight[k],
+                    rheo.shear_rate[k], rheo.inertial_number[k], rheo.friction[k], rheo.residual[k],
+                    se.phi[k], se.velocity[k].x(), fse[k], mean.shear_stress_se[k],
+                    mean.pressure_se[k], fse[n + k], fse[2 * n + k], rheo.shear_rate_se[k],
+                    rheo.inertial_number_se[k], rheo.friction_se[k],
+                    static_cast<int>(rheo.part[k]));
       profiles += row;
     }
 
@@ -477,7 +496,10 @@ int main(int argc, char** argv) {
                              {"steady_window", p.steady_window},
                              {"max_steady_wait", p.max_steady_wait},
                              {"batches", p.batches},
-                             {"threads", p.threads}};
+                             {"threads", p.threads},
+                             {"gravity", c.gravity},
+                             {"shear_rate_window_over_d", p.shear_rate_window},
+                             {"min_inertial_number", p.min_inertial_number}};
     summary["grains"] = sim.grains().particles().size();
     summary["mobile_grains"] = sim.grains().particles().mobile_count();
     summary["deposition_time"] = deposition_time;
@@ -485,23 +507,41 @@ int main(int argc, char** argv) {
     summary["averaging_start"] = steady_time;
     summary["samples"] = samples;
     summary["shields"] = theta_sum / static_cast<double>(samples);
-    summary["shields_from_mean_profile"] =
-        tau_b / ((rho_p - rho_f) * c.gravity * std::cos(c.slope) * d);
+    summary["shields_from_mean_profile"] = rheo.shields;
     summary["transport_rate"] = q_mean;
     summary["transport_rate_standard_error"] = q_se;
-    summary["momentum_balance_max_residual_over_bed_shear_stress"] =
-        tau_b > 0.0 ? worst_residual / tau_b : 0.0;
+    summary["momentum_balance_max_residual_over_bed_shear_stress"] = rheo.max_relative_residual;
+    summary["rheology"] = bedload_report::balance_json(rheo, settings);
+    summary["rheology"]["min_inertial_number"] = p.min_inertial_number;
+    summary["rheology"]["fits"] = bedload_report::fits_json(fits);
     summary["drag_impulse_to_grains"] = sim.drag_impulse_to_grains();
     summary["drag_impulse_from_fluid"] = sim.drag_impulse_from_fluid();
     summary["wall_time"] = wall();
     summary["particle_steps_per_second"] = steps_per_second();
     write_atomically(out / "profiles.csv", profiles);
     write_atomically(out / "timeseries.csv", timeseries);
+    write_atomically(out / "fit.csv",
+                     bedload_report::fit_csv_header() + bedload_report::fit_csv_rows(preset, fits));
     write_atomically(out / "summary.json", summary.dump(2) + "\n");
     std::fprintf(
         stderr, "done: theta = %.4f, q* = %.4f +- %.4f, %.0f s wall, %.3g particle-steps/s -> %s\n",
         summary["shields"].get<double>(), q_mean, q_se, wall(), sim.particle_steps() / wall(),
         out.string().c_str());
+    if (fits.mu) {
+      std::fprintf(
+          stderr,
+          "mu(I) on %zu dense points: mu1 = %.3f +- %.3f, mu2 = %.3f +- %.3f, I0 = %.3f +- %.3f\n",
+          fits.points, fits.mu->value[0], fits.mu->standard_error[0], fits.mu->value[1],
+          fits.mu->standard_error[1], fits.mu->value[2], fits.mu->standard_error[2]);
+    } else {
+      std::fprintf(stderr, "mu(I): %s\n", fits.mu_error.c_str());
+    }
+    if (fits.phi) {
+      std::fprintf(stderr, "phi(I): phi_max = %.3f +- %.3f, a = %.3f +- %.3f\n", fits.phi->value[0],
+                   fits.phi->standard_error[0], fits.phi->value[1], fits.phi->standard_error[1]);
+    } else {
+      std::fprintf(stderr, "phi(I): %s\n", fits.phi_error.c_str());
+    }
   } catch (const bedload::Error& e) {
     std::cerr << "bedload_rheometer: " << e.what() << '\n';
     return 3;

@@ -82,6 +82,7 @@ bedload_add_test(test_fluid fluid/test_column.cpp fluid/test_coupling.cpp)
 bedload_add_test(test_drag drag/test_drag.cpp)
 bedload_add_test(test_averaging averaging/test_averaging.cpp)
 bedload_add_test(test_simulation simulation/test_simulation.cpp)
+bedload_add_test(test_analysis analysis/test_rheology.cpp)
 
 # A policy that lacks a required member must fail to compile, with the concept's message.
 add_executable(compile_fail_missing_member EXCLUDE_FROM_ALL simulation/compile_fail_missing_member.cpp)
