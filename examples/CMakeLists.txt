@@ -12,6 +12,7 @@ bedload_add_example(settling_grain 02_settling_grain.cpp)
 bedload_add_example(open_channel 03_open_channel.cpp)
 bedload_add_example(static_bed 04_static_bed.cpp)
 bedload_add_example(bedload_rheometer bedload_rheometer.cpp)
+bedload_add_example(bedload_fit bedload_fit.cpp)
 
 if(BEDLOAD_BUILD_TESTS)
   # Each example runs in CTest: once as a user would, and with bad input that must fail cleanly.
@@ -44,7 +45,26 @@ if(BEDLOAD_BUILD_TESTS)
     COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick
             -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_quick_run.cmake)
-  set_tests_properties(rheometer_quick_run PROPERTIES TIMEOUT 2400)
+  set_tests_properties(rheometer_quick_run PROPERTIES TIMEOUT 2400 FIXTURES_SETUP quick_run)
+  # The fits and figures of that run: bedload_fit and examples/plot_results.py.
+  add_test(NAME bedload_fit_quick_run
+    COMMAND ${CMAKE_COMMAND} -DFIT=$<TARGET_FILE:bedload_fit>
+            -DQUICK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/fit_check
+            -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_fit.cmake)
+  set_tests_properties(bedload_fit_quick_run PROPERTIES FIXTURES_REQUIRED quick_run)
+  # Debian's matplotlib is in /usr/bin's python3; look there before any other python3 on PATH.
+  find_program(BEDLOAD_PYTHON3 python3 HINTS /usr/bin)
+  if(BEDLOAD_PYTHON3)
+    add_test(NAME plot_results_quick_run
+      COMMAND ${CMAKE_COMMAND} -DFIT=$<TARGET_FILE:bedload_fit> -DPYTHON=${BEDLOAD_PYTHON3}
+              -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/plot_results.py
+              -DQUICK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick
+              -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/plot_check
+              -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_plots.cmake)
+    set_tests_properties(plot_results_quick_run PROPERTIES FIXTURES_REQUIRED quick_run
+      SKIP_REGULAR_EXPRESSION "SKIPPED: ")
+  endif()
   add_test(NAME rheometer_bad_flags
     COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_bad

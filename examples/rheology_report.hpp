@@ -68,6 +68,7 @@ inline nlohmann::json fit_json(const std::optional<analysis::FitResult>& r,
   j["points"] = r->points;
   j["weighted"] = r->weighted;
   j["reduced_chi_square"] = r->reduced_chi_square();
+  j["residual_correlation"] = r->residual_correlation;
   j["iterations"] = r->iterations;
   std::vector<std::vector<double>> cov;
   for (Eigen::Index a = 0; a < r->covariance.rows(); ++a) {

@@ -81,6 +81,41 @@ TEST_CASE("The reported uncertainties have the coverage of a standard error") {
   }
 }
 
+TEST_CASE("Correlated errors along the profile widen the uncertainties to the right size") {
+  // Points in order of I (as a depth profile lists them) with AR(1) noise of lag-1 correlation
+  // 0.7: about (1 + 0.7)/(1 − 0.7) = 5.7 neighbours share each error. Treated as independent,
+  // the truth would fall within one error only about 35% of the time.
+  int inside_mu1 = 0, inside_mu2 = 0, inside_phi = 0;
+  double tau = 0.0;
+  const int sets = 200;
+  for (int s = 0; s < sets; ++s) {
+    bedload::Random rng(5000 + static_cast<std::uint64_t>(s));
+    std::vector<RheologyPoint> points;
+    double e_mu = 0.0, e_phi = 0.0;
+    for (int i = 0; i < 200; ++i) {
+      const double inertial = std::pow(10.0, -3.0 + 3.0 * (i + 0.5) / 200.0);
+      e_mu = 0.7 * e_mu + std::sqrt(1 - 0.49) * 0.02 * normal(rng);
+      e_phi = 0.7 * e_phi + std::sqrt(1 - 0.49) * 0.005 * normal(rng);
+      points.push_back({inertial, mu_of_i(inertial, 0.35, 0.97, 0.69) + e_mu, 0.02,
+                        phi_of_i(inertial, 0.6, 0.31) + e_phi, 0.005});
+    }
+    const auto mu = fit_mu_of_i(points);
+    const auto phi = fit_phi_of_i(points);
+    tau += mu.residual_correlation / sets;
+    inside_mu1 += std::abs(mu["mu1"] - 0.35) < mu.standard_error[0];
+    inside_mu2 += std::abs(mu["mu2"] - 0.97) < mu.standard_error[1];
+    inside_phi += std::abs(phi["phi_max"] - 0.6) < phi.standard_error[0];
+  }
+  INFO("mean residual correlation " << tau);
+  REQUIRE(tau > 3.5);
+  REQUIRE(tau < 7.0);
+  for (int inside : {inside_mu1, inside_mu2, inside_phi}) {
+    INFO("fraction within one standard error: " << inside / double(sets));
+    REQUIRE(inside / double(sets) > 0.55);
+    REQUIRE(inside / double(sets) < 0.80);
+  }
+}
+
 TEST_CASE("A fit refuses too few or non-finite points") {
   auto points = synthetic(1, 3, 0.01, 0.01);
   BEDLOAD_REQUIRE_THROWS_NAMING(fit_mu_of_i(points), "mu(I) fit.points");

@@ -4,10 +4,15 @@
 /// (Eq. 9), with parameter uncertainties, by Eigen's Levenberg–Marquardt module.
 ///
 /// A fit minimises Σ ((model(I_i) − y_i)/σ_i)² with σ_i the standard error of each point (all
-/// 1 when any is unknown). The covariance of the parameters is (JᵀJ)⁻¹ s², J the Jacobian of
-/// the weighted residuals at the optimum and s² = χ²/(n − p) the reduced chi-square, so the
-/// reported errors follow the actual scatter of the points about the law (as SciPy's curve_fit
-/// does by default): points that are correlated, or errors that are underestimated, widen them.
+/// 1 when any is unknown). The covariance of the parameters is (JᵀJ)⁻¹ s² τ:
+/// - J is the Jacobian of the weighted residuals at the optimum;
+/// - s² = χ²/(n − p), the reduced chi-square, so that the errors follow the actual scatter of
+///   the points about the law (as SciPy's curve_fit does by default);
+/// - τ ≥ 1 is the integrated autocorrelation of the residuals in the order the points are
+///   given (1 + 2 Σ ρ_k over the initial positive run of the lag-k correlations ρ_k). Slabs of
+///   d/30 are far thinner than a grain, so neighbouring points of a depth profile share most of
+///   their grains and their errors; n/τ is the number of independent points they are worth.
+///   dense_points() lists the points in height order for this reason.
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -52,12 +57,14 @@ struct FitResult {
   std::vector<std::string> names;  ///< \brief Parameter names, in the order of value.
   Eigen::VectorXd value;           ///< \brief Best-fit parameters.
   Eigen::VectorXd standard_error;  ///< \brief √diag(covariance).
-  Eigen::MatrixXd covariance;      ///< \brief (JᵀJ)⁻¹ χ²/(n − p).
+  Eigen::MatrixXd covariance;      ///< \brief (JᵀJ)⁻¹ χ²/(n − p) τ.
   double chi_square = 0.0;         ///< \brief Σ of the squared weighted residuals.
-  std::size_t points = 0;          ///< \brief Number of points fitted.
-  bool weighted = false;           ///< \brief Whether the points' standard errors were used.
-  int iterations = 0;              ///< \brief Levenberg–Marquardt iterations.
-  int status = 0;                  ///< \brief Eigen::LevenbergMarquardtSpace::Status.
+  /// \brief τ: integrated autocorrelation of the residuals in point order (≥ 1).
+  double residual_correlation = 1.0;
+  std::size_t points = 0;  ///< \brief Number of points fitted.
+  bool weighted = false;   ///< \brief Whether the points' standard errors were used.
+  int iterations = 0;      ///< \brief Levenberg–Marquardt iterations.
+  int status = 0;          ///< \brief Eigen::LevenbergMarquardtSpace::Status.
   /// \brief χ² per degree of freedom.
   [[nodiscard]] double reduced_chi_square() const noexcept {
     return points > static_cast<std::size_t>(value.size())
@@ -187,7 +194,19 @@ FitResult fit_law(const char* what, const std::vector<double>& x, const std::vec
   const Eigen::MatrixXd normal = j.transpose() * j;
   const Eigen::MatrixXd inverse =
       normal.completeOrthogonalDecomposition().pseudoInverse();  // safe if nearly singular
-  r.covariance = inverse * r.reduced_chi_square();
+  // τ from the residuals' autocorrelation, summed while it stays positive (at most n/2 lags).
+  const double f2 = f.squaredNorm();
+  double tau = 1.0;
+  if (f2 > 0.0) {
+    const auto m = static_cast<Eigen::Index>(n);
+    for (Eigen::Index lag = 1; lag < m / 2; ++lag) {
+      const double rho = f.head(m - lag).dot(f.tail(m - lag)) / f2;
+      if (!(rho > 0.0)) break;
+      tau += 2.0 * rho;
+    }
+  }
+  r.residual_correlation = tau;
+  r.covariance = inverse * (r.reduced_chi_square() * tau);
   r.standard_error = r.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
   return r;
 }
