@@ -65,6 +65,11 @@ if(BEDLOAD_BUILD_TESTS)
     set_tests_properties(plot_results_quick_run PROPERTIES FIXTURES_REQUIRED quick_run
       SKIP_REGULAR_EXPRESSION "SKIPPED: ")
   endif()
+  add_test(NAME rheometer_robustness
+    COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_robustness
+            -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_robustness.cmake)
+  set_tests_properties(rheometer_robustness PROPERTIES TIMEOUT 2400)
   add_test(NAME rheometer_bad_flags
     COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_bad

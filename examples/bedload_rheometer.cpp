@@ -48,6 +48,7 @@ struct Protocol {
   double checkpoint_every = 0.0;
   double shear_rate_window = 1.0 / 6.0;  // half-width of the γ̇ regression, in d
   double min_inertial_number = 1e-3;     // smallest I of a dense point in the fits
+  double inject_nan_at = -1.0;           // testing aid for the watchdog (< 0: never)
   std::string out = "bedload-output";
 };
 
@@ -129,17 +130,20 @@ int main(int argc, char** argv) {
       {"shear-rate-window",
        "half-width of the local linear regression giving the shear rate, in d (0: central "
        "differences)"},
-      {"min-inertial-number", "smallest I of a dense point in the mu(I) and phi(I) fits"}};
+      {"min-inertial-number", "smallest I of a dense point in the mu(I) and phi(I) fits"},
+      {"inject-nan-at",
+       "testing aid: at this flow time (s) set one grain's velocity to NaN, so that the watchdog "
+       "stops the run (DIR/diagnostic.json)"}};
   app.add_option("--preset", preset,
                  "quick, paper-theta-0.25 or paper-theta-0.5; later flags override it")
       ->capture_default_str();
   for (const auto& [name, help] : numeric)
     app.add_option("--" + name, value[name], help);
-  std::optional<std::uint64_t> seed;
+  std::optional<std::int64_t> seed;  // signed, so that a negative seed is refused, not wrapped
   std::optional<int> threads;
   std::optional<int> batches;
   std::optional<std::string> out_dir;
-  app.add_option("--seed", seed, "random seed of the bed");
+  app.add_option("--seed", seed, "random seed of the bed, 0 to 2^63 - 1");
   app.add_option("--threads", threads,
                  "threads (OpenMP; default OMP_NUM_THREADS or every core); the DEM step gives "
                  "the same bits for any count");
@@ -188,7 +192,13 @@ int main(int argc, char** argv) {
     set("checkpoint-every", p.checkpoint_every);
     set("shear-rate-window", p.shear_rate_window);
     set("min-inertial-number", p.min_inertial_number);
-    if (seed) c.seed = *seed;
+    set("inject-nan-at", p.inject_nan_at);
+    if (seed) {
+      if (*seed < 0) {
+        throw bedload::ParameterError("seed", std::to_string(*seed), "[0, 2^63 - 1]");
+      }
+      c.seed = static_cast<std::uint64_t>(*seed);
+    }
     if (threads) p.threads = *threads;
     if (batches) p.batches = *batches;
     if (out_dir) p.out = *out_dir;
@@ -206,6 +216,7 @@ int main(int argc, char** argv) {
     bedload::require_in_range("shear-rate-window", p.shear_rate_window, 0.0, 10.0);
     bedload::require_in_range("min-inertial-number", p.min_inertial_number, 0.0, 10.0,
                               bedload::Bounds::left_open);
+    if (value["inject-nan-at"]) bedload::require_non_negative("inject-nan-at", p.inject_nan_at);
     if (restart && !fs::is_regular_file(*restart))
       throw bedload::ParameterError("restart", *restart, "an existing checkpoint file");
     if (p.duration < p.batches * c.coupling_period) {
@@ -223,6 +234,7 @@ int main(int argc, char** argv) {
   }
   bedload::parallel::set_thread_count(p.threads);
 
+  double flow_start = 0.0;
   try {
     const auto wall_start = std::chrono::steady_clock::now();
     auto wall = [&] {
@@ -240,7 +252,6 @@ int main(int argc, char** argv) {
     double last_report = 0.0;
     double next_vtk = 0.0;
     int vtk_index = 0;
-    double flow_start = 0.0;
     double deposition_time = 0.0;
     auto after_period = [&](const char* phase, double phase_end) {
       char line[128];
@@ -355,6 +366,16 @@ int main(int argc, char** argv) {
       }
       if (state.phase == averaging && sim.time() + half >= state.average_end) break;
       const double t = sim.time();
+      if (p.inject_nan_at >= 0.0 && t - flow_start >= p.inject_nan_at) {
+        auto& grains = sim.grains().particles();
+        for (std::size_t i = 0; i < grains.size(); ++i) {
+          if (!grains.fixed[i]) {
+            grains.velocity.x[i] = std::nan("");
+            break;
+          }
+        }
+        p.inject_nan_at = -1.0;
+      }
       if (state.phase == averaging) {
         sim.advance_period(static_cast<std::size_t>(p.samples_per_period));
         for (const auto& sample : sim.samples())
@@ -542,6 +563,40 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr, "phi(I): %s\n", fits.phi_error.c_str());
     }
+  } catch (const bedload::WatchdogError& e) {
+    // What, where and when, next to the last good checkpoint (written only after a period
+    // that passed the watchdog, so it is intact).
+    const auto& d = e.diagnostic();
+    nlohmann::json j;
+    j["what"] = d.what;
+    j["quantity"] = d.quantity;
+    j["value"] = bedload::detail::format_value(d.value);
+    j["allowed"] = d.limit;
+    j["grain_index"] = d.grain_index;
+    j["grain_id"] = d.grain_id;
+    j["fluid_cell"] = d.fluid_cell;
+    j["position"] = {d.x, d.y, d.z};
+    j["time"] = d.time;
+    j["flow_time"] = d.time - flow_start;
+    j["step"] = d.step;
+    j["preset"] = preset;
+    j["seed"] = c.seed;
+    const fs::path checkpoint = fs::path(p.out) / "checkpoint.bin";
+    j["last_good_checkpoint"] = fs::exists(checkpoint) ? checkpoint.string() : "";
+    j["message"] = e.what();
+    std::error_code ec;
+    fs::create_directories(p.out, ec);
+    try {
+      write_atomically(fs::path(p.out) / "diagnostic.json", j.dump(2) + "\n");
+    } catch (const bedload::Error& w) {
+      std::cerr << "bedload_rheometer: " << w.what() << '\n';
+    }
+    std::cerr << "bedload_rheometer: " << e.what() << "\nbedload_rheometer: stopped; see "
+              << (fs::path(p.out) / "diagnostic.json").string()
+              << (fs::exists(checkpoint) ? "; the last good checkpoint is " + checkpoint.string()
+                                         : std::string())
+              << '\n';
+    return 4;
   } catch (const bedload::Error& e) {
     std::cerr << "bedload_rheometer: " << e.what() << '\n';
     return 3;

@@ -9,6 +9,7 @@
 #include <bedload/core/concepts.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/parallel.hpp>
+#include <bedload/core/watchdog.hpp>
 #include <bedload/dem/bed_builder.hpp>
 #include <bedload/dem/system.hpp>
 #include <bedload/fluid/column.hpp>
@@ -102,16 +103,30 @@ struct SimulationConfig {
     require_positive("layers", layers);
     require_in_range("phi_max", phi_max, 0.0, 1.0, Bounds::open);
     require_in_range("roughness", roughness, 0.0, 0.5);
-    require_positive("water_depth", water_depth);
+    // The free surface must stand clear of the bed: at least one diameter of water above it.
+    require_in_range("water_depth", water_depth, 1.0, 1e6);
     require_in_range("slope", slope, 0.0, constants::pi / 2, Bounds::right_open);
     require_positive("gravity", gravity);
     require_positive("dz", dz);
-    if (dz > diameter)
-      throw_parameter_error("dz", dz, "<= diameter = " + detail::format_value(diameter) + " m");
+    if (dz > diameter || dz < diameter / 100) {
+      throw_parameter_error("dz", dz,
+                            "[diameter/100, diameter] = [" + detail::format_value(diameter / 100) +
+                                ", " + detail::format_value(diameter) + "] m");
+    }
     require_positive("coupling_period", coupling_period);
     require_non_negative("time_step", time_step);
     require_positive("steps_per_contact", steps_per_contact);
     require_positive("fluid_time_step", fluid_time_step);
+    if (fluid_time_step > coupling_period) {
+      throw_parameter_error("fluid_time_step", fluid_time_step,
+                            "(0, coupling_period = " + detail::format_value(coupling_period) +
+                                "] s: the fluid advances whole periods");
+    }
+    if (time_step > coupling_period) {
+      throw_parameter_error("time_step", time_step,
+                            "[0, coupling_period = " + detail::format_value(coupling_period) +
+                                "] s (0: from the contact time)");
+    }
     if (drag_spread_interval < 1) throw_parameter_error("drag_spread_interval", 0, ">= 1");
     // The periodic cell must hold at least two interaction ranges (2 d + skin) of a grain.
     const double least = 2.0 * 1.1 * diameter;
@@ -184,6 +199,12 @@ class Simulation {
                   averaging::ContactSharing::grain_volume),
         m_contacts(m_dem.particles()) {
     m_first_fluid_slab = static_cast<std::size_t>(std::llround(-m_grid.bottom() / m_grid.dz()));
+    // The DEM step chosen from the contact time must fit a coupling period.
+    if (m_dem.time_step() > config.coupling_period) {
+      throw_parameter_error(
+          "coupling_period", config.coupling_period,
+          ">= the DEM time step " + detail::format_value(m_dem.time_step()) + " s");
+    }
   }
 
   /// \brief The validated configuration.
@@ -223,6 +244,7 @@ class Simulation {
       m_forces.apply(g, m_dem.domain(), fluid::UniformFluid{.surface = m_column.height()});
     };
     auto report = dem::deposit(m_dem, p, still);
+    check_health();
     sample_and_update_phi(false);
     return report;
   }
@@ -231,7 +253,24 @@ class Simulation {
   /// > 0, that many evenly spaced DEM steps of the period are recorded (contacts included) and
   /// averaged into samples(), for time averages of the stress; profile() is always the state at
   /// the end of the period, with the contact stress of the last sample.
+  ///
+  /// A state the watchdog refuses ends the period with WatchdogError (check_health()); so does
+  /// a StateError of the DEM (a non-finite position met by the neighbor list, say), which is
+  /// turned into the watchdog's diagnostic of the same state when it finds one.
   void advance_period(std::size_t samples = 0) {
+    try {
+      advance_period_unchecked(samples);
+    } catch (const WatchdogError&) {
+      throw;
+    } catch (const StateError&) {
+      check_health();
+      throw;
+    }
+    check_health();
+  }
+
+ private:
+  void advance_period_unchecked(std::size_t samples) {
     const double period = m_config.coupling_period;
     const double end = m_dem.time() + period;
     auto add_fluid = [this](dem::ParticleStore& g) {
@@ -268,6 +307,88 @@ class Simulation {
         m_column.advance(collected, m_config.fluid_time_step, m_drag.sink(collected));
     m_drag_from_fluid += budget.drag_impulse * m_config.length_x * m_config.length_y;
     m_drag.reset();
+  }
+
+ public:
+  /// \brief The grain speed limit of the watchdog: 10 √(2 g H), H the height of the averaging
+  /// grid, ten times the speed of a fall from its top to its bottom, m/s.
+  [[nodiscard]] double speed_limit() const noexcept {
+    return 10.0 * std::sqrt(2.0 * m_config.gravity * (m_grid.top() - m_grid.bottom()));
+  }
+
+  /// \brief The watchdog (core/watchdog.hpp): throws WatchdogError, with what, where and when,
+  /// unless every grain's position, velocity, angular velocity and force are finite, every
+  /// grain lies inside the averaging grid in z and within one cell length of the periodic cell
+  /// in x and y and moves slower than speed_limit(), and the fluid velocity is finite and below
+  /// speed_limit(). Run after every period, deposition and checkpoint load; O(N).
+  void check_health() const {
+    const auto& p = m_dem.particles();
+    const double limit = speed_limit();
+    const double lx = m_config.length_x, ly = m_config.length_y;
+    Diagnostic d;
+    d.time = m_dem.time();
+    d.step = m_dem.steps();
+    auto grain = [&](std::size_t i, const char* what, const char* quantity, double value,
+                     std::string allowed) {
+      d.what = what;
+      d.quantity = quantity;
+      d.value = value;
+      d.limit = std::move(allowed);
+      d.grain_index = static_cast<std::int64_t>(i);
+      d.grain_id = p.id[i];
+      d.x = p.position.x[i], d.y = p.position.y[i], d.z = p.position.z[i];
+      throw WatchdogError(d);
+    };
+    static constexpr const char* names[5][3] = {
+        {"position.x", "position.y", "position.z"},
+        {"velocity.x", "velocity.y", "velocity.z"},
+        {"angular_velocity.x", "angular_velocity.y", "angular_velocity.z"},
+        {"force.x", "force.y", "force.z"},
+        {"torque.x", "torque.y", "torque.z"}};
+    const dem::Vec3Array* arrays[5] = {&p.position, &p.velocity, &p.angular_velocity, &p.force,
+                                       &p.torque};
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      for (int a = 0; a < 5; ++a) {
+        const double v[3] = {arrays[a]->x[i], arrays[a]->y[i], arrays[a]->z[i]};
+        for (int c = 0; c < 3; ++c) {
+          if (!std::isfinite(v[c])) grain(i, "non-finite grain state", names[a][c], v[c], "finite");
+        }
+      }
+      const double x = p.position.x[i], y = p.position.y[i], z = p.position.z[i];
+      if (z < m_grid.bottom() || z > m_grid.top()) {
+        grain(i, "grain outside the domain", "position.z", z,
+              "[" + detail::format_value(m_grid.bottom()) + ", " +
+                  detail::format_value(m_grid.top()) + "] m (the averaging grid)");
+      }
+      if (x < -lx || x > 2.0 * lx) {
+        grain(i, "grain outside the domain", "position.x", x,
+              "[" + detail::format_value(-lx) + ", " + detail::format_value(2.0 * lx) + "] m");
+      }
+      if (y < -ly || y > 2.0 * ly) {
+        grain(i, "grain outside the domain", "position.y", y,
+              "[" + detail::format_value(-ly) + ", " + detail::format_value(2.0 * ly) + "] m");
+      }
+      const double speed =
+          std::sqrt(p.velocity.x[i] * p.velocity.x[i] + p.velocity.y[i] * p.velocity.y[i] +
+                    p.velocity.z[i] * p.velocity.z[i]);
+      if (speed > limit) {
+        grain(i, "grain faster than the speed limit", "|velocity|", speed,
+              "<= " + detail::format_value(limit) + " m/s (10 sqrt(2 g H))");
+      }
+    }
+    const auto u = m_column.velocity();
+    for (std::size_t c = 0; c < u.size(); ++c) {
+      if (std::isfinite(u[c]) && std::abs(u[c]) <= limit) continue;
+      d.what = std::isfinite(u[c]) ? "fluid velocity diverging" : "non-finite fluid velocity";
+      d.quantity = "fluid velocity";
+      d.value = u[c];
+      d.limit = std::isfinite(u[c])
+                    ? "|u| <= " + detail::format_value(limit) + " m/s (10 sqrt(2 g H))"
+                    : "finite";
+      d.fluid_cell = static_cast<std::int64_t>(c);
+      d.z = (static_cast<double>(c) + 0.5) * m_column.cell_size();
+      throw WatchdogError(d);
+    }
   }
 
   /// \brief A recorded instant of the last period.
@@ -317,8 +438,11 @@ class Simulation {
 
   /// \brief Write the whole state at a period boundary to \p path (atomically, checksummed);
   /// \p extra, if given, is called with the writer to append the caller's own state.
+  /// The state is checked first (check_health()): a state the watchdog refuses is never
+  /// written, so the file on disk stays the last good one.
   template <class Extra = std::nullptr_t>
   void save_checkpoint(const std::filesystem::path& path, Extra&& extra = nullptr) const {
+    check_health();
     io::BinaryWriter w;
     w.put(m_config);
     m_dem.save(w);
@@ -349,6 +473,7 @@ class Simulation {
     r.get(m_drag_from_fluid);
     if constexpr (!std::is_same_v<std::decay_t<Extra>, std::nullptr_t>) extra(r);
     r.finish();
+    check_health();
     m_profile = m_sampler.sample(m_dem.particles(), m_grain_drag);
   }
 

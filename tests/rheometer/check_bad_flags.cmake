@@ -23,7 +23,21 @@ set(cases
   "--diameter=abc|diameter"
   "--checkpoint-every=-1|checkpoint-every"
   "--restart=/nonexistent/checkpoint.bin|restart"
-  "--no-such-flag|no-such-flag")
+  "--no-such-flag|no-such-flag"
+  "--water-depth=0.5|water_depth"
+  "--dz=0.00001|dz"
+  "--fluid-dt=0.02|fluid_time_step"
+  "--coupling-period=1e-6|--fluid-dt=1e-6|coupling_period"
+  "--steps-per-contact=1|steps_per_contact"
+  "--dt=0.02|time_step"
+  "--shear-rate-window=-1|shear-rate-window"
+  "--min-inertial-number=0|min-inertial-number"
+  "--inject-nan-at=-2|inject-nan-at"
+  "--vtk-every=-1|vtk-every"
+  "--duration=0.05|duration"
+  "--steady-window=0|steady-window"
+  "--seed=-1|seed"
+  "--preset=paper-theta-1|preset")
 set(index 0)
 foreach(case IN LISTS cases)
   string(REPLACE "|" ";" parts "${case}")

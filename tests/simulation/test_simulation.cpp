@@ -94,6 +94,97 @@ TEST_CASE("bad simulation parameters are refused before anything is built") {
   BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.slope = -0.1; }), "slope");
   BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.fluid.kinematic_viscosity = 0; }), "viscosity");
   BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.phi_max = 1; }), "phi_max");
+  // Interactions between parameters.
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.water_depth = 0.5; }), "water_depth");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.dz = c.diameter / 200; }), "dz");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.fluid_time_step = 0.02; }), "fluid_time_step");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) {
+                                  c.coupling_period = 1e-6;
+                                  c.fluid_time_step = 1e-6;
+                                }),
+                                "coupling_period");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.steps_per_contact = 1.0; }),
+                                "steps_per_contact");
+}
+
+TEST_CASE("the watchdog stops a bad state with what, where and when, and never checkpoints it") {
+  Simulation<PaperModel> sim(small_config());
+  sim.deposit();
+  for (int k = 0; k < 3; ++k)
+    sim.advance_period();
+  REQUIRE_NOTHROW(sim.check_health());
+  const auto dir = std::filesystem::temp_directory_path() / "bedload_test_watchdog";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "good.bin";
+  sim.save_checkpoint(file);
+  auto bytes = [](const std::filesystem::path& f) {
+    std::ifstream in(f, std::ios::binary);
+    return std::vector<char>(std::istreambuf_iterator<char>(in), {});
+  };
+  const auto good = bytes(file);
+
+  auto& p = sim.grains().particles();
+  const std::size_t i = 17;
+  auto expect = [&](const char* what, const char* quantity) {
+    try {
+      sim.check_health();
+      FAIL("the watchdog let a bad state pass");
+    } catch (const WatchdogError& e) {
+      const auto& d = e.diagnostic();
+      INFO(e.what());
+      REQUIRE(d.what == what);
+      REQUIRE(d.quantity == quantity);
+      REQUIRE(d.time == sim.time());
+      REQUIRE(d.step == sim.grains().steps());
+      REQUIRE(std::string(e.what()).find(quantity) != std::string::npos);
+      return d;
+    }
+    return Diagnostic{};
+  };
+  const double vy = p.velocity.y[i];
+  p.velocity.y[i] = std::nan("");
+  auto d = expect("non-finite grain state", "velocity.y");
+  REQUIRE(d.grain_index == static_cast<std::int64_t>(i));
+  REQUIRE(d.grain_id == p.id[i]);
+  REQUIRE(d.z == p.position.z[i]);
+  // A bad state is never written over the last good checkpoint.
+  REQUIRE_THROWS_AS(sim.save_checkpoint(file), WatchdogError);
+  REQUIRE(bytes(file) == good);
+  p.velocity.y[i] = vy;
+
+  const double z = p.position.z[i];
+  p.position.z[i] = sim.grid().top() + 0.01;
+  expect("grain outside the domain", "position.z");
+  p.position.z[i] = z;
+  const double vx = p.velocity.x[i];
+  p.velocity.x[i] = 2.0 * sim.speed_limit();
+  expect("grain faster than the speed limit", "|velocity|");
+  p.velocity.x[i] = vx;
+  p.force.z[i] = INFINITY;
+  expect("non-finite grain state", "force.z");
+  p.force.z[i] = 0.0;
+  REQUIRE_NOTHROW(sim.check_health());
+
+  std::vector<double> u(sim.column().velocity().begin(), sim.column().velocity().end());
+  const auto saved = u;
+  // (Column::set_velocity itself refuses a NaN; only a diverging solve could make one.)
+  u[3] = std::nan("");
+  BEDLOAD_REQUIRE_THROWS_NAMING(sim.column().set_velocity(u), "velocity");
+  u[3] = 1e6;
+  sim.column().set_velocity(u);
+  d = expect("fluid velocity diverging", "fluid velocity");
+  REQUIRE(d.fluid_cell == 3);
+  REQUIRE(d.grain_index == -1);
+  sim.column().set_velocity(saved);
+  REQUIRE_NOTHROW(sim.check_health());
+
+  // A NaN that enters mid-run is caught at the end of the period it spread in.
+  p.velocity.z[i] = std::nan("");
+  REQUIRE_THROWS_AS(sim.advance_period(), WatchdogError);
+  // The last good checkpoint still loads.
+  Simulation<PaperModel> again(small_config());
+  REQUIRE_NOTHROW(again.load_checkpoint(file));
+  std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("a run restarted from a checkpoint continues bit for bit") {
