@@ -10,7 +10,6 @@
 // transport_rate, shields), fit.csv (μ(I) and φ(I) fitted on the dense part), summary.json
 // (every parameter, the seed, θ, q*, the balance residual, the fits, wall time, particle-steps
 // per second), and VTK snapshots with --vtk-every. examples/plot_results.py draws the figures.
-#include <CLI/CLI.hpp>
 #include <bedload/analysis/rheology.hpp>
 #include <bedload/analysis/rheology_fit.hpp>
 #include <bedload/analysis/steady_state.hpp>
@@ -27,62 +26,17 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "rheology_report.hpp"
+#include "rheometer_options.hpp"
 
 namespace {
 
 using bedload::SimulationConfig;
+using bedload_rheometer::Protocol;
 namespace fs = std::filesystem;
-
-struct Protocol {
-  double spinup = 1.0;            // s of coupled flow before looking for a steady state
-  double duration = 5.0;          // s of averaging
-  double steady_window = 0.5;     // s, windows compared by the steady-state detector
-  double max_steady_wait = 20.0;  // s after the spin-up before averaging starts anyway
-  int batches = 10;
-  int threads = bedload::parallel::thread_count();  // OMP_NUM_THREADS, else every core
-  double vtk_every = 0.0;
-  double samples_per_period = 1;  // per preset below; see docs/simulation.md
-  double checkpoint_every = 0.0;
-  double shear_rate_window = 1.0 / 6.0;  // half-width of the γ̇ regression, in d
-  double min_inertial_number = 1e-3;     // smallest I of a dense point in the fits
-  double inject_nan_at = -1.0;           // testing aid for the watchdog (< 0: never)
-  std::string out = "bedload-output";
-};
-
-// The presets: the paper's configuration (§3) and a quick case. Lengths in d where the flags
-// take d.
-void apply_preset(const std::string& name, SimulationConfig& c, Protocol& p) {
-  c = SimulationConfig{};
-  p = Protocol{};
-  const double d = c.diameter;
-  if (name == "quick") {
-    c.length_x = c.length_y = 10 * d;
-    c.layers = 4;
-    c.water_depth = 6;
-    c.dz = d / 20;
-    p.spinup = 1.0;
-    p.duration = 4.0;
-    p.steady_window = 0.5;
-    p.max_steady_wait = 4.0;
-    // A short average of a small bed: ten samples per period cost little here (566 grains)
-    // and keep the time averages smooth enough to close Eq. 12 within 5%.
-    p.samples_per_period = 10;
-  } else if (name == "paper-theta-0.25" || name == "paper-theta-0.5") {
-    c.length_x = c.length_y = 30 * d;
-    c.layers = 10;
-    c.dz = d / 30;
-    c.water_depth = name == "paper-theta-0.5" ? 11.0 : 6.0;
-    p.spinup = 5.0;
-    p.duration = 100.0;
-    p.steady_window = 5.0;
-    p.max_steady_wait = 100.0;
-  } else {
-    throw bedload::ParameterError("preset", name, "quick, paper-theta-0.25 or paper-theta-0.5");
-  }
-}
 
 void write_atomically(const fs::path& path, const std::string& text) {
   const fs::path tmp = path.string() + ".tmp";
@@ -97,141 +51,13 @@ void write_atomically(const fs::path& path, const std::string& text) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{
-      "Run the bedload rheometer: DEM grains under a 1D turbulent flow, averaged depth profiles"};
-  std::string preset = "quick";
-  std::map<std::string, std::optional<double>> value;  // every numeric flag, to override the preset
-  const std::vector<std::pair<std::string, std::string>> numeric = {
-      {"diameter", "grain diameter d, m"},
-      {"particle-density", "grain density, kg/m^3"},
-      {"fluid-density", "fluid density, kg/m^3"},
-      {"viscosity", "kinematic viscosity, m^2/s"},
-      {"restitution", "normal restitution e_n, (0, 1]"},
-      {"friction", "Coulomb friction coefficient"},
-      {"stiffness", "normal stiffness k_n, N/m (0: rigid-grain rule 1e4 P_max d)"},
-      {"slope", "slope angle, rad"},
-      {"length", "periodic length l_x, in d"},
-      {"width", "periodic width l_y, in d"},
-      {"layers", "mobile layers"},
-      {"phi-max", "maximum solid fraction (grain count, mixing length)"},
-      {"water-depth", "water depth above the mobile layers, in d"},
-      {"dz", "fluid cells and averaging slabs, in d"},
-      {"coupling-period", "coupling period, s"},
-      {"dt", "DEM time step, s (default: contact time / steps-per-contact)"},
-      {"steps-per-contact", "DEM steps per contact"},
-      {"fluid-dt", "fluid time step, s"},
-      {"spinup", "coupled flow before the steady-state search, s"},
-      {"duration", "averaging time, s"},
-      {"steady-window", "windows compared to detect a steady transport rate, s"},
-      {"max-steady-wait", "longest wait for a steady state after the spin-up, s"},
-      {"vtk-every", "interval of VTK particle snapshots, s (0: none)"},
-      {"samples-per-period", "DEM steps recorded per coupling period for the averages"},
-      {"checkpoint-every", "interval of checkpoints (DIR/checkpoint.bin), s (0: none)"},
-      {"shear-rate-window",
-       "half-width of the local linear regression giving the shear rate, in d (0: central "
-       "differences)"},
-      {"min-inertial-number", "smallest I of a dense point in the mu(I) and phi(I) fits"},
-      {"inject-nan-at",
-       "testing aid: at this flow time (s) set one grain's velocity to NaN, so that the watchdog "
-       "stops the run (DIR/diagnostic.json)"}};
-  app.add_option("--preset", preset,
-                 "quick, paper-theta-0.25 or paper-theta-0.5; later flags override it")
-      ->capture_default_str();
-  for (const auto& [name, help] : numeric)
-    app.add_option("--" + name, value[name], help);
-  std::optional<std::int64_t> seed;  // signed, so that a negative seed is refused, not wrapped
-  std::optional<int> threads;
-  std::optional<int> batches;
-  std::optional<std::string> out_dir;
-  app.add_option("--seed", seed, "random seed of the bed, 0 to 2^63 - 1");
-  app.add_option("--threads", threads,
-                 "threads (OpenMP; default OMP_NUM_THREADS or every core); the DEM step gives "
-                 "the same bits for any count");
-  app.add_option("--batches", batches, "batches for the standard errors, >= 2");
-  app.add_option("--out", out_dir, "output directory");
-  std::optional<std::string> restart;
-  app.add_option("--restart", restart, "continue the run saved in this checkpoint (same flags)");
-  CLI11_PARSE(app, argc, argv);
-
-  SimulationConfig c;
-  Protocol p;
-  try {
-    apply_preset(preset, c, p);
-    const double d0 = value["diameter"].value_or(c.diameter);
-    auto set = [&](const char* name, double& target, double scale = 1.0) {
-      if (value[name]) target = *value[name] * scale;
-    };
-    // Lengths given in d follow the (possibly changed) diameter.
-    c.length_x = c.length_x / c.diameter * d0;
-    c.length_y = c.length_y / c.diameter * d0;
-    c.dz = c.dz / c.diameter * d0;
-    c.diameter = d0;
-    set("particle-density", c.particle_density);
-    set("fluid-density", c.fluid.density);
-    set("viscosity", c.fluid.kinematic_viscosity);
-    set("restitution", c.restitution);
-    set("friction", c.friction);
-    set("stiffness", c.normal_stiffness);
-    set("slope", c.slope);
-    set("length", c.length_x, d0);
-    set("width", c.length_y, d0);
-    set("layers", c.layers);
-    set("phi-max", c.phi_max);
-    set("water-depth", c.water_depth);
-    set("dz", c.dz, d0);
-    set("coupling-period", c.coupling_period);
-    set("dt", c.time_step);
-    set("steps-per-contact", c.steps_per_contact);
-    set("fluid-dt", c.fluid_time_step);
-    set("spinup", p.spinup);
-    set("duration", p.duration);
-    set("steady-window", p.steady_window);
-    set("max-steady-wait", p.max_steady_wait);
-    set("vtk-every", p.vtk_every);
-    set("samples-per-period", p.samples_per_period);
-    set("checkpoint-every", p.checkpoint_every);
-    set("shear-rate-window", p.shear_rate_window);
-    set("min-inertial-number", p.min_inertial_number);
-    set("inject-nan-at", p.inject_nan_at);
-    if (seed) {
-      if (*seed < 0) {
-        throw bedload::ParameterError("seed", std::to_string(*seed), "[0, 2^63 - 1]");
-      }
-      c.seed = static_cast<std::uint64_t>(*seed);
-    }
-    if (threads) p.threads = *threads;
-    if (batches) p.batches = *batches;
-    if (out_dir) p.out = *out_dir;
-    // Everything is checked before anything is written.
-    c.validate();
-    bedload::require_non_negative("spinup", p.spinup);
-    bedload::require_positive("duration", p.duration);
-    bedload::require_positive("steady-window", p.steady_window);
-    bedload::require_non_negative("max-steady-wait", p.max_steady_wait);
-    bedload::require_non_negative("vtk-every", p.vtk_every);
-    bedload::require_in_range("threads", p.threads, 1, 1024);
-    bedload::require_in_range("batches", p.batches, 2, 100000);
-    bedload::require_in_range("samples-per-period", p.samples_per_period, 1, 100000);
-    bedload::require_non_negative("checkpoint-every", p.checkpoint_every);
-    bedload::require_in_range("shear-rate-window", p.shear_rate_window, 0.0, 10.0);
-    bedload::require_in_range("min-inertial-number", p.min_inertial_number, 0.0, 10.0,
-                              bedload::Bounds::left_open);
-    if (value["inject-nan-at"]) bedload::require_non_negative("inject-nan-at", p.inject_nan_at);
-    if (restart && !fs::is_regular_file(*restart))
-      throw bedload::ParameterError("restart", *restart, "an existing checkpoint file");
-    if (p.duration < p.batches * c.coupling_period) {
-      bedload::throw_parameter_error(
-          "duration", p.duration,
-          ">= batches x coupling-period = " +
-              bedload::detail::format_value(p.batches * c.coupling_period) + " s");
-    }
-    if (fs::exists(p.out) && !fs::is_directory(p.out)) {
-      throw bedload::ParameterError("out", p.out, "a directory (a file of that name exists)");
-    }
-  } catch (const bedload::Error& e) {
-    std::cerr << "bedload_rheometer: " << e.what() << '\n';
-    return 2;
-  }
+  auto parsed = bedload_rheometer::parse_options(argc, argv, std::cout, std::cerr);
+  if (const int* status = std::get_if<int>(&parsed)) return *status;
+  bedload_rheometer::Options& options = std::get<bedload_rheometer::Options>(parsed);
+  const std::string& preset = options.preset;
+  SimulationConfig& c = options.c;
+  Protocol& p = options.p;
+  const std::optional<std::string>& restart = options.restart;
   bedload::parallel::set_thread_count(p.threads);
 
   double flow_start = 0.0;
@@ -296,8 +122,13 @@ int main(int argc, char** argv) {
     auto start_averaging = [&](double start) {
       state.average_start = start;
       state.average_end = start + p.duration;
-      average_opt.emplace(n, start, p.duration, static_cast<std::size_t>(p.batches));
-      fluid_opt.emplace(3 * n, start, p.duration, static_cast<std::size_t>(p.batches));
+      // A period is a whole number of DEM steps, a little longer or shorter than
+      // coupling_period, and the averaging stops at the period boundary nearest its end: the
+      // samples of the last period may lie up to about half a period past the nominal end.
+      // The accumulators' window covers them (one period more), so no sample is ever refused.
+      const double window = p.duration + c.coupling_period;
+      average_opt.emplace(n, start, window, static_cast<std::size_t>(p.batches));
+      fluid_opt.emplace(3 * n, start, window, static_cast<std::size_t>(p.batches));
     };
     // The caller's part of a checkpoint: everything the protocol has gathered so far.
     auto save_protocol = [&](bedload::io::BinaryWriter& w) {

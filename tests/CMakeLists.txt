@@ -83,6 +83,9 @@ bedload_add_test(test_drag drag/test_drag.cpp)
 bedload_add_test(test_averaging averaging/test_averaging.cpp)
 bedload_add_test(test_simulation simulation/test_simulation.cpp)
 bedload_add_test(test_analysis analysis/test_rheology.cpp)
+# 10⁶ DEM steps of the quick preset, about two minutes: its own executable, so that CTest runs it
+# beside the others.
+bedload_add_test(test_soak simulation/test_soak.cpp)
 
 # A policy that lacks a required member must fail to compile, with the concept's message.
 add_executable(compile_fail_missing_member EXCLUDE_FROM_ALL simulation/compile_fail_missing_member.cpp)
@@ -91,3 +94,48 @@ add_test(NAME compile_fail_missing_member
   COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target compile_fail_missing_member)
 set_tests_properties(compile_fail_missing_member PROPERTIES
   PASS_REGULAR_EXPRESSION "Model::drag must satisfy bedload::DragClosure")
+
+# libFuzzer targets (clang only; `cmake --workflow --preset fuzz`): damaged and crafted
+# checkpoints fed to Simulation::load_checkpoint under AddressSanitizer and UBSan, for a bounded
+# time (BEDLOAD_FUZZ_SECONDS) from a small seed corpus written here.
+option(BEDLOAD_BUILD_FUZZERS "Build and run the libFuzzer targets (needs clang)" OFF)
+set(BEDLOAD_FUZZ_SECONDS 60 CACHE STRING "Seconds each fuzz target runs in CTest")
+if(BEDLOAD_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "BEDLOAD_BUILD_FUZZERS needs clang (libFuzzer); this is ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  find_package(CLI11 CONFIG REQUIRED)
+  foreach(target fuzz_checkpoint fuzz_cli)
+    add_executable(${target} fuzz/${target}.cpp)
+    target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(${target} PRIVATE bedload::bedload CLI11::CLI11)
+    target_compile_options(${target} PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined
+      -fno-sanitize-recover=undefined -Wno-pass-failed)
+    target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+  endforeach()
+  set(corpus ${CMAKE_CURRENT_BINARY_DIR}/fuzz_corpus/checkpoint)
+  file(MAKE_DIRECTORY ${corpus})
+  string(ASCII 4 1 2 3 modes)  # one seed per mode (byte % 4): raw, wrapped, edited, cut
+  foreach(mode 0 1 2 3)
+    string(SUBSTRING "${modes}" ${mode} 1 byte)
+    file(WRITE ${corpus}/seed_${mode} "${byte}BEDLOADC")
+  endforeach()
+  add_test(NAME fuzz_checkpoint
+    COMMAND fuzz_checkpoint -max_total_time=${BEDLOAD_FUZZ_SECONDS} -rss_limit_mb=2048
+            -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz_ ${corpus})
+  set_tests_properties(fuzz_checkpoint PROPERTIES TIMEOUT 1200)
+  # Command lines: seeds are real ones, one argument per line.
+  set(cli_corpus ${CMAKE_CURRENT_BINARY_DIR}/fuzz_corpus/cli)
+  file(MAKE_DIRECTORY ${cli_corpus})
+  set(index 0)
+  foreach(line "--preset\nquick" "--preset\npaper-theta-0.5\n--duration\n10"
+          "--dz\n0.05\n--layers\n3" "--seed\n7\n--threads\n2"
+          "--restart\nx.bin\n--out\ndir" "--help")
+    file(WRITE ${cli_corpus}/seed_${index} "${line}")
+    math(EXPR index "${index} + 1")
+  endforeach()
+  add_test(NAME fuzz_cli
+    COMMAND fuzz_cli -max_total_time=${BEDLOAD_FUZZ_SECONDS} -rss_limit_mb=2048
+            -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz_cli_ ${cli_corpus})
+  set_tests_properties(fuzz_cli PROPERTIES TIMEOUT 1200)
+endif()

@@ -457,6 +457,9 @@ class Simulation {
   /// \brief Restore a state written by save_checkpoint() for the same configuration; \p extra,
   /// if given, reads the caller's own state. Throws Error for a file that is not a checkpoint,
   /// of another version, truncated, corrupt or written for another configuration.
+  ///
+  /// The state is read into a copy and taken over only when the whole file was accepted and
+  /// the copy passes the watchdog, so a refused file leaves this simulation as it was.
   template <class Extra = std::nullptr_t>
   void load_checkpoint(const std::filesystem::path& path, Extra&& extra = nullptr) {
     io::BinaryReader r(path, checkpoint_version);
@@ -466,14 +469,36 @@ class Simulation {
       throw Error("bedload: checkpoint '" + path.string() +
                   "' was written for another configuration " + "(parameters or seed differ)");
     }
-    m_dem.load(r);
-    m_column.load(r);
-    r.get(m_grain_drag);
-    r.get(m_drag_to_grains);
-    r.get(m_drag_from_fluid);
+    auto dem = m_dem;
+    auto column = m_column;
+    std::vector<double> grain_drag;
+    double to_grains = 0.0, from_fluid = 0.0;
+    dem.load(r);
+    same_bed(path, dem.particles());
+    column.load(r);
+    r.get(grain_drag);
+    r.get(to_grains);
+    r.get(from_fluid);
+    if (grain_drag.size() != dem.particles().size()) {
+      throw Error("bedload: checkpoint '" + path.string() + "' is malformed (grain drags for " +
+                  std::to_string(grain_drag.size()) + " grains, this run " +
+                  std::to_string(dem.particles().size()) + ")");
+    }
     if constexpr (!std::is_same_v<std::decay_t<Extra>, std::nullptr_t>) extra(r);
     r.finish();
-    check_health();
+    std::swap(m_dem, dem);
+    std::swap(m_column, column);
+    try {
+      check_health();
+    } catch (...) {
+      std::swap(m_dem, dem);
+      std::swap(m_column, column);
+      throw;
+    }
+    m_grain_drag = std::move(grain_drag);
+    m_drag_to_grains = to_grains;
+    m_drag_from_fluid = from_fluid;
+    m_contacts = averaging::ContactRecorder(m_dem.particles());
     m_profile = m_sampler.sample(m_dem.particles(), m_grain_drag);
   }
 
@@ -483,6 +508,38 @@ class Simulation {
   }
 
  private:
+  // The grains of a checkpoint must be this run's grains, perhaps reordered by the spatial
+  // sort: the same ids, each with the same radius, mass, inertia, inverses and fixed flag.
+  void same_bed(const std::filesystem::path& path, const dem::ParticleStore& loaded) const {
+    const auto& now = m_dem.particles();
+    std::vector<std::int64_t> index(now.size(), -1);
+    auto fail = [&](const std::string& why) {
+      throw Error("bedload: checkpoint '" + path.string() + "' holds other grains (" + why + ")");
+    };
+    for (std::size_t i = 0; i < now.size(); ++i) {
+      const auto id = now.id[i];
+      if (id < 0 || static_cast<std::size_t>(id) >= now.size()) {
+        fail("this run's ids are not 0 to N-1");
+      }
+      index[static_cast<std::size_t>(id)] = static_cast<std::int64_t>(i);
+    }
+    std::vector<std::uint8_t> seen(now.size(), 0);
+    for (std::size_t k = 0; k < loaded.size(); ++k) {
+      const auto id = loaded.id[k];
+      if (id < 0 || static_cast<std::size_t>(id) >= now.size() ||
+          seen[static_cast<std::size_t>(id)]) {
+        fail("grain id " + std::to_string(id) + " unknown or repeated");
+      }
+      seen[static_cast<std::size_t>(id)] = 1;
+      const auto i = static_cast<std::size_t>(index[static_cast<std::size_t>(id)]);
+      if (loaded.radius[k] != now.radius[i] || loaded.mass[k] != now.mass[i] ||
+          loaded.inverse_mass[k] != now.inverse_mass[i] || loaded.inertia[k] != now.inertia[i] ||
+          loaded.inverse_inertia[k] != now.inverse_inertia[i] || loaded.fixed[k] != now.fixed[i]) {
+        fail("grain " + std::to_string(id) + " has another size, mass or fixed flag");
+      }
+    }
+  }
+
   static const SimulationConfig& validated(const SimulationConfig& c) {
     c.validate();
     return c;

@@ -1,10 +1,13 @@
+#include <algorithm>
 #include <bedload/simulation.hpp>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <vector>
 
+#include "fuzz/checkpoint_bytes.hpp"
 #include "support/catch.hpp"
 
 using namespace bedload;
@@ -240,6 +243,64 @@ TEST_CASE("a run restarted from a checkpoint continues bit for bit") {
                       bedload_test::contains("not a bedload checkpoint"));
   REQUIRE_THROWS_WITH(b.load_checkpoint(dir / "missing.bin"),
                       bedload_test::contains("cannot open"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a crafted checkpoint with a valid checksum is refused and changes nothing") {
+  // What the fuzzer (tests/fuzz/fuzz_checkpoint.cpp) does at random, here on purpose: real
+  // payloads edited and re-wrapped with a correct checksum, so only the structural checks of
+  // load_checkpoint can refuse them.
+  const auto dir = std::filesystem::temp_directory_path() / "bedload_test_crafted";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "state.bin";
+  Simulation<PaperModel> sim(small_config());
+  sim.deposit();
+  sim.advance_period();
+  sim.save_checkpoint(file);
+  const auto payload = bedload_test::payload_of(bedload_test::read_bytes(file));
+  for (int k = 0; k < 2; ++k)
+    sim.advance_period();
+  const double time = sim.time();
+  const auto x = sim.grains().particles().position.x;
+  const auto u =
+      std::vector<double>(sim.column().velocity().begin(), sim.column().velocity().end());
+  auto refused = [&](std::vector<unsigned char> bad, const char* why) {
+    bedload_test::write_bytes(file,
+                              bedload_test::wrap(bad, Simulation<PaperModel>::checkpoint_version));
+    REQUIRE_THROWS_WITH(sim.load_checkpoint(file), bedload_test::contains(why));
+    // Nothing of the refused file was taken over.
+    REQUIRE(sim.time() == time);
+    REQUIRE(sim.grains().particles().position.x == x);
+    REQUIRE(std::equal(u.begin(), u.end(), sim.column().velocity().begin()));
+  };
+  // Cut short: everything up to the last field read, then the end is missing.
+  refused({payload.begin(), payload.end() - 4}, "malformed");
+  // One byte more at the end.
+  auto longer = payload;
+  longer.push_back(0);
+  refused(longer, "extra data");
+  // The first grain array (positions x) one grain shorter: its length field, right after the
+  // configuration, says n − 1, and the array loses its last value.
+  auto shorter = payload;
+  const std::size_t at = sizeof(SimulationConfig);
+  std::uint64_t n = 0;
+  std::memcpy(&n, shorter.data() + at, sizeof n);
+  REQUIRE(n == sim.grains().particles().size());
+  --n;
+  std::memcpy(shorter.data() + at, &n, sizeof n);
+  shorter.erase(shorter.begin() + static_cast<std::ptrdiff_t>(at + 8 + n * 8),
+                shorter.begin() + static_cast<std::ptrdiff_t>(at + 8 + (n + 1) * 8));
+  refused(shorter, "a grain array holds");
+  // A grain moved outside the domain: well-formed, but the watchdog refuses the state.
+  auto outside = payload;
+  const double far = 1e3;
+  std::memcpy(outside.data() + at + 8, &far, sizeof far);
+  refused(outside, "grain outside the domain");
+  // The good payload still loads, and puts the clock back.
+  bedload_test::write_bytes(
+      file, bedload_test::wrap(payload, Simulation<PaperModel>::checkpoint_version));
+  REQUIRE_NOTHROW(sim.load_checkpoint(file));
+  REQUIRE(sim.time() < time);
   std::filesystem::remove_all(dir);
 }
 

@@ -8,6 +8,7 @@
 #include <bedload/core/error.hpp>
 #include <bedload/core/types.hpp>
 #include <cmath>
+#include <cstdint>
 
 namespace bedload::contact {
 
@@ -52,8 +53,10 @@ class LinearSpringDashpot {
     Vec3 spring = Vec3::Zero();
     /// \brief Approach speed δ̇ at the previous step (half-step velocities), m/s.
     double previous_approach = 0.0;
-    /// \brief Whether the pair already touched at the previous step.
-    bool touching = false;
+    /// \brief Whether the pair already touched at the previous step (0 or 1). A byte, not a
+    /// bool: histories are checkpointed bit for bit, and every byte read back from a damaged
+    /// file must still be a valid value (the checkpoint fuzzer found a bool holding 254).
+    std::uint8_t touching = 0;
   };
 
   /// \brief Validate \p parameters and precompute the damping ratios.
@@ -142,7 +145,7 @@ class LinearSpringDashpot {
       }
       xi += vt * dt;
     }
-    h.touching = true;
+    h.touching = 1;
     h.previous_approach = approach;
     fn = fn > 0.0 ? fn : 0.0;  // a contact never pulls (see restitution.hpp)
 

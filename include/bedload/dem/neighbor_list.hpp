@@ -148,9 +148,11 @@ class NeighborList {
     m_cell_of.resize(n);
     m_cell_start.assign(ncells + 1, 0);
     for (std::size_t i = 0; i < n; ++i) {
-      const int cx = std::min(ncx - 1, static_cast<int>(x[i] / cell_x));
-      const int cy = std::min(ncy - 1, static_cast<int>(y[i] / cell_y));
-      const int cz = std::min(ncz - 1, static_cast<int>((z[i] - zmin) / cell_z));
+      // Clamped before the conversion: a coordinate far outside the box (which the watchdog
+      // refuses, but only after the step) must not overflow the int.
+      const int cx = static_cast<int>(std::clamp(x[i] / cell_x, 0.0, ncx - 1.0));
+      const int cy = static_cast<int>(std::clamp(y[i] / cell_y, 0.0, ncy - 1.0));
+      const int cz = static_cast<int>(std::clamp((z[i] - zmin) / cell_z, 0.0, ncz - 1.0));
       const std::size_t c = (static_cast<std::size_t>(cz) * ncy + cy) * ncx + cx;
       m_cell_of[i] = static_cast<std::int32_t>(c);
       ++m_cell_start[c + 1];
@@ -373,6 +375,9 @@ class NeighborList {
     m_permutation.clear();
     build_transpose(n);
   }
+
+  /// \brief Number of grains the list was built for (its reference positions).
+  [[nodiscard]] std::size_t reference_count() const noexcept { return m_reference_x.size(); }
 
   /// \brief Bytes held by the list, the cells and the reference positions.
   [[nodiscard]] std::size_t bytes() const noexcept {

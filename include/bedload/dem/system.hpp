@@ -214,10 +214,13 @@ class System {
     m_list.save(w);
   }
   /// \brief Restore what save() wrote; the grains must be as many as now and the time step the
-  /// same.
+  /// same. Every per-grain array and the neighbor list are checked against the grain count, so
+  /// that a crafted or damaged file is refused rather than read out of bounds later. On a throw
+  /// the state is partly overwritten: Simulation::load_checkpoint loads into a copy.
   template <class Reader>
   void load(Reader& r) {
     ParticleStore& p = m_particles;
+    const std::size_t grains = p.size();
     for (Vec3Array* a : {&p.position, &p.velocity, &p.angular_velocity, &p.force, &p.torque}) {
       r.get(a->x);
       r.get(a->y);
@@ -241,13 +244,30 @@ class System {
     r.get(m_parameters.local_damping);
     m_steps = static_cast<std::size_t>(steps);
     m_forces_valid = valid != 0;
-    m_list.load(r);
-    reset_pair_buffers();
-    const std::size_t n = p.position.x.size();
-    for (std::size_t size : {p.velocity.x.size(), p.radius.size(), p.fixed.size(), p.id.size()}) {
-      if (size != n)
-        throw Error("bedload: checkpoint is malformed (grain arrays of different lengths)");
+    for (const Vec3Array* a :
+         {&p.position, &p.velocity, &p.angular_velocity, &p.force, &p.torque}) {
+      for (std::size_t size : {a->x.size(), a->y.size(), a->z.size()}) {
+        if (size != grains) {
+          throw Error("bedload: checkpoint is malformed (a grain array holds " +
+                      std::to_string(size) + " grains, this run " + std::to_string(grains) + ")");
+        }
+      }
     }
+    for (std::size_t size :
+         {p.radius.size(), p.mass.size(), p.inverse_mass.size(), p.inertia.size(),
+          p.inverse_inertia.size(), p.fixed.size(), p.id.size()}) {
+      if (size != grains) {
+        throw Error("bedload: checkpoint is malformed (a grain array holds " +
+                    std::to_string(size) + " grains, this run " + std::to_string(grains) + ")");
+      }
+    }
+    m_list.load(r);
+    if (m_list.reference_count() != grains) {
+      throw Error("bedload: checkpoint is malformed (the neighbor list holds " +
+                  std::to_string(m_list.reference_count()) + " grains, this run " +
+                  std::to_string(grains) + ")");
+    }
+    reset_pair_buffers();
   }
 
   /// \brief Throw StateError naming the grain and the field if any position, velocity or
