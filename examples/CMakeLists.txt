@@ -11,6 +11,8 @@ bedload_add_example(binary_collision 01_binary_collision.cpp)
 bedload_add_example(settling_grain 02_settling_grain.cpp)
 bedload_add_example(open_channel 03_open_channel.cpp)
 bedload_add_example(static_bed 04_static_bed.cpp)
+bedload_add_example(custom_drag_policy 05_custom_drag_policy.cpp)
+bedload_add_example(embed_in_your_simulator 06_embed_in_your_simulator.cpp)
 bedload_add_example(bedload_rheometer bedload_rheometer.cpp)
 bedload_add_example(bedload_fit bedload_fit.cpp)
 
@@ -39,6 +41,17 @@ if(BEDLOAD_BUILD_TESTS)
   set_tests_properties(example_open_channel PROPERTIES PASS_REGULAR_EXPRESSION "^z,u\n0,0\n")
   add_test(NAME example_static_bed COMMAND static_bed --layers 3 --length 6 --width 6 --kernel gaussian)
   set_tests_properties(example_static_bed PROPERTIES PASS_REGULAR_EXPRESSION "settled at t = [0-9.]+ s.*\nz,phi,p_p,tau_p_xz\n")
+  # Tutorial 5: both closures move the bed and exchange momentum exactly.
+  add_test(NAME example_custom_drag_policy COMMAND custom_drag_policy --duration 0.6)
+  set_tests_properties(example_custom_drag_policy PROPERTIES
+    PASS_REGULAR_EXPRESSION "\"paper_closure\".*\"transport_rate\": [0-9].*\"user_closure\".*\"transport_rate\": [0-9]")
+  add_test(NAME example_custom_drag_policy_bad_exponent COMMAND custom_drag_policy --exponent 20)
+  set_tests_properties(example_custom_drag_policy_bad_exponent PROPERTIES
+    PASS_REGULAR_EXPRESSION "parameter 'exponent' = 20")
+  # Tutorial 6: an outside loop, one CSV row per host step.
+  add_test(NAME example_embed_in_your_simulator COMMAND embed_in_your_simulator --steps 3)
+  set_tests_properties(example_embed_in_your_simulator PROPERTIES
+    PASS_REGULAR_EXPRESSION "^t,slope,transport_rate,shields,bed_surface_over_d,mean_fluid_velocity\n[0-9.]+,0\\.100,-?[0-9.e-]+,[0-9.e-]+,[0-9.]+,[0-9.e-]+\n[0-9.]+,0\\.100,-?[0-9.e-]+,[0-9.e-]+,[0-9.]+,[0-9.e-]+\n[0-9.]+,0\\.100,-?[0-9.e-]+,[0-9.e-]+,[0-9.]+,[0-9.e-]+\n$")
   add_test(NAME example_static_bed_too_steep COMMAND static_bed --slope 0.5)
   set_tests_properties(example_static_bed_too_steep PROPERTIES PASS_REGULAR_EXPRESSION "parameter 'slope' = 0.5")
   add_test(NAME rheometer_quick_run
