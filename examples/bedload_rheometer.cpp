@@ -67,6 +67,9 @@ int main(int argc, char** argv) {
       return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     };
     bedload::Simulation<bedload::PaperModel> sim(c);
+    // Particle-steps done by this process: all of them for a fresh run (deposition included),
+    // those after the checkpoint for a restart.
+    double steps_origin = 0.0;
     const double d = c.diameter;
     const fs::path out = p.out;
     std::fprintf(
@@ -92,7 +95,7 @@ int main(int argc, char** argv) {
       }
       if (wall() - last_report > 2.0) {
         last_report = wall();
-        const double rate = sim.particle_steps() / wall();  // includes deposition
+        const double rate = (sim.particle_steps() - steps_origin) / wall();
         const double remaining = std::max(0.0, phase_end - sim.time()) +
                                  (std::string(phase) == "averaging" ? 0.0 : p.duration);
         const double seconds_per_sim_second = wall() / std::max(1e-9, sim.time());
@@ -164,6 +167,7 @@ int main(int argc, char** argv) {
           fluid_opt->load(r);
         }
       });
+      steps_origin = sim.particle_steps();
       std::fprintf(stderr, "restarted from %s at t = %.3f s\n", restart->c_str(),
                    sim.time() - flow_start);
     } else {
@@ -177,8 +181,7 @@ int main(int argc, char** argv) {
     // Outputs only once the input and any checkpoint have been accepted.
     fs::create_directories(out);
     if (p.vtk_every > 0) fs::create_directories(out / "vtk");
-    const double steps_at_start = sim.particle_steps();
-    auto steps_per_second = [&] { return (sim.particle_steps() - steps_at_start) / wall(); };
+    auto steps_per_second = [&] { return (sim.particle_steps() - steps_origin) / wall(); };
     double next_checkpoint = sim.time() + p.checkpoint_every;
     const double half = 0.5 * c.coupling_period;
     for (;;) {
@@ -377,7 +380,7 @@ int main(int argc, char** argv) {
     write_atomically(out / "summary.json", summary.dump(2) + "\n");
     std::fprintf(
         stderr, "done: theta = %.4f, q* = %.4f +- %.4f, %.0f s wall, %.3g particle-steps/s -> %s\n",
-        summary["shields"].get<double>(), q_mean, q_se, wall(), sim.particle_steps() / wall(),
+        summary["shields"].get<double>(), q_mean, q_se, wall(), steps_per_second(),
         out.string().c_str());
     if (fits.mu) {
       std::fprintf(
