@@ -47,6 +47,28 @@ if(BEDLOAD_USES_OPENMP)
   target_link_libraries(bedload INTERFACE OpenMP::OpenMP_CXX)
 endif()
 
+# API reference: `cmake --build <build dir> --target api_reference` (Debian: doxygen) writes
+# <build dir>/api/html from the public headers' comments; any warning (an undocumented public
+# member, say) fails the build, and the test suite builds it when Doxygen is installed.
+find_package(Doxygen QUIET)
+if(DOXYGEN_FOUND AND BEDLOAD_IS_TOP_LEVEL)
+  set(DOXYGEN_PROJECT_NAME bedload)
+  set(DOXYGEN_PROJECT_NUMBER ${PROJECT_VERSION})
+  set(DOXYGEN_PROJECT_BRIEF "DEM / 1D-RANS bedload transport and granular rheology")
+  set(DOXYGEN_RECURSIVE YES)
+  set(DOXYGEN_FILE_PATTERNS *.hpp)
+  set(DOXYGEN_STRIP_FROM_PATH ${PROJECT_SOURCE_DIR}/include)
+  set(DOXYGEN_EXCLUDE_SYMBOLS detail::* "bedload::detail" "bedload::*::detail")
+  set(DOXYGEN_WARN_IF_UNDOCUMENTED YES)
+  set(DOXYGEN_WARN_AS_ERROR FAIL_ON_WARNINGS)
+  set(DOXYGEN_HAVE_DOT NO)
+  set(DOXYGEN_GENERATE_LATEX NO)
+  set(DOXYGEN_QUIET YES)
+  set(DOXYGEN_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/api)
+  doxygen_add_docs(api_reference ${PROJECT_SOURCE_DIR}/include/bedload
+    COMMENT "API reference of the public headers (Doxygen)")
+endif()
+
 if(BEDLOAD_INSTALL)
   install(DIRECTORY include/bedload DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   install(TARGETS bedload EXPORT bedloadTargets)

@@ -42,6 +42,12 @@ set_target_properties(bedload_header_check PROPERTIES EXCLUDE_FROM_ALL ON)
 add_test(NAME headers_compile_alone
   COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target bedload_header_check)
 
+# The API reference builds without a single Doxygen warning (when Doxygen is installed).
+if(TARGET api_reference)
+  add_test(NAME api_reference_no_warnings
+    COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target api_reference)
+endif()
+
 # Formatting is part of the suite so that CI enforces it; the style is .clang-format (clang-format 14).
 find_program(BEDLOAD_CLANG_FORMAT NAMES clang-format-14 clang-format)
 file(GLOB_RECURSE bedload_formatted_sources CONFIGURE_DEPENDS

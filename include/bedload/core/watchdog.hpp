@@ -34,8 +34,12 @@ struct Diagnostic {
   std::int64_t grain_id = -1;
   /// \brief Fluid cell, or −1 for a grain.
   std::int64_t fluid_cell = -1;
-  /// \brief Where: the grain's centre, or the fluid cell's centre (x, y = 0), m.
-  double x = 0.0, y = 0.0, z = 0.0;
+  /// \brief Where: x of the grain's centre (0 for the fluid), m.
+  double x = 0.0;
+  /// \brief Where: y of the grain's centre (0 for the fluid), m.
+  double y = 0.0;
+  /// \brief Where: z of the grain's centre, or of the fluid cell's centre, m.
+  double z = 0.0;
   /// \brief When: simulated time, s.
   double time = 0.0;
   /// \brief When: DEM steps done.

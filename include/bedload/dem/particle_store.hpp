@@ -172,6 +172,7 @@ class ParticleStore {
     dem::permute(id, order);
   }
 
+  /// \brief The largest radius of the store (0 when empty), m.
   [[nodiscard]] double max_radius() const noexcept {
     double r = 0.0;
     for (double value : radius)
