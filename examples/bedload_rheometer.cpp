@@ -214,17 +214,7 @@ int main(int argc, char** argv) {
         sim.advance_period(static_cast<std::size_t>(p.samples_per_period));
         for (const auto& sample : sim.samples())
           average_opt->add(sample.time, sample.profile);
-        std::vector<double> f(3 * n, 0.0);
-        const auto& column = sim.column();
-        for (std::size_t k = 0; k < n; ++k) {
-          const double z = grid.centre(k);
-          if (z < 0.0 || z > column.height()) continue;
-          const std::size_t cell = k - sim.first_fluid_slab();
-          f[k] = column.velocity_at(z);
-          f[n + k] = 0.5 * (column.viscous_stress(cell) + column.viscous_stress(cell + 1));
-          f[2 * n + k] = 0.5 * (column.reynolds_stress(cell) + column.reynolds_stress(cell + 1));
-        }
-        fluid_opt->add(t, f);
+        fluid_opt->add(t, sim.fluid_profile());
         state.q_sum += sim.transport_rate();
         q_samples.push_back(sim.transport_rate());
         state.theta_sum += sim.shields_number();
@@ -274,14 +264,7 @@ int main(int argc, char** argv) {
       mean.shear_stress_se.push_back(se.stress(k)(0, 2));
       mean.pressure_se.push_back(se.kinetic_stress[k](2, 2) + se.contact_stress[k](2, 2));
     }
-    bedload::analysis::RheologySettings settings;
-    settings.diameter = d;
-    settings.particle_density = c.particle_density;
-    settings.fluid_density = c.fluid.density;
-    settings.gravity = c.gravity;
-    settings.slope = c.slope;
-    settings.fluid_bottom = 0.0;
-    settings.surface_height = c.surface_height();
+    auto settings = sim.rheology_settings();
     settings.derivative_half_width = p.shear_rate_window * d;
     const auto rheo = bedload::analysis::analyse(mean, settings);
     const auto dense = bedload::analysis::dense_points(mean, rheo, p.min_inertial_number);

@@ -3,6 +3,7 @@
 /// \brief Simulation<Model>: the coupled DEM / 1D-RANS system of the paper, composed from the
 /// four policies of a Model bundle.
 
+#include <bedload/analysis/rheology.hpp>
 #include <bedload/averaging/contact_recorder.hpp>
 #include <bedload/averaging/profiles.hpp>
 #include <bedload/averaging/slab_grid.hpp>
@@ -310,6 +311,38 @@ class Simulation {
   }
 
  public:
+  /// \brief The fluid column on the averaging grid, for time averages next to the grains':
+  /// three blocks of grid().size() values, per slab the fluid velocity at its centre, then the
+  /// viscous and the Reynolds stress (each the mean of the slab's two faces), all 0 outside
+  /// the fluid (below the wall, above the free surface).
+  [[nodiscard]] std::vector<double> fluid_profile() const {
+    const std::size_t n = m_grid.size();
+    std::vector<double> f(3 * n, 0.0);
+    for (std::size_t k = 0; k < n; ++k) {
+      const double z = m_grid.centre(k);
+      if (z < 0.0 || z > m_column.height()) continue;
+      const std::size_t cell = k - m_first_fluid_slab;
+      f[k] = m_column.velocity_at(z);
+      f[n + k] = 0.5 * (m_column.viscous_stress(cell) + m_column.viscous_stress(cell + 1));
+      f[2 * n + k] = 0.5 * (m_column.reynolds_stress(cell) + m_column.reynolds_stress(cell + 1));
+    }
+    return f;
+  }
+
+  /// \brief What analysis::analyse needs to know of this run: d, the densities, g, the slope,
+  /// the wall at z = 0 and the free surface; the analysis' own choices keep their defaults.
+  [[nodiscard]] analysis::RheologySettings rheology_settings() const {
+    analysis::RheologySettings s;
+    s.diameter = m_config.diameter;
+    s.particle_density = m_config.particle_density;
+    s.fluid_density = m_config.fluid.density;
+    s.gravity = m_config.gravity;
+    s.slope = m_config.slope;
+    s.fluid_bottom = 0.0;
+    s.surface_height = m_config.surface_height();
+    return s;
+  }
+
   /// \brief The grain speed limit of the watchdog: 10 √(2 g H), H the height of the averaging
   /// grid, ten times the speed of a fall from its top to its bottom, m/s.
   [[nodiscard]] double speed_limit() const noexcept {

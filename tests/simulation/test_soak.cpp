@@ -37,7 +37,7 @@ TEST_CASE("soak: 1e6 DEM steps of the quick preset stay steady, lose no grain, k
     // Periods are whole DEM steps, slightly longer than coupling_period: the last one may end
     // past start + window, so the accumulators take one period more.
     averaging::TimeAverage grains_avg(n, start, window + c.coupling_period, 10);
-    averaging::BatchMeans fluid_avg(2 * n, start, window + c.coupling_period, 10);
+    averaging::BatchMeans fluid_avg(3 * n, start, window + c.coupling_period, 10);
     double q = 0.0;
     std::size_t periods = 0;
     while (sim.time() + 0.5 * c.coupling_period < start + window) {
@@ -45,16 +45,7 @@ TEST_CASE("soak: 1e6 DEM steps of the quick preset stay steady, lose no grain, k
       sim.advance_period(10);
       for (const auto& s : sim.samples())
         grains_avg.add(s.time, s.profile);
-      std::vector<double> f(2 * n, 0.0);
-      const auto& column = sim.column();
-      for (std::size_t k = 0; k < n; ++k) {
-        const double z = grid.centre(k);
-        if (z < 0.0 || z > column.height()) continue;
-        const std::size_t cell = k - sim.first_fluid_slab();
-        f[k] = 0.5 * (column.viscous_stress(cell) + column.viscous_stress(cell + 1));
-        f[n + k] = 0.5 * (column.reynolds_stress(cell) + column.reynolds_stress(cell + 1));
-      }
-      fluid_avg.add(t, f);
+      fluid_avg.add(t, sim.fluid_profile());
       q += sim.transport_rate();
       ++periods;
     }
@@ -68,17 +59,10 @@ TEST_CASE("soak: 1e6 DEM steps of the quick preset stay steady, lose no grain, k
       p.velocity.push_back(m.velocity[k].x());
       p.particle_shear_stress.push_back(m.shear_stress(k));
       p.particle_pressure.push_back(m.pressure(k));
-      p.fluid_viscous_stress.push_back(fm[k]);
-      p.reynolds_stress.push_back(fm[n + k]);
+      p.fluid_viscous_stress.push_back(fm[n + k]);
+      p.reynolds_stress.push_back(fm[2 * n + k]);
     }
-    analysis::RheologySettings s;
-    s.diameter = d;
-    s.particle_density = c.particle_density;
-    s.fluid_density = c.fluid.density;
-    s.gravity = c.gravity;
-    s.slope = c.slope;
-    s.surface_height = c.surface_height();
-    residual.push_back(analysis::analyse(p, s).max_relative_residual);
+    residual.push_back(analysis::analyse(p, sim.rheology_settings()).max_relative_residual);
     INFO("window " << w << ": q* = " << q_mean.back() << ", Eq. 12 residual " << residual.back()
                    << " of tau_b");
     // The momentum balance closes in every window (5%, as for the quick run's own average).
