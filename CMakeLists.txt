@@ -91,6 +91,12 @@ target_link_libraries(bedload_project_options INTERFACE bedload::bedload)
 if(BEDLOAD_NATIVE)
   target_compile_options(bedload_project_options INTERFACE -march=native)
 endif()
+# No fused multiply-adds behind the code's back: with them the compiler may round the same
+# expression differently in a vectorised loop and in a scalar one, and the batched contact
+# laws are tested to give the bits of the pair-by-pair ones.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(bedload_project_options INTERFACE -ffp-contract=off)
+endif()
 
 if(BEDLOAD_BUILD_TESTS)
   enable_testing()  # before examples/, which registers its programs as tests too

@@ -1,8 +1,13 @@
 #include <bedload/contact/linear_spring_dashpot.hpp>
 #include <bedload/contact/restitution.hpp>
 #include <bedload/dem/binary_collision.hpp>
+#include <bedload/core/concepts.hpp>
+#include <bedload/core/random.hpp>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
+#include <vector>
 
 #include "support/catch.hpp"
 
@@ -94,4 +99,114 @@ TEST_CASE("an oblique sliding impact loses tangential speed by Coulomb's impulse
   const auto damped =
       bedload::dem::measure_binary_collision(bedload::contact::LinearSpringDashpot(lp), setup);
   REQUIRE(damped.restitution_normal == Approx(0.5).epsilon(0.002));
+}
+
+TEST_CASE("a batch of pairs gets the bits of the pair-by-pair law, in every branch") {
+  using bedload::Vec3;
+  using bedload::contact::ContactForceBatch;
+  using bedload::contact::ContactGeometryBatch;
+  using Law = bedload::contact::LinearSpringDashpot;
+  static_assert(bedload::BatchedContactLaw<Law>);
+  LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = 5e4;
+  lp.tangential_damping_ratio = 0.1;  // so that the tangential dashpot term is exercised too
+  const Law law(lp);
+  const double dt = 1e-5;
+  bedload::Random rng(42);
+
+  // 61 pairs: not a whole number of packs for any SIMD width, so the scalar rest runs too.
+  const std::size_t count = 61;
+  ContactGeometryBatch g;
+  std::vector<Law::history_type> histories(count + 5);
+  int first_impacts = 0, sliding = 0, zero_springs = 0, along_normal = 0, turned = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const Vec3 n = Vec3(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)).normalized();
+    Vec3 v(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2));
+    double overlap = rng.uniform(1e-7, 1e-5);
+    if (k % 12 == 0) {  // approaching, touched within the last step
+      v += (0.2 - v.dot(n)) * n;
+      overlap = rng.uniform(0.1, 0.9) * 0.2 * dt;
+    }
+    g.normal_x[k] = n.x();
+    g.normal_y[k] = n.y();
+    g.normal_z[k] = n.z();
+    g.overlap[k] = overlap;
+    g.velocity_x[k] = v.x();
+    g.velocity_y[k] = v.y();
+    g.velocity_z[k] = v.z();
+    g.effective_mass[k] = rng.uniform(1e-4, 1e-3);
+    g.radius_i[k] = rng.uniform(2e-3, 4e-3);
+    g.radius_j[k] = rng.uniform(2e-3, 4e-3);
+    g.entry[k] = static_cast<std::int32_t>(count + 4 - k);  // histories in another order
+    Law::history_type& h = histories[g.entry[k]];
+    const Vec3 t = (Vec3(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)).cross(n)).normalized();
+    switch (k % 6) {
+      case 0:  // a fresh contact: the first-impact branch if it approaches fast enough
+        h = {};
+        first_impacts += (v.dot(n) > 0.0 && overlap < v.dot(n) * dt) ? 1 : 0;
+        break;
+      case 1:  // zero spring, already touching
+        h.touching = 1;
+        zero_springs += 1;
+        break;
+      case 2:  // a long spring: slides
+        h.touching = 1;
+        h.spring = t * 1e-3;
+        sliding += 1;
+        break;
+      case 3:  // a short spring, turned a little out of the plane (the series)
+        h.touching = 1;
+        h.spring = (t + 3e-3 * n) * 1e-7;
+        break;
+      case 4:  // turned far out of the plane (the square root)
+        h.touching = 1;
+        h.spring = (t + 0.5 * n) * 1e-7;
+        turned += 1;
+        break;
+      default:  // along the normal: nothing left in the plane
+        h.touching = 1;
+        h.spring = n * 1e-7;
+        along_normal += 1;
+        break;
+    }
+    h.previous_approach = rng.uniform(-0.1, 0.1);
+  }
+  REQUIRE(first_impacts > 0);
+  REQUIRE(sliding > 0);
+  REQUIRE(zero_springs > 0);
+  REQUIRE(turned > 0);
+  REQUIRE(along_normal > 0);
+
+  std::vector<Law::history_type> one_by_one = histories;
+  ContactForceBatch batch;
+  law.force_batch(g, count, histories.data(), dt, batch);
+  auto same = [](double a, double b) {
+    return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+  };
+  for (std::size_t k = 0; k < count; ++k) {
+    Law::history_type& h = one_by_one[g.entry[k]];
+    const auto c = law.force(g[k], h, dt);
+    const auto b = batch[k];
+    const Law::history_type& hb = histories[g.entry[k]];
+    INFO("pair " << k);
+    for (int a = 0; a < 3; ++a) {
+      REQUIRE(same(b.force[a], c.force[a]));
+      REQUIRE(same(b.torque_i[a], c.torque_i[a]));
+      REQUIRE(same(b.torque_j[a], c.torque_j[a]));
+      REQUIRE(same(hb.spring[a], h.spring[a]));
+    }
+    REQUIRE(same(b.normal_force, c.normal_force));
+    REQUIRE(same(hb.previous_approach, h.previous_approach));
+    REQUIRE(hb.touching == h.touching);
+    if (k % 6 == 2) {  // the sliding pairs sit on the Coulomb cone
+      const Vec3 n(g.normal_x[k], g.normal_y[k], g.normal_z[k]);
+      const Vec3 ft = c.force + c.normal_force * n;
+      REQUIRE(ft.norm() == Approx(lp.friction * c.normal_force).epsilon(1e-12));
+    }
+  }
+  // The histories outside the batch are untouched.
+  for (std::size_t e = 0; e < 4; ++e) {
+    REQUIRE(histories[e].touching == 0);
+    REQUIRE(histories[e].spring.isZero(0.0));
+  }
 }

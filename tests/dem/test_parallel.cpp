@@ -6,7 +6,9 @@
 #include <bedload/averaging/profiles.hpp>
 #include <bedload/averaging/slab_kernel.hpp>
 #include <bedload/contact/linear_spring_dashpot.hpp>
+#include <bedload/core/concepts.hpp>
 #include <bedload/core/parallel.hpp>
+#include <bedload/core/simd.hpp>
 #include <bedload/dem/system.hpp>
 #include <cmath>
 #include <map>
@@ -22,7 +24,25 @@ namespace {
 
 // A dense, moving, polydisperse gas with fixed grains, under gravity on a slope: every code
 // path of the step (contacts starting and ending, sliding, rebuilds across the boundaries).
-dem::System<Law> make_gas(std::size_t sort_interval, std::uint64_t seed = 3) {
+// The paper's law seen through its pair-by-pair interface only: System then calls force()
+// for each touching pair instead of force_batch().
+struct PairByPairLaw {
+  using history_type = Law::history_type;
+  Law law;
+  [[nodiscard]] contact::ContactForce force(const contact::ContactGeometry& g, history_type& h,
+                                            double dt) const noexcept {
+    return law.force(g, h, dt);
+  }
+  [[nodiscard]] double contact_time(double m) const noexcept { return law.contact_time(m); }
+  [[nodiscard]] double max_stable_time_step(double m) const noexcept {
+    return law.max_stable_time_step(m);
+  }
+};
+static_assert(ContactLaw<PairByPairLaw> && !BatchedContactLaw<PairByPairLaw>);
+static_assert(BatchedContactLaw<Law>);
+
+template <class L = Law>
+dem::System<L> make_gas(std::size_t sort_interval, std::uint64_t seed = 3) {
   bedload_test::GasParameters g;
   g.seed = seed;
   g.count = 5000;  // above parallel::min_parallel_items, so that the loops do split
@@ -36,8 +56,8 @@ dem::System<Law> make_gas(std::size_t sort_interval, std::uint64_t seed = 3) {
   lp.normal_stiffness = 5e4;
   dem::SystemParameters sp;
   sp.sort_interval = sort_interval;
-  return dem::System<Law>(bedload_test::random_gas(g), dem::Domain(g.length, g.length, 0.3),
-                          Law(lp), sp);
+  return dem::System<L>(bedload_test::random_gas(g), dem::Domain(g.length, g.length, 0.3),
+                        L{Law(lp)}, sp);
 }
 
 // The state, in order of grain id.
@@ -81,6 +101,21 @@ TEST_CASE("the DEM step gives the same bits for one, two and three threads") {
   REQUIRE(results[1] == results[0]);
   REQUIRE(results[2] == results[0]);
   if (!parallel::enabled()) WARN("built without OpenMP: one thread only was really used");
+}
+
+TEST_CASE("the batched contact law (SIMD lanes) gives the bits of the pair-by-pair one") {
+  auto batched = make_gas(5);
+  auto one_by_one = make_gas<PairByPairLaw>(5);
+  std::size_t contacts = 0;
+  for (int s = 0; s < 1200; ++s) {
+    batched.step();
+    one_by_one.step();
+    contacts += batched.contact_count();
+  }
+  INFO("SIMD width " << simd::width);
+  REQUIRE(contacts > 40000);  // about 40 pairs touching at each step
+  REQUIRE(batched.neighbor_list().build_count() > 10);
+  REQUIRE(state_by_id(batched.particles()) == state_by_id(one_by_one.particles()));
 }
 
 TEST_CASE("a spatial sort permutes the grains and carries each contact's history with it") {

@@ -6,9 +6,12 @@
 #include <bedload/contact/contact_geometry.hpp>
 #include <bedload/contact/restitution.hpp>
 #include <bedload/core/error.hpp>
+#include <bedload/core/simd.hpp>
 #include <bedload/core/types.hpp>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 namespace bedload::contact {
 
@@ -103,62 +106,64 @@ class LinearSpringDashpot {
   /// \brief Force and torques of one touching pair; updates the tangential spring \p h.
   [[nodiscard]] BEDLOAD_INLINE ContactForce force(const ContactGeometry& g, history_type& h,
                                                   double dt) const noexcept {
-    const Vec3& n = g.normal;
-    const double sqrt_m = std::sqrt(g.effective_mass);
-    const double approach = g.relative_velocity.dot(n);
-    const double kn = m_p.normal_stiffness;
-    // ζ = ζ_n + ζ₂ (ω₀ dt)², with (ω₀ dt)² = k_n dt²/m_eff: see calibrate_time_step_correction().
-    const double cn =
-        m_two_sqrt_kn * sqrt_m * (m_zeta_n + m_zeta_dt2 * kn * dt * dt / g.effective_mass);
-    const Vec3 vt = g.relative_velocity - approach * n;
-    Vec3& xi = h.spring;
-    double fn;
-    if (!h.touching && approach > 0.0 && g.overlap < approach * dt) {
-      // First step of an impact: the grains touched t_in = δ/δ̇ ago, inside the last step.
-      // The dashpot force jumps from 0 to c_n δ̇ at the touch; its impulse up to t + dt/2 is
-      // exactly c_n u, with u = δ + δ̇ dt/2 the overlap then. Using that impulse instead of
-      // c_n δ̇ dt removes the first-order error that the phase of the touch within the step
-      // would otherwise put into the delivered restitution. (The spring force starts from 0
-      // continuously and needs no such care.)
-      const double u = g.overlap + 0.5 * dt * approach;
-      fn = kn * g.overlap + cn * u / dt;
-      xi = vt * (g.overlap / approach);
-    } else {
-      // The relative velocity handed over is the half-step one, dt/2 behind the positions;
-      // extrapolating the approach speed linearly to the current instant makes the dashpot
-      // second order in dt, so the delivered restitution converges as (dt/t_c)².
-      const double approach_now = 1.5 * approach - 0.5 * h.previous_approach;
-      fn = kn * g.overlap + cn * approach_now;
-      // Rotate the spring into the current tangent plane, keeping its length: project, then
-      // rescale by f = (1 − c)^(−1/2), c = (ξ·n)²/|ξ|². The normal turns little in one step
-      // (c ~ 1e-6), where the series 1 + c/2 + 3c²/8 + 5c³/16 is exact to round-off (the next
-      // term, 35c⁴/128, is below 3e-17 for c < 1e-4) and saves a square root.
-      const double xi_len2 = xi.squaredNorm();
-      const double xi_n = xi.dot(n);
-      if (xi_len2 > 0.0) {
-        xi -= xi_n * n;
-        const double c = xi_n * xi_n / xi_len2;
-        const double f = c < 1e-4  ? 1.0 + c * (0.5 + c * (0.375 + c * 0.3125))
-                         : c < 1.0 ? 1.0 / std::sqrt(1.0 - c)
-                                   : 0.0;  // ξ along n: nothing left in the plane
-        xi *= f;
-      }
-      xi += vt * dt;
-    }
+    Lane<double> l;
+    l.nx = g.normal.x();
+    l.ny = g.normal.y();
+    l.nz = g.normal.z();
+    l.overlap = g.overlap;
+    l.vx = g.relative_velocity.x();
+    l.vy = g.relative_velocity.y();
+    l.vz = g.relative_velocity.z();
+    l.mass = g.effective_mass;
+    l.ri = g.radius_i;
+    l.rj = g.radius_j;
+    l.sx = h.spring.x();
+    l.sy = h.spring.y();
+    l.sz = h.spring.z();
+    l.previous = h.previous_approach;
+    l.touching = h.touching ? 1.0 : 0.0;
+    lane_force(l, dt_terms(dt));
+    h.spring = Vec3(l.sx, l.sy, l.sz);
+    h.previous_approach = l.previous;
     h.touching = 1;
-    h.previous_approach = approach;
-    fn = fn > 0.0 ? fn : 0.0;  // a contact never pulls (see restitution.hpp)
+    return ContactForce{Vec3(l.fx, l.fy, l.fz), Vec3(l.tix, l.tiy, l.tiz),
+                        Vec3(l.tjx, l.tjy, l.tjz), l.fn};
+  }
 
-    const double ct = m_two_zeta_t_sqrt_kt * sqrt_m;
-    Vec3 ft = -m_kt * xi - ct * vt;
-    const double ft_max = m_p.friction * fn;
-    const double ft_len2 = ft.squaredNorm();
-    if (ft_len2 > ft_max * ft_max) {
-      ft *= ft_max / std::sqrt(ft_len2);
-      xi = -(ft + ct * vt) / m_kt;  // truncate the spring at the Coulomb limit
+  /// \brief The same as force() for each of the first \p count pairs of \p g, several pairs
+  /// per instruction: a BatchedContactLaw. The histories are \p histories[g.entry[k]]. The
+  /// arithmetic is force()'s, operation for operation, so the results are the same bits.
+  BEDLOAD_INLINE void force_batch(const ContactGeometryBatch& g, std::size_t count,
+                                  history_type* histories, double dt,
+                                  ContactForceBatch& out) const noexcept {
+    constexpr std::size_t capacity = ContactGeometryBatch::capacity;
+    alignas(64) double sx[capacity];
+    alignas(64) double sy[capacity];
+    alignas(64) double sz[capacity];
+    alignas(64) double previous[capacity];
+    alignas(64) double touching[capacity];
+    count = count < capacity ? count : capacity;
+    for (std::size_t k = 0; k < count; ++k) {
+      const history_type& h = histories[g.entry[k]];
+      sx[k] = h.spring.x();
+      sy[k] = h.spring.y();
+      sz[k] = h.spring.z();
+      previous[k] = h.previous_approach;
+      touching[k] = h.touching ? 1.0 : 0.0;
     }
-    const Vec3 n_cross_ft = n.cross(ft);
-    return ContactForce{-fn * n + ft, g.radius_i * n_cross_ft, g.radius_j * n_cross_ft, fn};
+    const DtTerms t = dt_terms(dt);
+    // Whole packs of simd::width pairs, then the rest one by one: the same arithmetic.
+    const std::size_t packed = count - count % simd::width;
+    for (std::size_t k = 0; k < packed; k += simd::width)
+      lanes<simd::Pack>(g, k, sx, sy, sz, previous, touching, t, out);
+    for (std::size_t k = packed; k < count; ++k)
+      lanes<double>(g, k, sx, sy, sz, previous, touching, t, out);
+    for (std::size_t k = 0; k < count; ++k) {
+      history_type& h = histories[g.entry[k]];
+      h.spring = Vec3(sx[k], sy[k], sz[k]);
+      h.previous_approach = previous[k];
+      h.touching = 1;
+    }
   }
 
   /// \brief The coefficient ζ₂ of the time-step correction of the damping ratio.
@@ -233,6 +238,165 @@ class LinearSpringDashpot {
       (delivered(mid) > m_p.restitution ? lo : hi) = mid;
     }
     return 0.5 * (lo + hi);
+  }
+
+  // One pair's (T = double) or a pack of pairs' (T = simd::Pack) inputs, history and results.
+  template <class T>
+  struct Lane {
+    T nx, ny, nz, overlap, vx, vy, vz, mass, ri, rj;  // the geometry
+    T sx, sy, sz, previous, touching;                 // the history, updated in place
+    T fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, fn;   // the results
+  };
+  // What depends on the time step alone, computed once per call.
+  struct DtTerms {
+    double dt, half_dt, damping_dt2;
+  };
+  [[nodiscard]] DtTerms dt_terms(double dt) const noexcept {
+    return DtTerms{dt, 0.5 * dt, m_zeta_dt2 * m_p.normal_stiffness * dt * dt};
+  }
+
+  // Slots [k, k + width of T) of a batch through lane_force().
+  template <class T>
+  BEDLOAD_INLINE void lanes(const ContactGeometryBatch& g, std::size_t k, double* sx, double* sy,
+                            double* sz, double* previous, const double* touching,
+                            const DtTerms& t, ContactForceBatch& out) const noexcept {
+    auto get = [k](const double* a) -> T {
+      if constexpr (std::is_same_v<T, double>) {
+        return a[k];
+      } else {
+        return simd::load(a + k);
+      }
+    };
+    auto put = [k](double* a, T v) {
+      if constexpr (std::is_same_v<T, double>) {
+        a[k] = v;
+      } else {
+        simd::store(a + k, v);
+      }
+    };
+    Lane<T> l;
+    l.nx = get(g.normal_x);
+    l.ny = get(g.normal_y);
+    l.nz = get(g.normal_z);
+    l.overlap = get(g.overlap);
+    l.vx = get(g.velocity_x);
+    l.vy = get(g.velocity_y);
+    l.vz = get(g.velocity_z);
+    l.mass = get(g.effective_mass);
+    l.ri = get(g.radius_i);
+    l.rj = get(g.radius_j);
+    l.sx = get(sx);
+    l.sy = get(sy);
+    l.sz = get(sz);
+    l.previous = get(previous);
+    l.touching = get(touching);
+    lane_force(l, t);
+    put(sx, l.sx);
+    put(sy, l.sy);
+    put(sz, l.sz);
+    put(previous, l.previous);
+    put(out.force_x, l.fx);
+    put(out.force_y, l.fy);
+    put(out.force_z, l.fz);
+    put(out.torque_i_x, l.tix);
+    put(out.torque_i_y, l.tiy);
+    put(out.torque_i_z, l.tiz);
+    put(out.torque_j_x, l.tjx);
+    put(out.torque_j_y, l.tjy);
+    put(out.torque_j_z, l.tjz);
+    put(out.normal_force, l.fn);
+  }
+
+  // The law for one pair (T = double) or a pack of them (T = simd::Pack), without branches:
+  // both cases of each choice are computed and one is selected per lane. force() and
+  // force_batch() run the same operations, so they give the same bits (with floating-point
+  // contraction off, as in this project's builds).
+  template <class T>
+  BEDLOAD_INLINE void lane_force(Lane<T>& l, const DtTerms& t) const noexcept {
+    using simd::both;
+    using simd::select;
+    const double dt = t.dt;
+    const double kn = m_p.normal_stiffness;
+    const double kt = m_kt;
+    const T sqrt_m = simd::sqrt(l.mass);
+    const T approach = (l.vx * l.nx + l.vy * l.ny) + l.vz * l.nz;
+    // ζ = ζ_n + ζ₂ (ω₀ dt)², with (ω₀ dt)² = k_n dt²/m_eff: see calibrate_time_step_correction().
+    const T cn = m_two_sqrt_kn * sqrt_m * (m_zeta_n + t.damping_dt2 / l.mass);
+    const T vtx = l.vx - approach * l.nx;
+    const T vty = l.vy - approach * l.ny;
+    const T vtz = l.vz - approach * l.nz;
+
+    // First step of an impact: the grains touched t_in = δ/δ̇ ago, inside the last step.
+    // The dashpot force jumps from 0 to c_n δ̇ at the touch; its impulse up to t + dt/2 is
+    // exactly c_n u, with u = δ + δ̇ dt/2 the overlap then. Using that impulse instead of
+    // c_n δ̇ dt removes the first-order error that the phase of the touch within the step
+    // would otherwise put into the delivered restitution. (The spring force starts from 0
+    // continuously and needs no such care.)
+    const auto first =
+        both(both(l.touching == 0.0, approach > 0.0), l.overlap < approach * dt);
+    const T u = l.overlap + t.half_dt * approach;
+    const T fn_first = kn * l.overlap + cn * u / dt;
+    const T since_touch = l.overlap / approach;
+
+    // Later steps: the relative velocity handed over is the half-step one, dt/2 behind the
+    // positions; extrapolating the approach speed linearly to the current instant makes the
+    // dashpot second order in dt, so the delivered restitution converges as (dt/t_c)².
+    const T approach_now = 1.5 * approach - 0.5 * l.previous;
+    const T fn_later = kn * l.overlap + cn * approach_now;
+    // Rotate the spring into the current tangent plane, keeping its length: project, then
+    // rescale by f = (1 − c)^(−1/2), c = (ξ·n)²/|ξ|². The normal turns little in one step
+    // (c ~ 1e-6), where the series 1 + c/2 + 3c²/8 + 5c³/16 is exact to round-off (the next
+    // term, 35c⁴/128, is below 3e-17 for c < 1e-4).
+    const T xi_len2 = (l.sx * l.sx + l.sy * l.sy) + l.sz * l.sz;
+    const T xi_n = (l.sx * l.nx + l.sy * l.ny) + l.sz * l.nz;
+    const T c = xi_n * xi_n / xi_len2;
+    const T series = 1.0 + c * (0.5 + c * (0.375 + c * 0.3125));
+    const T exact = 1.0 / simd::sqrt(1.0 - c);
+    const T f = select(c < 1e-4, series, select(c < 1.0, exact, 0.0));  // c ≥ 1: ξ along n
+    const auto has_spring = xi_len2 > 0.0;
+    const T rx = select(has_spring, (l.sx - xi_n * l.nx) * f, l.sx);
+    const T ry = select(has_spring, (l.sy - xi_n * l.ny) * f, l.sy);
+    const T rz = select(has_spring, (l.sz - xi_n * l.nz) * f, l.sz);
+
+    T xix = select(first, vtx * since_touch, rx + vtx * dt);
+    T xiy = select(first, vty * since_touch, ry + vty * dt);
+    T xiz = select(first, vtz * since_touch, rz + vtz * dt);
+    T fn = select(first, fn_first, fn_later);
+    fn = select(fn > 0.0, fn, 0.0);  // a contact never pulls (see restitution.hpp)
+
+    const T ct = m_two_zeta_t_sqrt_kt * sqrt_m;
+    T ftx = -kt * xix - ct * vtx;
+    T fty = -kt * xiy - ct * vty;
+    T ftz = -kt * xiz - ct * vtz;
+    const T ft_max = m_p.friction * fn;
+    const T ft_len2 = (ftx * ftx + fty * fty) + ftz * ftz;
+    const auto sliding = ft_len2 > ft_max * ft_max;
+    const T scale = ft_max / simd::sqrt(ft_len2);
+    ftx = select(sliding, ftx * scale, ftx);
+    fty = select(sliding, fty * scale, fty);
+    ftz = select(sliding, ftz * scale, ftz);
+    // Sliding: truncate the spring at the Coulomb limit.
+    xix = select(sliding, -(ftx + ct * vtx) / kt, xix);
+    xiy = select(sliding, -(fty + ct * vty) / kt, xiy);
+    xiz = select(sliding, -(ftz + ct * vtz) / kt, xiz);
+
+    const T cx = l.ny * ftz - l.nz * fty;  // n × F_t
+    const T cy = l.nz * ftx - l.nx * ftz;
+    const T cz = l.nx * fty - l.ny * ftx;
+    l.sx = xix;
+    l.sy = xiy;
+    l.sz = xiz;
+    l.previous = approach;
+    l.fx = -fn * l.nx + ftx;
+    l.fy = -fn * l.ny + fty;
+    l.fz = -fn * l.nz + ftz;
+    l.tix = l.ri * cx;
+    l.tiy = l.ri * cy;
+    l.tiz = l.ri * cz;
+    l.tjx = l.rj * cx;
+    l.tjy = l.rj * cy;
+    l.tjz = l.rj * cz;
+    l.fn = fn;
   }
 
   LinearSpringDashpotParameters m_p;

@@ -5,6 +5,7 @@
 
 #include <bedload/contact/contact_geometry.hpp>
 #include <concepts>
+#include <cstddef>
 #include <span>
 
 namespace bedload {
@@ -28,6 +29,23 @@ concept ContactLaw = std::copy_constructible<L> && requires {
   noexcept->std::same_as<contact::ContactForce>;
   { law.contact_time(m) } -> std::convertible_to<double>;
   { law.max_stable_time_step(m) } -> std::convertible_to<double>;
+};
+
+/// \brief A contact law that can also evaluate a batch of pairs at once (in SIMD lanes).
+///
+/// Optional: System uses `force_batch` when the law has it and calls `force` pair by pair
+/// otherwise. Required in addition to ContactLaw, for a `ContactGeometryBatch g` holding
+/// `count` pairs, the law's history array `h` (indexed by `g.entry[k]`), a time step `dt` and
+/// a `ContactForceBatch out`:
+/// - `law.force_batch(g, count, h, dt, out)`, `noexcept`: for every slot k < count, exactly
+///   what `law.force(g[k], h[g.entry[k]], dt)` returns and does to the history, written to
+///   slot k of `out`. System's tests check this bit for bit.
+template <class L>
+concept BatchedContactLaw = ContactLaw<L> &&
+    requires(const L& law, const contact::ContactGeometryBatch& g, std::size_t count,
+             typename L::history_type* h, double dt, contact::ContactForceBatch& out) {
+  { law.force_batch(g, count, h, dt, out) }
+  noexcept;
 };
 
 /// \brief A drag closure: the drag coefficient C_D of Eq. 6, from which the library forms the

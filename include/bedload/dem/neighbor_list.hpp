@@ -59,6 +59,9 @@ class NeighborList {
   [[nodiscard]] const std::vector<std::int32_t>& offsets() const noexcept { return m_offsets; }
   /// \brief Partner j of each entry.
   [[nodiscard]] const std::vector<std::int32_t>& neighbors() const noexcept { return m_neighbors; }
+  /// \brief Row i of each entry (the inverse of offsets()), so that a loop can run over the
+  /// entries alone.
+  [[nodiscard]] const std::vector<std::int32_t>& rows() const noexcept { return m_rows; }
   /// \brief Periodic image of j in x for each entry (−1, 0 or +1 box lengths).
   [[nodiscard]] const std::vector<std::int8_t>& image_x() const noexcept { return m_image_x; }
   /// \brief Periodic image of j in y for each entry.
@@ -389,7 +392,7 @@ class NeighborList {
     return (m_offsets.capacity() + m_old_offsets.capacity() + m_neighbors.capacity() +
             m_old_neighbors.capacity() + m_cell_of.capacity() + m_cell_start.capacity() +
             m_cell_members.capacity() + m_fill.capacity() + m_partner_offsets.capacity() +
-            m_partner_entries.capacity() + m_permutation.capacity()) *
+            m_partner_entries.capacity() + m_rows.capacity() + m_permutation.capacity()) *
                sizeof(std::int32_t) +
            m_image_x.capacity() + m_image_y.capacity() +
            (m_history.capacity() + m_old_history.capacity()) * sizeof(History) +
@@ -428,6 +431,10 @@ class NeighborList {
 
   // Counting sort of the entries by partner.
   void build_transpose(std::size_t n) {
+    m_rows.resize(m_neighbors.size());
+    for (std::size_t i = 0; i < n; ++i)
+      std::fill(m_rows.begin() + m_offsets[i], m_rows.begin() + m_offsets[i + 1],
+                static_cast<std::int32_t>(i));
     m_partner_offsets.assign(n + 1, 0);
     for (std::int32_t j : m_neighbors)
       ++m_partner_offsets[static_cast<std::size_t>(j) + 1];
@@ -446,6 +453,7 @@ class NeighborList {
   std::size_t m_sorts = 0;
   std::vector<std::int32_t> m_offsets;
   std::vector<std::int32_t> m_neighbors;
+  std::vector<std::int32_t> m_rows;
   std::vector<std::int8_t> m_image_x;
   std::vector<std::int8_t> m_image_y;
   std::vector<History> m_history;

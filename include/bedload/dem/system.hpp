@@ -8,6 +8,7 @@
 #include <bedload/core/concepts.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/parallel.hpp>
+#include <bedload/core/simd.hpp>
 #include <bedload/dem/domain.hpp>
 #include <bedload/dem/neighbor_list.hpp>
 #include <bedload/dem/particle_store.hpp>
@@ -420,12 +421,38 @@ class System {
     double torque_j[3];
   };
 
-  // The contacts of row i: the force and torque on i are summed here in entry order, and each
-  // entry's share for its partner is stored for gather_partner_forces(). Returns the contacts.
-  // An entry that stops touching has its history and stored force cleared once, not at every
-  // step it stays apart.
+  // Scratch of the contact pass, one per thread: the touching pairs met in a run of rows, with
+  // what their geometry is computed from, and the law's results.
+  struct PairBatch {
+    static constexpr std::size_t capacity = contact::ContactGeometryBatch::capacity;
+    contact::ContactGeometryBatch geometry;
+    contact::ContactForceBatch result;
+    alignas(64) double dx[capacity];  // branch vector from i to the image of j
+    alignas(64) double dy[capacity];
+    alignas(64) double dz[capacity];
+    alignas(64) double d2[capacity];
+    alignas(64) double reach[capacity];  // r_i + r_j
+    alignas(64) double dvx[capacity];    // v_i − v_j
+    alignas(64) double dvy[capacity];
+    alignas(64) double dvz[capacity];
+    alignas(64) double arm_x[capacity];  // ω_i r_i + ω_j r_j
+    alignas(64) double arm_y[capacity];
+    alignas(64) double arm_z[capacity];
+    alignas(64) double inverse_mass_sum[capacity];
+    std::int32_t row[capacity];
+    std::int32_t partner[capacity];
+    std::size_t count = 0;
+  };
+
+  // The contacts of rows [first_row, last_row): the force and torque on each row's grain are
+  // summed in entry order, and each entry's share for its partner is stored for
+  // gather_partner_forces(). Returns the contacts. The touching pairs are collected into a
+  // batch and evaluated together (the geometry and, for a BatchedContactLaw, the law in SIMD
+  // lanes); the sums do not depend on where a batch ends, so neither do the forces. An entry
+  // that stops touching has its history and stored force cleared once, not at every step it
+  // stays apart.
   template <class Visitor>
-  std::size_t row_forces(std::size_t i, Visitor& visit) noexcept {
+  std::size_t block_forces(std::size_t first_row, std::size_t last_row, Visitor& visit) noexcept {
     ParticleStore& p = m_particles;
     const double* x = p.position.x.data();
     const double* y = p.position.y.data();
@@ -438,6 +465,13 @@ class System {
     const double* wz = p.angular_velocity.z.data();
     const double* r = p.radius.data();
     const double* im = p.inverse_mass.data();
+    double* fx = p.force.x.data();
+    double* fy = p.force.y.data();
+    double* fz = p.force.z.data();
+    double* tx = p.torque.x.data();
+    double* ty = p.torque.y.data();
+    double* tz = p.torque.z.data();
+    const std::int32_t* offsets = m_list.offsets().data();
     const std::int32_t* neighbors = m_list.neighbors().data();
     const std::int8_t* image_x = m_list.image_x().data();
     const std::int8_t* image_y = m_list.image_y().data();
@@ -446,61 +480,145 @@ class System {
     std::uint8_t* was_touching = m_was_touching.data();
     const double lx = m_domain.length_x();
     const double ly = m_domain.length_y();
-    const std::int32_t first = m_list.offsets()[i];
-    const std::int32_t last = m_list.offsets()[i + 1];
 
-    const double xi = x[i];
-    const double yi = y[i];
-    const double zi = z[i];
-    const double ri = r[i];
-    const double imi = im[i];
-    const Vec3 vi(vx[i], vy[i], vz[i]);
-    const Vec3 wri = Vec3(wx[i], wy[i], wz[i]) * ri;
-    Vec3 fi = Vec3::Zero();
-    Vec3 ti = Vec3::Zero();
+    for (std::size_t i = first_row; i < last_row; ++i) {
+      fx[i] = fy[i] = fz[i] = 0.0;
+      tx[i] = ty[i] = tz[i] = 0.0;
+    }
+    // The entries of the rows, a batch's worth at a time. Every entry is written to the next
+    // free slot and the slot is kept only if the pair touches: no branch to mispredict.
+    PairBatch b;
     std::size_t contacts = 0;
-
-    for (std::int32_t e = first; e < last; ++e) {
-      const std::size_t j = static_cast<std::size_t>(neighbors[e]);
-      const double dx = x[j] + image_x[e] * lx - xi;
-      const double dy = y[j] + image_y[e] * ly - yi;
-      const double dz = z[j] - zi;
-      const double reach = ri + r[j];
-      const double d2 = dx * dx + dy * dy + dz * dz;
-      if (!(d2 < reach * reach)) {
-        if (was_touching[e]) {
+    const std::int32_t* rows = m_list.rows().data();
+    const auto entries_end = static_cast<std::size_t>(offsets[last_row]);
+    for (auto e0 = static_cast<std::size_t>(offsets[first_row]); e0 < entries_end;
+         e0 += PairBatch::capacity) {
+      const std::size_t e1 = std::min(entries_end, e0 + PairBatch::capacity);
+      std::size_t count = 0;
+      for (std::size_t e = e0; e < e1; ++e) {
+        const std::int32_t i = rows[e];
+        const std::int32_t j = neighbors[e];
+        const double dx = x[j] + image_x[e] * lx - x[i];
+        const double dy = y[j] + image_y[e] * ly - y[i];
+        const double dz = z[j] - z[i];
+        const double reach = r[i] + r[j];
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        const bool touching = d2 < reach * reach;
+        b.geometry.entry[count] = static_cast<std::int32_t>(e);
+        b.row[count] = i;
+        b.partner[count] = j;
+        b.dx[count] = dx;
+        b.dy[count] = dy;
+        b.dz[count] = dz;
+        b.d2[count] = d2;
+        b.reach[count] = reach;
+        count += touching ? 1 : 0;
+        if (!touching && was_touching[e]) {
           history[e] = History{};
           pair[e] = PairForce{};
-          was_touching[e] = 0;
         }
-        continue;
+        was_touching[e] = touching ? 1 : 0;
       }
-      was_touching[e] = 1;
-      const double inverse_distance = 1.0 / std::sqrt(d2);
-      contact::ContactGeometry g;
-      g.normal = d2 > 0.0
-                     ? Vec3(dx * inverse_distance, dy * inverse_distance, dz * inverse_distance)
-                     : Vec3(0.0, 0.0, 1.0);
-      g.overlap = reach - d2 * inverse_distance;
-      g.relative_velocity =
-          vi - Vec3(vx[j], vy[j], vz[j]) + (wri + Vec3(wx[j], wy[j], wz[j]) * r[j]).cross(g.normal);
-      g.effective_mass = 1.0 / (imi + im[j]);
-      g.radius_i = ri;
-      g.radius_j = r[j];
-      const contact::ContactForce c = m_law.force(g, history[e], m_dt);
-      fi += c.force;
-      ti += c.torque_i;
-      pair[e] = PairForce{{c.force.x(), c.force.y(), c.force.z()},
-                          {c.torque_j.x(), c.torque_j.y(), c.torque_j.z()}};
-      contacts += c.normal_force > 0.0 ? 1 : 0;
-      visit(i, j, Vec3(dx, dy, dz), c);
+      // The kinematics of the touching pairs.
+      for (std::size_t k = 0; k < count; ++k) {
+        const auto i = static_cast<std::size_t>(b.row[k]);
+        const auto j = static_cast<std::size_t>(b.partner[k]);
+        b.dvx[k] = vx[i] - vx[j];
+        b.dvy[k] = vy[i] - vy[j];
+        b.dvz[k] = vz[i] - vz[j];
+        b.arm_x[k] = wx[i] * r[i] + wx[j] * r[j];
+        b.arm_y[k] = wy[i] * r[i] + wy[j] * r[j];
+        b.arm_z[k] = wz[i] * r[i] + wz[j] * r[j];
+        b.inverse_mass_sum[k] = im[i] + im[j];
+        b.geometry.radius_i[k] = r[i];
+        b.geometry.radius_j[k] = r[j];
+      }
+      b.count = count;
+      if (count > 0) contacts += evaluate_batch(b, history, pair, fx, fy, fz, tx, ty, tz, visit);
     }
-    p.force.x[i] = fi.x();
-    p.force.y[i] = fi.y();
-    p.force.z[i] = fi.z();
-    p.torque.x[i] = ti.x();
-    p.torque.y[i] = ti.y();
-    p.torque.z[i] = ti.z();
+    return contacts;
+  }
+
+  // Normal, overlap, relative velocity at the contact point and effective mass of slots
+  // [k, k + width of T) of \p b: one pair (T = double) or a pack (T = simd::Pack), same bits.
+  template <class T>
+  BEDLOAD_INLINE static void geometry_lanes(PairBatch& b, std::size_t k) noexcept {
+    using simd::load;
+    using simd::select;
+    using simd::store;
+    auto get = [k](const double* a) -> T {
+      if constexpr (std::is_same_v<T, double>) {
+        return a[k];
+      } else {
+        return load(a + k);
+      }
+    };
+    auto put = [k](double* a, T v) {
+      if constexpr (std::is_same_v<T, double>) {
+        a[k] = v;
+      } else {
+        store(a + k, v);
+      }
+    };
+    const T d2 = get(b.d2);
+    const T reach = get(b.reach);
+    const T inverse_distance = 1.0 / simd::sqrt(d2);
+    const auto apart = d2 > 0.0;  // coincident centres: push along z
+    const T nx = select(apart, get(b.dx) * inverse_distance, 0.0);
+    const T ny = select(apart, get(b.dy) * inverse_distance, 0.0);
+    const T nz = select(apart, get(b.dz) * inverse_distance, 1.0);
+    const T ax = get(b.arm_x);
+    const T ay = get(b.arm_y);
+    const T az = get(b.arm_z);
+    contact::ContactGeometryBatch& g = b.geometry;
+    put(g.normal_x, nx);
+    put(g.normal_y, ny);
+    put(g.normal_z, nz);
+    put(g.overlap, select(apart, reach - d2 * inverse_distance, reach));
+    // (v_i − v_j) + (ω_i r_i + ω_j r_j) × n
+    put(g.velocity_x, get(b.dvx) + (ay * nz - az * ny));
+    put(g.velocity_y, get(b.dvy) + (az * nx - ax * nz));
+    put(g.velocity_z, get(b.dvz) + (ax * ny - ay * nx));
+    put(g.effective_mass, 1.0 / get(b.inverse_mass_sum));
+  }
+
+  // The geometry of each pair of \p b (in SIMD lanes), the law, then the sums into the rows'
+  // grains and the partners' shares, in batch order (which is entry order). Returns the
+  // contacts (pairs with a positive normal force).
+  template <class Visitor>
+  std::size_t evaluate_batch(PairBatch& b, History* history, PairForce* pair, double* fx,
+                             double* fy, double* fz, double* tx, double* ty, double* tz,
+                             Visitor& visit) const noexcept {
+    contact::ContactGeometryBatch& g = b.geometry;
+    const std::size_t count = b.count;
+    const std::size_t packed = count - count % simd::width;
+    for (std::size_t k = 0; k < packed; k += simd::width)
+      geometry_lanes<simd::Pack>(b, k);
+    for (std::size_t k = packed; k < count; ++k)
+      geometry_lanes<double>(b, k);
+    contact::ContactForceBatch& c = b.result;
+    if constexpr (BatchedContactLaw<Law>) {
+      m_law.force_batch(g, count, history, m_dt, c);
+    } else {
+      for (std::size_t k = 0; k < count; ++k)
+        c.set(k, m_law.force(g[k], history[g.entry[k]], m_dt));
+    }
+    std::size_t contacts = 0;
+    for (std::size_t k = 0; k < count; ++k) {
+      const std::size_t i = static_cast<std::size_t>(b.row[k]);
+      fx[i] += c.force_x[k];
+      fy[i] += c.force_y[k];
+      fz[i] += c.force_z[k];
+      tx[i] += c.torque_i_x[k];
+      ty[i] += c.torque_i_y[k];
+      tz[i] += c.torque_i_z[k];
+      pair[g.entry[k]] = PairForce{{c.force_x[k], c.force_y[k], c.force_z[k]},
+                                   {c.torque_j_x[k], c.torque_j_y[k], c.torque_j_z[k]}};
+      contacts += c.normal_force[k] > 0.0 ? 1 : 0;
+      if constexpr (!std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
+        visit(i, static_cast<std::size_t>(b.partner[k]), Vec3(b.dx[k], b.dy[k], b.dz[k]), c[k]);
+      }
+    }
     return contacts;
   }
 
@@ -543,8 +661,8 @@ class System {
     }
   }
 
-  // Contacts without write conflicts: rows in parallel (each writes only its own grain and
-  // its own entries), then a gather over the transpose. Every sum runs in an order fixed by
+  // Contacts without write conflicts: blocks of rows in parallel (each writes only its own
+  // grains and its own entries), then a gather over the transpose. Every sum runs in an order fixed by
   // the indices, so the forces are bit-identical for any thread count. A visitor (not
   // thread-safe in general) makes the row pass serial, with the same arithmetic.
   template <class External, class Visitor>
@@ -554,12 +672,15 @@ class System {
     std::size_t contacts = 0;
     if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
       const auto rows = static_cast<std::ptrdiff_t>(n);
-      BEDLOAD_OMP(parallel for schedule(static) reduction(+ : contacts) if (rows >= parallel::min_parallel_items))
-      for (std::ptrdiff_t i = 0; i < rows; ++i)
-        contacts += row_forces(static_cast<std::size_t>(i), visit);
+      BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items))
+      {
+        const int t = parallel::thread_index();
+        const int team = parallel::team_size();
+        contacts += block_forces(parallel::block_begin(n, t, team),
+                                 parallel::block_begin(n, t + 1, team), visit);
+      }
     } else {
-      for (std::size_t i = 0; i < n; ++i)
-        contacts += row_forces(i, visit);
+      contacts = block_forces(0, n, visit);
     }
     gather_partner_forces();
     m_contacts = contacts;
