@@ -71,6 +71,7 @@ class LinearSpringDashpot {
     require_non_negative("friction", m_p.friction);
     require_non_negative("tangential_damping_ratio", m_p.tangential_damping_ratio);
     m_kt = m_p.normal_stiffness * m_p.tangential_stiffness_ratio;
+    m_inverse_kt = 1.0 / m_kt;
     m_zeta_n = damping_ratio_for_restitution(m_p.restitution);
     m_two_sqrt_kn = 2.0 * std::sqrt(m_p.normal_stiffness);
     m_two_zeta_t_sqrt_kt = 2.0 * m_p.tangential_damping_ratio * std::sqrt(m_kt);
@@ -334,9 +335,13 @@ class LinearSpringDashpot {
     // continuously and needs no such care.)
     const auto first =
         both(both(l.touching == 0.0, approach > 0.0), l.overlap < approach * dt);
-    const T u = l.overlap + t.half_dt * approach;
-    const T fn_first = kn * l.overlap + cn * u / dt;
-    const T since_touch = l.overlap / approach;
+    T fn_first = l.overlap * 0.0;
+    T since_touch = fn_first;
+    if (simd::any(first)) {  // rare: skip the divisions when no lane needs them
+      const T u = l.overlap + t.half_dt * approach;
+      fn_first = kn * l.overlap + cn * u / dt;
+      since_touch = l.overlap / approach;
+    }
 
     // Later steps: the relative velocity handed over is the half-step one, dt/2 behind the
     // positions; extrapolating the approach speed linearly to the current instant makes the
@@ -351,8 +356,11 @@ class LinearSpringDashpot {
     const T xi_n = (l.sx * l.nx + l.sy * l.ny) + l.sz * l.nz;
     const T c = xi_n * xi_n / xi_len2;
     const T series = 1.0 + c * (0.5 + c * (0.375 + c * 0.3125));
-    const T exact = 1.0 / simd::sqrt(1.0 - c);
-    const T f = select(c < 1e-4, series, select(c < 1.0, exact, 0.0));  // c ≥ 1: ξ along n
+    T f = series;
+    if (simd::any(c >= 1e-4)) {  // rare: a normal that turned fast
+      const T exact = 1.0 / simd::sqrt(1.0 - c);
+      f = select(c < 1e-4, series, select(c < 1.0, exact, 0.0));  // c ≥ 1: ξ along n
+    }
     const auto has_spring = xi_len2 > 0.0;
     const T rx = select(has_spring, (l.sx - xi_n * l.nx) * f, l.sx);
     const T ry = select(has_spring, (l.sy - xi_n * l.ny) * f, l.sy);
@@ -371,14 +379,16 @@ class LinearSpringDashpot {
     const T ft_max = m_p.friction * fn;
     const T ft_len2 = (ftx * ftx + fty * fty) + ftz * ftz;
     const auto sliding = ft_len2 > ft_max * ft_max;
-    const T scale = ft_max / simd::sqrt(ft_len2);
-    ftx = select(sliding, ftx * scale, ftx);
-    fty = select(sliding, fty * scale, fty);
-    ftz = select(sliding, ftz * scale, ftz);
-    // Sliding: truncate the spring at the Coulomb limit.
-    xix = select(sliding, -(ftx + ct * vtx) / kt, xix);
-    xiy = select(sliding, -(fty + ct * vty) / kt, xiy);
-    xiz = select(sliding, -(ftz + ct * vtz) / kt, xiz);
+    if (simd::any(sliding)) {
+      const T scale = ft_max / simd::sqrt(ft_len2);
+      ftx = select(sliding, ftx * scale, ftx);
+      fty = select(sliding, fty * scale, fty);
+      ftz = select(sliding, ftz * scale, ftz);
+      // Truncate the spring at the Coulomb limit.
+      xix = select(sliding, -(ftx + ct * vtx) * m_inverse_kt, xix);
+      xiy = select(sliding, -(fty + ct * vty) * m_inverse_kt, xiy);
+      xiz = select(sliding, -(ftz + ct * vtz) * m_inverse_kt, xiz);
+    }
 
     const T cx = l.ny * ftz - l.nz * fty;  // n × F_t
     const T cy = l.nz * ftx - l.nx * ftz;
@@ -401,6 +411,7 @@ class LinearSpringDashpot {
 
   LinearSpringDashpotParameters m_p;
   double m_kt = 0.0;
+  double m_inverse_kt = 0.0;
   double m_zeta_n = 0.0;
   double m_zeta_dt2 = 0.0;
   double m_two_sqrt_kn = 0.0;

@@ -65,6 +65,20 @@ template <class Mask>
   return mask ? yes : Pack{} + no;
 }
 
+/// \brief Whether any lane of \p mask (a comparison's result) is set: lets a kernel skip work
+/// (a square root, a division) that no lane of the pack needs.
+template <class Mask>
+[[gnu::always_inline]] inline bool any(Mask mask) noexcept {
+#if BEDLOAD_SIMD_WIDTH == 8
+  return _mm512_test_epi64_mask(reinterpret_cast<__m512i>(mask),
+                                reinterpret_cast<__m512i>(mask)) != 0;
+#elif BEDLOAD_SIMD_WIDTH == 4
+  return _mm256_movemask_pd(reinterpret_cast<__m256d>(mask)) != 0;
+#else
+  return _mm_movemask_pd(reinterpret_cast<__m128d>(mask)) != 0;
+#endif
+}
+
 /// \brief width doubles from \p p (aligned to the Pack's size).
 [[gnu::always_inline]] inline Pack load(const double* p) noexcept {
   Pack v;
@@ -89,6 +103,8 @@ template <class Mask>
 [[gnu::always_inline]] inline Mask both(Mask a, Mask b) noexcept {
   return a & b;
 }
+/// \brief The condition itself (the scalar form of any()).
+inline bool any(bool condition) noexcept { return condition; }
 /// \brief Both conditions (the scalar form of both()).
 inline bool both(bool a, bool b) noexcept { return a && b; }
 

@@ -442,6 +442,14 @@ class System {
     std::int32_t row[capacity];
     std::int32_t partner[capacity];
     std::size_t count = 0;
+    // The same for every entry of a chunk of the list, touching or not, and where each
+    // touching one sits in the chunk.
+    alignas(64) double chunk_dx[capacity];
+    alignas(64) double chunk_dy[capacity];
+    alignas(64) double chunk_dz[capacity];
+    alignas(64) double chunk_d2[capacity];
+    alignas(64) double chunk_reach[capacity];
+    std::int32_t local[capacity];
   };
 
   // The contacts of rows [first_row, last_row): the force and torque on each row's grain are
@@ -494,35 +502,53 @@ class System {
     for (auto e0 = static_cast<std::size_t>(offsets[first_row]); e0 < entries_end;
          e0 += PairBatch::capacity) {
       const std::size_t e1 = std::min(entries_end, e0 + PairBatch::capacity);
-      std::size_t count = 0;
-      for (std::size_t e = e0; e < e1; ++e) {
+      // 1. Distances of every entry: no branch, so the compiler may vectorise it (gathers).
+      const std::size_t m = e1 - e0;
+      for (std::size_t q = 0; q < m; ++q) {
+        const std::size_t e = e0 + q;
         const std::int32_t i = rows[e];
         const std::int32_t j = neighbors[e];
         const double dx = x[j] + image_x[e] * lx - x[i];
         const double dy = y[j] + image_y[e] * ly - y[i];
         const double dz = z[j] - z[i];
         const double reach = r[i] + r[j];
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        const bool touching = d2 < reach * reach;
-        b.geometry.entry[count] = static_cast<std::int32_t>(e);
-        b.row[count] = i;
-        b.partner[count] = j;
-        b.dx[count] = dx;
-        b.dy[count] = dy;
-        b.dz[count] = dz;
-        b.d2[count] = d2;
-        b.reach[count] = reach;
-        count += touching ? 1 : 0;
-        if (!touching && was_touching[e]) {
+        b.chunk_dx[q] = dx;
+        b.chunk_dy[q] = dy;
+        b.chunk_dz[q] = dz;
+        b.chunk_d2[q] = dx * dx + dy * dy + dz * dz;
+        b.chunk_reach[q] = reach;
+      }
+      // 2. Keep the touching ones: each entry's index goes to the next free slot, which is
+      // kept only if the pair touches (no branch to mispredict).
+      std::size_t count = 0;
+      for (std::size_t q = 0; q < m; ++q) {
+        const std::size_t e = e0 + q;
+        const unsigned touching =
+            b.chunk_d2[q] < b.chunk_reach[q] * b.chunk_reach[q] ? 1u : 0u;
+        b.local[count] = static_cast<std::int32_t>(q);
+        count += touching;
+        // Arithmetic, not &&: a branch on `touching` itself would be mispredicted often.
+        const unsigned ended = was_touching[e] & (touching ^ 1u);
+        was_touching[e] = static_cast<std::uint8_t>(touching);
+        if (ended != 0u) {  // rare
           history[e] = History{};
           pair[e] = PairForce{};
         }
-        was_touching[e] = touching ? 1 : 0;
       }
-      // The kinematics of the touching pairs.
+      // 3. The geometry's inputs for the touching pairs.
       for (std::size_t k = 0; k < count; ++k) {
-        const auto i = static_cast<std::size_t>(b.row[k]);
-        const auto j = static_cast<std::size_t>(b.partner[k]);
+        const auto q = static_cast<std::size_t>(b.local[k]);
+        const std::size_t e = e0 + q;
+        const auto i = static_cast<std::size_t>(rows[e]);
+        const auto j = static_cast<std::size_t>(neighbors[e]);
+        b.geometry.entry[k] = static_cast<std::int32_t>(e);
+        b.row[k] = static_cast<std::int32_t>(i);
+        b.partner[k] = static_cast<std::int32_t>(j);
+        b.dx[k] = b.chunk_dx[q];
+        b.dy[k] = b.chunk_dy[q];
+        b.dz[k] = b.chunk_dz[q];
+        b.d2[k] = b.chunk_d2[q];
+        b.reach[k] = b.chunk_reach[q];
         b.dvx[k] = vx[i] - vx[j];
         b.dvy[k] = vy[i] - vy[j];
         b.dvz[k] = vz[i] - vz[j];
