@@ -1,8 +1,8 @@
 #include <bedload/contact/linear_spring_dashpot.hpp>
 #include <bedload/contact/restitution.hpp>
-#include <bedload/dem/binary_collision.hpp>
 #include <bedload/core/concepts.hpp>
 #include <bedload/core/random.hpp>
+#include <bedload/dem/binary_collision.hpp>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -120,7 +120,8 @@ TEST_CASE("a batch of pairs gets the bits of the pair-by-pair law, in every bran
   std::vector<Law::history_type> histories(count + 5);
   int first_impacts = 0, sliding = 0, zero_springs = 0, along_normal = 0, turned = 0;
   for (std::size_t k = 0; k < count; ++k) {
-    const Vec3 n = Vec3(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)).normalized();
+    const Vec3 n =
+        Vec3(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)).normalized();
     Vec3 v(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2));
     double overlap = rng.uniform(1e-7, 1e-5);
     if (k % 12 == 0) {  // approaching, touched within the last step
@@ -139,7 +140,9 @@ TEST_CASE("a batch of pairs gets the bits of the pair-by-pair law, in every bran
     g.radius_j[k] = rng.uniform(2e-3, 4e-3);
     g.entry[k] = static_cast<std::int32_t>(count + 4 - k);  // histories in another order
     Law::history_type& h = histories[g.entry[k]];
-    const Vec3 t = (Vec3(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)).cross(n)).normalized();
+    const Vec3 t =
+        (Vec3(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)).cross(n))
+            .normalized();
     switch (k % 6) {
       case 0:  // a fresh contact: the first-impact branch if it approaches fast enough
         h = {};

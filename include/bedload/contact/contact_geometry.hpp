@@ -70,9 +70,12 @@ struct ContactGeometryBatch {
 
   /// \brief Slot \p k as a ContactGeometry.
   [[nodiscard]] ContactGeometry operator[](std::size_t k) const noexcept {
-    return ContactGeometry{Vec3(normal_x[k], normal_y[k], normal_z[k]), overlap[k],
-                           Vec3(velocity_x[k], velocity_y[k], velocity_z[k]), effective_mass[k],
-                           radius_i[k], radius_j[k]};
+    return ContactGeometry{Vec3(normal_x[k], normal_y[k], normal_z[k]),
+                           overlap[k],
+                           Vec3(velocity_x[k], velocity_y[k], velocity_z[k]),
+                           effective_mass[k],
+                           radius_i[k],
+                           radius_j[k]};
   }
 };
 

@@ -259,8 +259,8 @@ class LinearSpringDashpot {
   // Slots [k, k + width of T) of a batch through lane_force().
   template <class T>
   BEDLOAD_INLINE void lanes(const ContactGeometryBatch& g, std::size_t k, double* sx, double* sy,
-                            double* sz, double* previous, const double* touching,
-                            const DtTerms& t, ContactForceBatch& out) const noexcept {
+                            double* sz, double* previous, const double* touching, const DtTerms& t,
+                            ContactForceBatch& out) const noexcept {
     auto get = [k](const double* a) -> T {
       if constexpr (std::is_same_v<T, double>) {
         return a[k];
@@ -333,8 +333,7 @@ class LinearSpringDashpot {
     // c_n δ̇ dt removes the first-order error that the phase of the touch within the step
     // would otherwise put into the delivered restitution. (The spring force starts from 0
     // continuously and needs no such care.)
-    const auto first =
-        both(both(l.touching == 0.0, approach > 0.0), l.overlap < approach * dt);
+    const auto first = both(both(l.touching == 0.0, approach > 0.0), l.overlap < approach * dt);
     T fn_first = l.overlap * 0.0;
     T since_touch = fn_first;
     if (simd::any(first)) {  // rare: skip the divisions when no lane needs them

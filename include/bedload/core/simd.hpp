@@ -18,6 +18,9 @@
 #include <cstddef>
 #include <cstring>
 
+/// \def BEDLOAD_SIMD_WIDTH
+/// \brief Doubles per simd::Pack on this target (8, 4, 2 or 1), set by the compiler's target
+/// flags (-march=...).
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && defined(__SSE2__)
 #include <immintrin.h>
 #if defined(__AVX512F__)
@@ -70,8 +73,8 @@ template <class Mask>
 template <class Mask>
 [[gnu::always_inline]] inline bool any(Mask mask) noexcept {
 #if BEDLOAD_SIMD_WIDTH == 8
-  return _mm512_test_epi64_mask(reinterpret_cast<__m512i>(mask),
-                                reinterpret_cast<__m512i>(mask)) != 0;
+  return _mm512_test_epi64_mask(reinterpret_cast<__m512i>(mask), reinterpret_cast<__m512i>(mask)) !=
+         0;
 #elif BEDLOAD_SIMD_WIDTH == 4
   return _mm256_movemask_pd(reinterpret_cast<__m256d>(mask)) != 0;
 #else
@@ -93,9 +96,13 @@ template <class Mask>
 /// \brief One double: no vector unit, or a compiler without GNU vectors.
 using Pack = double;
 /// \brief Load one double.
-inline Pack load(const double* p) noexcept { return *p; }
+inline Pack load(const double* p) noexcept {
+  return *p;
+}
 /// \brief Store one double.
-inline void store(double* p, Pack v) noexcept { *p = v; }
+inline void store(double* p, Pack v) noexcept {
+  *p = v;
+}
 #endif
 
 /// \brief Lanes set in both masks.
@@ -104,12 +111,18 @@ template <class Mask>
   return a & b;
 }
 /// \brief The condition itself (the scalar form of any()).
-inline bool any(bool condition) noexcept { return condition; }
+inline bool any(bool condition) noexcept {
+  return condition;
+}
 /// \brief Both conditions (the scalar form of both()).
-inline bool both(bool a, bool b) noexcept { return a && b; }
+inline bool both(bool a, bool b) noexcept {
+  return a && b;
+}
 
 /// \brief The square root of one double (the scalar form of the kernels).
-inline double sqrt(double x) noexcept { return std::sqrt(x); }
+inline double sqrt(double x) noexcept {
+  return std::sqrt(x);
+}
 /// \brief \p yes if \p condition, else \p no (the scalar form of the kernels).
 inline double select(bool condition, double yes, double no) noexcept {
   return condition ? yes : no;

@@ -15,6 +15,62 @@
 #include <string>
 #include <vector>
 
+namespace bedload::detail {
+
+/// \brief Stable counting sort of the items 0 … m−1 by key_of(item) ∈ [0, keys): `start` gets
+/// the keys' first positions (keys + 1 values) and `sorted` the items in key order, ties in
+/// item order. Each of up to `threads` threads counts and places a contiguous block of items,
+/// so the result is the same for any thread count. `counts` is scratch (threads × keys).
+template <class KeyOf>
+void counting_sort(std::size_t m, std::size_t keys, const KeyOf& key_of, int threads,
+                   std::vector<std::int32_t>& start, std::vector<std::int32_t>& sorted,
+                   std::vector<std::int32_t>& counts) {
+  start.resize(keys + 1);
+  sorted.resize(m);
+  counts.resize(static_cast<std::size_t>(threads) * keys);
+  std::int32_t* const first = start.data();
+  std::int32_t* const out = sorted.data();
+  std::int32_t* const all_counts = counts.data();
+  int team_used = 1;
+  BEDLOAD_OMP(parallel num_threads(threads)) {
+    const int t = parallel::thread_index();
+    const int team = parallel::team_size();
+    BEDLOAD_OMP(single)
+    team_used = team;  // (the implicit barrier of single follows)
+    std::int32_t* const mine = all_counts + static_cast<std::size_t>(t) * keys;
+    std::fill(mine, mine + keys, 0);
+    const std::size_t begin = parallel::block_begin(m, t, team);
+    const std::size_t end = parallel::block_begin(m, t + 1, team);
+    for (std::size_t item = begin; item < end; ++item)
+      ++mine[static_cast<std::size_t>(key_of(item))];
+    BEDLOAD_OMP(barrier)
+    // Per key: each block's first place among the key's items, and the key's total.
+    const auto key_count = static_cast<std::ptrdiff_t>(keys);
+    BEDLOAD_OMP(for schedule(static))
+    for (std::ptrdiff_t k = 0; k < key_count; ++k) {
+      std::int32_t running = 0;
+      for (int b = 0; b < team_used; ++b) {
+        std::int32_t& c = all_counts[static_cast<std::size_t>(b) * keys + k];
+        const std::int32_t here = c;
+        c = running;
+        running += here;
+      }
+      first[k + 1] = running;
+    }
+    BEDLOAD_OMP(single) {
+      first[0] = 0;
+      for (std::size_t k = 0; k < keys; ++k)
+        first[k + 1] += first[k];
+    }
+    for (std::size_t item = begin; item < end; ++item) {
+      const auto k = static_cast<std::size_t>(key_of(item));
+      out[first[k] + mine[k]++] = static_cast<std::int32_t>(item);
+    }
+  }
+}
+
+}  // namespace bedload::detail
+
 namespace bedload::dem {
 
 /// \brief Verlet half list: each pair (i, j) with id_i < id_j that may touch before the next
@@ -121,18 +177,29 @@ class NeighborList {
     double* x = p.position.x.data();
     double* y = p.position.y.data();
     double* z = p.position.z.data();
-    double zmin = 0.0;
-    double zmax = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
+    // Wrap into the box and find the height range, in parallel; the first non-finite grain
+    // (by index) is reported.
+    const int threads = parallel::threads_for(n);
+    const auto count = static_cast<std::ptrdiff_t>(n);
+    double zmin = std::numeric_limits<double>::infinity();
+    double zmax = -zmin;
+    std::ptrdiff_t bad = count;
+    BEDLOAD_OMP(parallel for schedule(static) num_threads(threads) reduction(min : zmin, bad) reduction(max : zmax))
+    for (std::ptrdiff_t i = 0; i < count; ++i) {
       if (!(std::isfinite(x[i]) && std::isfinite(y[i]) && std::isfinite(z[i]))) {
-        throw StateError("bedload: grain " + std::to_string(p.id[i]) +
-                         " has a non-finite position at the neighbor-list build");
+        bad = i < bad ? i : bad;
+        continue;
       }
       x[i] = Domain::wrap_coordinate(x[i], lx);
       y[i] = Domain::wrap_coordinate(y[i], ly);
-      zmin = i == 0 || z[i] < zmin ? z[i] : zmin;
-      zmax = i == 0 || z[i] > zmax ? z[i] : zmax;
+      zmin = z[i] < zmin ? z[i] : zmin;
+      zmax = z[i] > zmax ? z[i] : zmax;
     }
+    if (bad < count) {
+      throw StateError("bedload: grain " + std::to_string(p.id[static_cast<std::size_t>(bad)]) +
+                       " has a non-finite position at the neighbor-list build");
+    }
+    if (n == 0) zmin = zmax = 0.0;
 
     // Cells at least one interaction range wide in every direction.
     const double range = 2.0 * p.max_radius() + m_skin;
@@ -149,24 +216,19 @@ class NeighborList {
     const std::size_t ncells = static_cast<std::size_t>(ncx) * ncy * ncz;
 
     m_cell_of.resize(n);
-    m_cell_start.assign(ncells + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) {
+    std::int32_t* cell_of = m_cell_of.data();
+    BEDLOAD_OMP(parallel for schedule(static) num_threads(threads))
+    for (std::ptrdiff_t i = 0; i < count; ++i) {
       // Clamped before the conversion: a coordinate far outside the box (which the watchdog
       // refuses, but only after the step) must not overflow the int.
       const int cx = static_cast<int>(std::clamp(x[i] / cell_x, 0.0, ncx - 1.0));
       const int cy = static_cast<int>(std::clamp(y[i] / cell_y, 0.0, ncy - 1.0));
       const int cz = static_cast<int>(std::clamp((z[i] - zmin) / cell_z, 0.0, ncz - 1.0));
-      const std::size_t c = (static_cast<std::size_t>(cz) * ncy + cy) * ncx + cx;
-      m_cell_of[i] = static_cast<std::int32_t>(c);
-      ++m_cell_start[c + 1];
+      cell_of[i] = static_cast<std::int32_t>((static_cast<std::size_t>(cz) * ncy + cy) * ncx + cx);
     }
-    for (std::size_t c = 0; c < ncells; ++c)
-      m_cell_start[c + 1] += m_cell_start[c];
-    m_cell_members.resize(n);
-    m_fill.assign(m_cell_start.begin(), m_cell_start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) {
-      m_cell_members[m_fill[m_cell_of[i]]++] = static_cast<std::int32_t>(i);
-    }
+    detail::counting_sort(
+        n, ncells, [cell_of](std::size_t i) { return cell_of[i]; }, threads, m_cell_start,
+        m_cell_members, m_counts);
 
     // Keep the old list to carry the history over.
     m_old_offsets.swap(m_offsets);
@@ -216,15 +278,26 @@ class NeighborList {
       ++m_sorts;
     }
     const bool sorted = !m_permutation.empty();
-    m_reference_x.assign(x, x + n);
-    m_reference_y.assign(y, y + n);
-    m_reference_z.assign(z, z + n);
+    m_reference_x.resize(n);
+    m_reference_y.resize(n);
+    m_reference_z.resize(n);
+    {
+      double* rx = m_reference_x.data();
+      double* ry = m_reference_y.data();
+      double* rz = m_reference_z.data();
+      BEDLOAD_OMP(parallel for simd schedule(static) num_threads(threads))
+      for (std::ptrdiff_t i = 0; i < count; ++i) {
+        rx[i] = x[i];
+        ry[i] = y[i];
+        rz[i] = z[i];
+      }
+    }
 
     // Rows in parallel: each thread lists a contiguous block of rows into its own buffers,
     // which are then laid end to end.
-    const int threads = parallel::threads_for(n);
     if (m_chunks.size() < static_cast<std::size_t>(threads)) m_chunks.resize(threads);
-    m_offsets.assign(n + 1, 0);
+    m_offsets.resize(n + 1);
+    m_offsets[0] = 0;
     const double* r = p.radius.data();
     const std::uint8_t* fixed = p.fixed.data();
     const std::int64_t* id = p.id.data();
@@ -282,14 +355,10 @@ class NeighborList {
     }
     // Lay the blocks end to end; a block's row offsets are shifted by what comes before it.
     const int blocks = team_used;
-    std::size_t total = 0;
-    for (int t = 0; t < blocks; ++t) {
-      const std::size_t begin = parallel::block_begin(n, t, blocks);
-      const std::size_t end = parallel::block_begin(n, t + 1, blocks);
-      for (std::size_t i = begin; i < end; ++i)
-        m_offsets[i + 1] += static_cast<std::int32_t>(total);
-      total += m_chunks[t].neighbors.size();
-    }
+    std::vector<std::size_t> base(static_cast<std::size_t>(blocks) + 1, 0);
+    for (int t = 0; t < blocks; ++t)
+      base[t + 1] = base[t] + m_chunks[t].neighbors.size();
+    const std::size_t total = base[blocks];
     if (total > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
       throw StateError("bedload: the neighbor list holds " + std::to_string(total) +
                        " pairs, more than the 32-bit entry index allows");
@@ -308,8 +377,11 @@ class NeighborList {
       BEDLOAD_OMP(parallel for num_threads(blocks) schedule(static, 1))
       for (int t = 0; t < blocks; ++t) {
         const Chunk& c = m_chunks[t];
-        const std::size_t at =
-            static_cast<std::size_t>(m_offsets[parallel::block_begin(n, t, blocks)]);
+        const auto shift = static_cast<std::int32_t>(base[t]);
+        for (std::size_t i = parallel::block_begin(n, t, blocks);
+             i < parallel::block_begin(n, t + 1, blocks); ++i)
+          m_offsets[i + 1] += shift;
+        const std::size_t at = base[t];
         std::copy(c.neighbors.begin(), c.neighbors.end(), m_neighbors.begin() + at);
         std::copy(c.image_x.begin(), c.image_x.end(), m_image_x.begin() + at);
         std::copy(c.image_y.begin(), c.image_y.end(), m_image_y.begin() + at);
@@ -391,8 +463,9 @@ class NeighborList {
     }
     return (m_offsets.capacity() + m_old_offsets.capacity() + m_neighbors.capacity() +
             m_old_neighbors.capacity() + m_cell_of.capacity() + m_cell_start.capacity() +
-            m_cell_members.capacity() + m_fill.capacity() + m_partner_offsets.capacity() +
-            m_partner_entries.capacity() + m_rows.capacity() + m_permutation.capacity()) *
+            m_cell_members.capacity() + m_fill.capacity() + m_counts.capacity() +
+            m_partner_offsets.capacity() + m_partner_entries.capacity() + m_rows.capacity() +
+            m_permutation.capacity()) *
                sizeof(std::int32_t) +
            m_image_x.capacity() + m_image_y.capacity() +
            (m_history.capacity() + m_old_history.capacity()) * sizeof(History) +
@@ -431,20 +504,21 @@ class NeighborList {
 
   // Counting sort of the entries by partner.
   void build_transpose(std::size_t n) {
-    m_rows.resize(m_neighbors.size());
-    for (std::size_t i = 0; i < n; ++i)
-      std::fill(m_rows.begin() + m_offsets[i], m_rows.begin() + m_offsets[i + 1],
-                static_cast<std::int32_t>(i));
-    m_partner_offsets.assign(n + 1, 0);
-    for (std::int32_t j : m_neighbors)
-      ++m_partner_offsets[static_cast<std::size_t>(j) + 1];
-    for (std::size_t j = 0; j < n; ++j)
-      m_partner_offsets[j + 1] += m_partner_offsets[j];
-    m_partner_entries.resize(m_neighbors.size());
-    m_fill.assign(m_partner_offsets.begin(), m_partner_offsets.end() - 1);
-    for (std::size_t e = 0; e < m_neighbors.size(); ++e) {
-      m_partner_entries[m_fill[m_neighbors[e]]++] = static_cast<std::int32_t>(e);
+    const std::size_t pairs = m_neighbors.size();
+    const int threads = parallel::threads_for(n + pairs);
+    m_rows.resize(pairs);
+    std::int32_t* rows = m_rows.data();
+    const std::int32_t* offsets = m_offsets.data();
+    const auto count = static_cast<std::ptrdiff_t>(n);
+    BEDLOAD_OMP(parallel for schedule(static) num_threads(threads))
+    for (std::ptrdiff_t i = 0; i < count; ++i) {
+      for (std::int32_t e = offsets[i]; e < offsets[i + 1]; ++e)
+        rows[e] = static_cast<std::int32_t>(i);
     }
+    const std::int32_t* neighbors = m_neighbors.data();
+    detail::counting_sort(
+        pairs, n, [neighbors](std::size_t e) { return neighbors[e]; }, threads, m_partner_offsets,
+        m_partner_entries, m_counts);
   }
 
   double m_skin;
@@ -466,6 +540,7 @@ class NeighborList {
   std::vector<std::int32_t> m_cell_start;
   std::vector<std::int32_t> m_cell_members;
   std::vector<std::int32_t> m_fill;
+  std::vector<std::int32_t> m_counts;  // the counting sorts' per-thread counts
   std::vector<std::int32_t> m_permutation;
   std::vector<double> m_reference_x;
   std::vector<double> m_reference_y;

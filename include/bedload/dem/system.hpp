@@ -354,8 +354,19 @@ class System {
   // next force pass clears the history and the stored force of each entry not touching then
   // (clearing twice changes nothing, so a restored run continues bit for bit).
   void reset_pair_buffers() {
-    m_pair.assign(m_list.pair_count(), PairForce{});
-    m_was_touching.assign(m_list.pair_count(), 1);
+    const std::size_t pairs = m_list.pair_count();
+    m_pair.resize(pairs);
+    m_was_touching.resize(pairs);
+    PairForce* pair = m_pair.data();
+    std::uint8_t* was_touching = m_was_touching.data();
+    const auto count = static_cast<std::ptrdiff_t>(pairs);
+    // Filled in parallel, in the blocks the force pass will use, so each thread finds its
+    // part in its own cache.
+    BEDLOAD_OMP(parallel for schedule(static) if (count >= parallel::min_parallel_items))
+    for (std::ptrdiff_t e = 0; e < count; ++e) {
+      pair[e] = PairForce{};
+      was_touching[e] = 1;
+    }
   }
 
   void check_unique_ids() const {
@@ -523,8 +534,7 @@ class System {
       std::size_t count = 0;
       for (std::size_t q = 0; q < m; ++q) {
         const std::size_t e = e0 + q;
-        const unsigned touching =
-            b.chunk_d2[q] < b.chunk_reach[q] * b.chunk_reach[q] ? 1u : 0u;
+        const unsigned touching = b.chunk_d2[q] < b.chunk_reach[q] * b.chunk_reach[q] ? 1u : 0u;
         b.local[count] = static_cast<std::int32_t>(q);
         count += touching;
         // Arithmetic, not &&: a branch on `touching` itself would be mispredicted often.
@@ -688,8 +698,8 @@ class System {
   }
 
   // Contacts without write conflicts: blocks of rows in parallel (each writes only its own
-  // grains and its own entries), then a gather over the transpose. Every sum runs in an order fixed by
-  // the indices, so the forces are bit-identical for any thread count. A visitor (not
+  // grains and its own entries), then a gather over the transpose. Every sum runs in an order fixed
+  // by the indices, so the forces are bit-identical for any thread count. A visitor (not
   // thread-safe in general) makes the row pass serial, with the same arithmetic.
   template <class External, class Visitor>
   void compute_forces(External& external, Visitor& visit) {
@@ -698,8 +708,7 @@ class System {
     std::size_t contacts = 0;
     if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
       const auto rows = static_cast<std::ptrdiff_t>(n);
-      BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items))
-      {
+      BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items)) {
         const int t = parallel::thread_index();
         const int team = parallel::team_size();
         contacts += block_forces(parallel::block_begin(n, t, team),
