@@ -17,6 +17,15 @@
 
 namespace bedload::detail {
 
+/// \brief v.resize(n), but a vector that must grow gets exactly n elements of capacity, not
+/// the doubling of resize(): the pair arrays change size at every rebuild, and doubling would
+/// hold up to twice the memory they need.
+template <class T>
+void resize_exact(std::vector<T>& v, std::size_t n) {
+  if (n > v.capacity()) v.reserve(n);
+  v.resize(n);
+}
+
 /// \brief Stable counting sort of the items 0 … m−1 by key_of(item) ∈ [0, keys): `start` gets
 /// the keys' first positions (keys + 1 values) and `sorted` the items in key order, ties in
 /// item order. Each of up to `threads` threads counts and places a contiguous block of items,
@@ -25,9 +34,9 @@ template <class KeyOf>
 void counting_sort(std::size_t m, std::size_t keys, const KeyOf& key_of, int threads,
                    std::vector<std::int32_t>& start, std::vector<std::int32_t>& sorted,
                    std::vector<std::int32_t>& counts) {
-  start.resize(keys + 1);
-  sorted.resize(m);
-  counts.resize(static_cast<std::size_t>(threads) * keys);
+  resize_exact(start, keys + 1);
+  resize_exact(sorted, m);
+  resize_exact(counts, static_cast<std::size_t>(threads) * keys);
   std::int32_t* const first = start.data();
   std::int32_t* const out = sorted.data();
   std::int32_t* const all_counts = counts.data();
@@ -370,10 +379,10 @@ class NeighborList {
       m_image_y.swap(only.image_y);
       m_history.swap(only.history);
     } else {
-      m_neighbors.resize(total);
-      m_image_x.resize(total);
-      m_image_y.resize(total);
-      m_history.resize(total);
+      detail::resize_exact(m_neighbors, total);
+      detail::resize_exact(m_image_x, total);
+      detail::resize_exact(m_image_y, total);
+      detail::resize_exact(m_history, total);
       BEDLOAD_OMP(parallel for num_threads(blocks) schedule(static, 1))
       for (int t = 0; t < blocks; ++t) {
         const Chunk& c = m_chunks[t];
@@ -506,7 +515,7 @@ class NeighborList {
   void build_transpose(std::size_t n) {
     const std::size_t pairs = m_neighbors.size();
     const int threads = parallel::threads_for(n + pairs);
-    m_rows.resize(pairs);
+    detail::resize_exact(m_rows, pairs);
     std::int32_t* rows = m_rows.data();
     const std::int32_t* offsets = m_offsets.data();
     const auto count = static_cast<std::ptrdiff_t>(n);
