@@ -319,6 +319,12 @@ class NeighborList {
       out.clear();
       const std::size_t begin = parallel::block_begin(n, t, team);
       const std::size_t end = parallel::block_begin(n, t + 1, team);
+      // Room for this block's share of the last list and a margin, so the buffers rarely
+      // grow by doubling (which would leave up to twice the memory the list needs).
+      if (have_old && n > 0) {
+        const std::size_t share = m_old_neighbors.size() * (end - begin) / n;
+        out.reserve(share + share / 16 + 64);
+      }
       for (std::size_t i = begin; i < end; ++i) {
         const int c = m_cell_of[i];
         const int cx = c % ncx;
@@ -378,6 +384,12 @@ class NeighborList {
       m_image_x.swap(only.image_x);
       m_image_y.swap(only.image_y);
       m_history.swap(only.history);
+      if (m_history.capacity() > total + total / 8 + 64) {  // the list shrank, or grew a lot
+        m_neighbors.shrink_to_fit();
+        m_image_x.shrink_to_fit();
+        m_image_y.shrink_to_fit();
+        m_history.shrink_to_fit();
+      }
     } else {
       detail::resize_exact(m_neighbors, total);
       detail::resize_exact(m_image_x, total);
@@ -495,6 +507,12 @@ class NeighborList {
       image_x.clear();
       image_y.clear();
       history.clear();
+    }
+    void reserve(std::size_t pairs) {
+      neighbors.reserve(pairs);
+      image_x.reserve(pairs);
+      image_y.reserve(pairs);
+      history.reserve(pairs);
     }
   };
 

@@ -355,8 +355,8 @@ class System {
   // (clearing twice changes nothing, so a restored run continues bit for bit).
   void reset_pair_buffers() {
     const std::size_t pairs = m_list.pair_count();
-    m_pair.resize(pairs);
-    m_was_touching.resize(pairs);
+    detail::resize_exact(m_pair, pairs);
+    detail::resize_exact(m_was_touching, pairs);
     PairForce* pair = m_pair.data();
     std::uint8_t* was_touching = m_was_touching.data();
     const auto count = static_cast<std::ptrdiff_t>(pairs);
