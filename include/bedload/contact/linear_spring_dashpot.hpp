@@ -11,7 +11,6 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <type_traits>
 
 namespace bedload::contact {
 
@@ -261,20 +260,8 @@ class LinearSpringDashpot {
   BEDLOAD_INLINE void lanes(const ContactGeometryBatch& g, std::size_t k, double* sx, double* sy,
                             double* sz, double* previous, const double* touching, const DtTerms& t,
                             ContactForceBatch& out) const noexcept {
-    auto get = [k](const double* a) -> T {
-      if constexpr (std::is_same_v<T, double>) {
-        return a[k];
-      } else {
-        return simd::load(a + k);
-      }
-    };
-    auto put = [k](double* a, T v) {
-      if constexpr (std::is_same_v<T, double>) {
-        a[k] = v;
-      } else {
-        simd::store(a + k, v);
-      }
-    };
+    auto get = [k](const double* a) { return simd::load<T>(a + k); };
+    auto put = [k](double* a, T v) { simd::store(a + k, v); };
     Lane<T> l;
     l.nx = get(g.normal_x);
     l.ny = get(g.normal_y);

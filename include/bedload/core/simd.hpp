@@ -82,28 +82,24 @@ template <class Mask>
 #endif
 }
 
-/// \brief width doubles from \p p (aligned to the Pack's size).
-[[gnu::always_inline]] inline Pack load(const double* p) noexcept {
-  Pack v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-/// \brief Write \p v to width doubles at \p p.
-[[gnu::always_inline]] inline void store(double* p, Pack v) noexcept {
-  std::memcpy(p, &v, sizeof v);
-}
 #else
 /// \brief One double: no vector unit, or a compiler without GNU vectors.
 using Pack = double;
-/// \brief Load one double.
-inline Pack load(const double* p) noexcept {
-  return *p;
-}
-/// \brief Store one double.
-inline void store(double* p, Pack v) noexcept {
-  *p = v;
-}
 #endif
+
+/// \brief A T, one double or a Pack of width doubles, read from \p p: the kernels' templates
+/// load their operands the same way in both forms.
+template <class T>
+inline T load(const double* p) noexcept {
+  T v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+/// \brief Write \p v (one double or a Pack) to \p p.
+template <class T>
+inline void store(double* p, T v) noexcept {
+  std::memcpy(p, &v, sizeof v);
+}
 
 /// \brief Lanes set in both masks.
 template <class Mask>

@@ -40,12 +40,9 @@ void counting_sort(std::size_t m, std::size_t keys, const KeyOf& key_of, int thr
   std::int32_t* const first = start.data();
   std::int32_t* const out = sorted.data();
   std::int32_t* const all_counts = counts.data();
-  int team_used = 1;
   BEDLOAD_OMP(parallel num_threads(threads)) {
     const int t = parallel::thread_index();
     const int team = parallel::team_size();
-    BEDLOAD_OMP(single)
-    team_used = team;  // (the implicit barrier of single follows)
     std::int32_t* const mine = all_counts + static_cast<std::size_t>(t) * keys;
     std::fill(mine, mine + keys, 0);
     const std::size_t begin = parallel::block_begin(m, t, team);
@@ -58,7 +55,7 @@ void counting_sort(std::size_t m, std::size_t keys, const KeyOf& key_of, int thr
     BEDLOAD_OMP(for schedule(static))
     for (std::ptrdiff_t k = 0; k < key_count; ++k) {
       std::int32_t running = 0;
-      for (int b = 0; b < team_used; ++b) {
+      for (int b = 0; b < team; ++b) {
         std::int32_t& c = all_counts[static_cast<std::size_t>(b) * keys + k];
         const std::int32_t here = c;
         c = running;

@@ -579,23 +579,9 @@ class System {
   // [k, k + width of T) of \p b: one pair (T = double) or a pack (T = simd::Pack), same bits.
   template <class T>
   BEDLOAD_INLINE static void geometry_lanes(PairBatch& b, std::size_t k) noexcept {
-    using simd::load;
     using simd::select;
-    using simd::store;
-    auto get = [k](const double* a) -> T {
-      if constexpr (std::is_same_v<T, double>) {
-        return a[k];
-      } else {
-        return load(a + k);
-      }
-    };
-    auto put = [k](double* a, T v) {
-      if constexpr (std::is_same_v<T, double>) {
-        a[k] = v;
-      } else {
-        store(a + k, v);
-      }
-    };
+    auto get = [k](const double* a) { return simd::load<T>(a + k); };
+    auto put = [k](double* a, T v) { simd::store(a + k, v); };
     const T d2 = get(b.d2);
     const T reach = get(b.reach);
     const T inverse_distance = 1.0 / simd::sqrt(d2);
