@@ -60,6 +60,35 @@ dem::System<L> make_gas(std::size_t sort_interval, std::uint64_t seed = 3) {
                         L{Law(lp)}, sp);
 }
 
+// A squeezed lattice: 16 × 16 × 20 grains (the bottom layer fixed) at a spacing 0.3% below the
+// mean diameter, radii spread by ±0.3% and random velocities, so that most neighbours touch
+// (about three touching pairs per grain, dozens per chunk of list entries: every lane of the
+// widest pack is used), contacts open and close, and some slide.
+template <class L = Law>
+dem::System<L> make_dense_lattice(std::uint64_t seed = 5) {
+  constexpr int side = 16;
+  constexpr int layers = 20;
+  const double r = 0.002;
+  const double spacing = 2.0 * r * (1.0 - 0.003);
+  Random rng(seed);
+  dem::ParticleStore p;
+  for (int k = 0; k < layers; ++k) {
+    for (int j = 0; j < side; ++j) {
+      for (int i = 0; i < side; ++i) {
+        const Vec3 c((i + 0.5) * spacing, (j + 0.5) * spacing, (k + 0.5) * spacing);
+        const Vec3 v(rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05));
+        p.add(c, r * (1.0 + 0.003 * rng.uniform(-1.0, 1.0)), 2500.0, k == 0, k == 0 ? Vec3::Zero() : v);
+      }
+    }
+  }
+  contact::LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = 5e4;
+  dem::SystemParameters sp;
+  sp.sort_interval = 2;
+  return dem::System<L>(std::move(p), dem::Domain(side * spacing, side * spacing, 0.3),
+                        L{Law(lp)}, sp);
+}
+
 // The state, in order of grain id.
 std::vector<double> state_by_id(const dem::ParticleStore& p) {
   std::vector<std::size_t> order(p.size());
@@ -112,10 +141,65 @@ TEST_CASE("the batched contact law (SIMD lanes) gives the bits of the pair-by-pa
     one_by_one.step();
     contacts += batched.contact_count();
   }
-  INFO("SIMD width " << simd::width);
+  INFO("SIMD width " << simd::dispatch_width());
   REQUIRE(contacts > 40000);  // about 40 pairs touching at each step
   REQUIRE(batched.neighbor_list().build_count() > 10);
   REQUIRE(state_by_id(batched.particles()) == state_by_id(one_by_one.particles()));
+  // Full packs: a squeezed lattice.
+  auto dense = make_dense_lattice();
+  auto dense_one_by_one = make_dense_lattice<PairByPairLaw>();
+  for (int s = 0; s < 300; ++s) {
+    dense.step();
+    dense_one_by_one.step();
+  }
+  REQUIRE(dense.contact_count() > 2 * dense.particles().size());
+  REQUIRE(state_by_id(dense.particles()) == state_by_id(dense_one_by_one.particles()));
+}
+
+namespace {
+struct WidthLimit {
+  explicit WidthLimit(std::size_t w) { simd::limit_width(w); }
+  ~WidthLimit() { simd::limit_width(8); }
+};
+}  // namespace
+
+TEST_CASE("every SIMD width this CPU runs gives the bits of one pair at a time") {
+  // Width 1 runs the geometry and the law on one double at a time; 2, 4 and 8 on packs
+  // (SSE2, AVX, AVX-512F), compiled for the CPU's width at run time where the build is generic.
+  std::vector<std::size_t> widths;
+  for (std::size_t w : {1, 2, 4, 8}) {
+    if (w <= simd::supported_width()) widths.push_back(w);
+  }
+  INFO("compile-time width " << simd::width << ", this CPU " << simd::supported_width());
+  std::vector<std::vector<double>> results;
+  for (std::size_t w : widths) {
+    WidthLimit limit(w);
+    REQUIRE(simd::dispatch_width() == w);
+    auto gas = make_gas(5);  // contacts starting and ending, rebuilds and sorts
+    for (int s = 0; s < 1200; ++s)
+      gas.step();
+    REQUIRE(gas.neighbor_list().build_count() > 10);
+    auto dense = make_dense_lattice();  // full packs
+    for (int s = 0; s < 300; ++s)
+      dense.step();
+    REQUIRE(dense.contact_count() > 2 * dense.particles().size());
+    results.push_back(state_by_id(gas.particles()));
+    const auto d = state_by_id(dense.particles());
+    results.back().insert(results.back().end(), d.begin(), d.end());
+  }
+  for (std::size_t k = 1; k < results.size(); ++k) {
+    INFO("width " << widths[k] << " against width 1");
+    REQUIRE(results[k] == results[0]);
+  }
+  if (simd::supported_width() < 4) WARN("this CPU runs " << simd::supported_width() << " lanes");
+}
+
+TEST_CASE("limit_width refuses a width that is not 1, 2, 4 or 8") {
+  for (std::size_t bad : {0, 3, 16}) {
+    BEDLOAD_REQUIRE_THROWS_NAMING(simd::limit_width(bad), "simd_width");
+    REQUIRE_THROWS_WITH(simd::limit_width(bad), bedload_test::contains("1, 2, 4 or 8"));
+  }
+  REQUIRE(simd::dispatch_width() == simd::supported_width());  // unchanged by the refusals
 }
 
 TEST_CASE("a spatial sort permutes the grains and carries each contact's history with it") {

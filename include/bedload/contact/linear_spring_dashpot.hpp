@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 
+BEDLOAD_SIMD_KERNELS_BEGIN
 namespace bedload::contact {
 
 /// \brief Parameters of LinearSpringDashpot, SI units.
@@ -133,6 +134,9 @@ class LinearSpringDashpot {
   /// \brief The same as force() for each of the first \p count pairs of \p g, several pairs
   /// per instruction: a BatchedContactLaw. The histories are \p histories[g.entry[k]]. The
   /// arithmetic is force()'s, operation for operation, so the results are the same bits.
+  /// \p P is the pack the lanes run on (System picks it at run time, see simd.hpp): every
+  /// width gives the same bits.
+  template <class P = simd::Pack>
   BEDLOAD_INLINE void force_batch(const ContactGeometryBatch& g, std::size_t count,
                                   history_type* histories, double dt,
                                   ContactForceBatch& out) const noexcept {
@@ -152,10 +156,11 @@ class LinearSpringDashpot {
       touching[k] = h.touching ? 1.0 : 0.0;
     }
     const DtTerms t = dt_terms(dt);
-    // Whole packs of simd::width pairs, then the rest one by one: the same arithmetic.
-    const std::size_t packed = count - count % simd::width;
-    for (std::size_t k = 0; k < packed; k += simd::width)
-      lanes<simd::Pack>(g, k, sx, sy, sz, previous, touching, t, out);
+    // Whole packs of P's width, then the rest one by one: the same arithmetic.
+    constexpr std::size_t w = simd::width_of<P>;
+    const std::size_t packed = count - count % w;
+    for (std::size_t k = 0; k < packed; k += w)
+      lanes<P>(g, k, sx, sy, sz, previous, touching, t, out);
     for (std::size_t k = packed; k < count; ++k)
       lanes<double>(g, k, sx, sy, sz, previous, touching, t, out);
     for (std::size_t k = 0; k < count; ++k) {
@@ -260,39 +265,37 @@ class LinearSpringDashpot {
   BEDLOAD_INLINE void lanes(const ContactGeometryBatch& g, std::size_t k, double* sx, double* sy,
                             double* sz, double* previous, const double* touching, const DtTerms& t,
                             ContactForceBatch& out) const noexcept {
-    auto get = [k](const double* a) { return simd::load<T>(a + k); };
-    auto put = [k](double* a, T v) { simd::store(a + k, v); };
     Lane<T> l;
-    l.nx = get(g.normal_x);
-    l.ny = get(g.normal_y);
-    l.nz = get(g.normal_z);
-    l.overlap = get(g.overlap);
-    l.vx = get(g.velocity_x);
-    l.vy = get(g.velocity_y);
-    l.vz = get(g.velocity_z);
-    l.mass = get(g.effective_mass);
-    l.ri = get(g.radius_i);
-    l.rj = get(g.radius_j);
-    l.sx = get(sx);
-    l.sy = get(sy);
-    l.sz = get(sz);
-    l.previous = get(previous);
-    l.touching = get(touching);
+    l.nx = simd::load<T>(g.normal_x + k);
+    l.ny = simd::load<T>(g.normal_y + k);
+    l.nz = simd::load<T>(g.normal_z + k);
+    l.overlap = simd::load<T>(g.overlap + k);
+    l.vx = simd::load<T>(g.velocity_x + k);
+    l.vy = simd::load<T>(g.velocity_y + k);
+    l.vz = simd::load<T>(g.velocity_z + k);
+    l.mass = simd::load<T>(g.effective_mass + k);
+    l.ri = simd::load<T>(g.radius_i + k);
+    l.rj = simd::load<T>(g.radius_j + k);
+    l.sx = simd::load<T>(sx + k);
+    l.sy = simd::load<T>(sy + k);
+    l.sz = simd::load<T>(sz + k);
+    l.previous = simd::load<T>(previous + k);
+    l.touching = simd::load<T>(touching + k);
     lane_force(l, t);
-    put(sx, l.sx);
-    put(sy, l.sy);
-    put(sz, l.sz);
-    put(previous, l.previous);
-    put(out.force_x, l.fx);
-    put(out.force_y, l.fy);
-    put(out.force_z, l.fz);
-    put(out.torque_i_x, l.tix);
-    put(out.torque_i_y, l.tiy);
-    put(out.torque_i_z, l.tiz);
-    put(out.torque_j_x, l.tjx);
-    put(out.torque_j_y, l.tjy);
-    put(out.torque_j_z, l.tjz);
-    put(out.normal_force, l.fn);
+    simd::store(sx + k, l.sx);
+    simd::store(sy + k, l.sy);
+    simd::store(sz + k, l.sz);
+    simd::store(previous + k, l.previous);
+    simd::store(out.force_x + k, l.fx);
+    simd::store(out.force_y + k, l.fy);
+    simd::store(out.force_z + k, l.fz);
+    simd::store(out.torque_i_x + k, l.tix);
+    simd::store(out.torque_i_y + k, l.tiy);
+    simd::store(out.torque_i_z + k, l.tiz);
+    simd::store(out.torque_j_x + k, l.tjx);
+    simd::store(out.torque_j_y + k, l.tjy);
+    simd::store(out.torque_j_z + k, l.tjz);
+    simd::store(out.normal_force + k, l.fn);
   }
 
   // The law for one pair (T = double) or a pack of them (T = simd::Pack), without branches:
@@ -405,3 +408,4 @@ class LinearSpringDashpot {
 };
 
 }  // namespace bedload::contact
+BEDLOAD_SIMD_KERNELS_END

@@ -1,28 +1,40 @@
 #pragma once
 /// \file
-/// \brief A pack of doubles as wide as the target's vector registers, for the kernels that
-/// evaluate several contacts per instruction (contact::ContactGeometryBatch).
+/// \brief Packs of doubles for the kernels that evaluate several contacts per instruction
+/// (contact::ContactGeometryBatch), and the choice of pack width at run time.
 ///
-/// With GCC or Clang on x86-64 a Pack is a GNU vector of 8 doubles (AVX-512F), 4 (AVX) or
-/// 2 (SSE2, the baseline of every x86-64 build); elsewhere, or with another compiler, it is a
-/// plain double. Kernels are written once as templates on the value type and run either on
-/// doubles (one pair) or on Packs (width() pairs): +, −, ×, ÷ and the comparisons act lane by
-/// lane, select() replaces the branches, and sqrt() is the packed square root. Every operation
-/// is correctly rounded in both forms, so a kernel gives the same bits per lane as it does on
-/// one double, provided the compiler does not fuse multiplies and adds (-ffp-contract=off).
+/// With GCC or Clang on x86-64 a pack is a GNU vector of 2 (SSE2, the baseline of every
+/// x86-64 build), 4 (AVX) or 8 (AVX-512F) doubles; elsewhere, or with another compiler, only
+/// plain doubles are used. Kernels are written once as templates on the value type and run
+/// either on doubles (one pair) or on packs (width_of<T> pairs): +, −, ×, ÷ and the comparisons
+/// act lane by lane, select() replaces the branches, and sqrt() is the packed square root.
+/// Every operation is correctly rounded in both forms, so a kernel gives the same bits per lane
+/// as it does on one double, at every width, provided the compiler does not fuse multiplies and
+/// adds (-ffp-contract=off).
+///
+/// `Pack` is the widest pack that the compiler's target flags allow (-march=...). With GCC, a
+/// kernel may also be compiled for a wider pack than those flags allow, in a function carrying
+/// the matching target attribute, and chosen at run time: dispatch_width() says which width
+/// this CPU runs (see dem::System). So a portable build (generic x86-64) still runs eight lanes
+/// on an AVX-512 machine.
 ///
 /// Why not leave it to the auto-vectoriser: std::sqrt may set errno, which keeps GCC from
 /// vectorising a loop that calls it unless the user compiles with -fno-math-errno.
 
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
+#include <string>
+
+#include <bedload/core/error.hpp>
 
 /// \def BEDLOAD_SIMD_WIDTH
 /// \brief Doubles per simd::Pack on this target (8, 4, 2 or 1), set by the compiler's target
 /// flags (-march=...).
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && defined(__SSE2__)
 #include <immintrin.h>
+#define BEDLOAD_SIMD_PACKS 1
 #if defined(__AVX512F__)
 #define BEDLOAD_SIMD_WIDTH 8
 #elif defined(__AVX__)
@@ -31,81 +43,152 @@
 #define BEDLOAD_SIMD_WIDTH 2
 #endif
 #else
+#define BEDLOAD_SIMD_PACKS 0
 #define BEDLOAD_SIMD_WIDTH 1
 #endif
+
+/// \def BEDLOAD_SIMD_DISPATCH
+/// \brief 1 where kernels wider than the target flags allow are compiled and picked at run
+/// time (GCC on x86-64; Clang requires the whole call chain to carry the target, so it uses
+/// the compile-time width). Define it to 0 to compile only the compile-time width.
+#ifndef BEDLOAD_SIMD_DISPATCH
+#if BEDLOAD_SIMD_PACKS && defined(__GNUC__) && !defined(__clang__)
+#define BEDLOAD_SIMD_DISPATCH 1
+#else
+#define BEDLOAD_SIMD_DISPATCH 0
+#endif
+#endif
+
+/// \def BEDLOAD_SIMD_KERNELS_BEGIN
+/// \brief Opens a region of kernels templated on the pack type. A pack passed by value to an
+/// inline function changes the calling convention between targets (GCC's -Wpsabi); the kernels
+/// are inlined into the dispatched function, whose target is fixed, so the warning is silenced
+/// there. BEDLOAD_SIMD_KERNELS_END closes the region.
+#if BEDLOAD_SIMD_PACKS && !defined(__clang__)
+#define BEDLOAD_SIMD_KERNELS_BEGIN \
+  _Pragma("GCC diagnostic push") _Pragma("GCC diagnostic ignored \"-Wpsabi\"")
+#define BEDLOAD_SIMD_KERNELS_END _Pragma("GCC diagnostic pop")
+#else
+#define BEDLOAD_SIMD_KERNELS_BEGIN
+#define BEDLOAD_SIMD_KERNELS_END
+#endif
+
+BEDLOAD_SIMD_KERNELS_BEGIN
 
 namespace bedload::simd {
 
 /// \brief Doubles per Pack on this target: 8, 4, 2 or 1.
 inline constexpr std::size_t width = BEDLOAD_SIMD_WIDTH;
 
-#if BEDLOAD_SIMD_WIDTH > 1
-/// \brief width doubles, one per lane.
-using Pack = double __attribute__((vector_size(BEDLOAD_SIMD_WIDTH * sizeof(double))));
+#if BEDLOAD_SIMD_PACKS
+/// \brief Two doubles (SSE2).
+using Pack2 = double __attribute__((vector_size(2 * sizeof(double))));
+/// \brief Four doubles (AVX).
+using Pack4 = double __attribute__((vector_size(4 * sizeof(double))));
+/// \brief Eight doubles (AVX-512F).
+using Pack8 = double __attribute__((vector_size(8 * sizeof(double))));
+/// \brief What a comparison of two Pack2 gives: all bits set in the lanes where it holds.
+using Mask2 = long __attribute__((vector_size(2 * sizeof(long))));
+/// \brief What a comparison of two Pack4 gives.
+using Mask4 = long __attribute__((vector_size(4 * sizeof(long))));
+/// \brief What a comparison of two Pack8 gives.
+using Mask8 = long __attribute__((vector_size(8 * sizeof(long))));
+
+#if BEDLOAD_SIMD_WIDTH == 8
+/// \brief The widest pack the compile-time target allows.
+using Pack = Pack8;
+#elif BEDLOAD_SIMD_WIDTH == 4
+using Pack = Pack4;
+#else
+using Pack = Pack2;
+#endif
 
 /// \brief The packed square root, lane by lane (no errno, a NaN for a negative lane).
-[[gnu::always_inline]] inline Pack sqrt(Pack x) noexcept {
-#if BEDLOAD_SIMD_WIDTH == 8
+[[gnu::always_inline]] inline Pack2 sqrt(Pack2 x) noexcept {
+  return _mm_sqrt_pd(x);
+}
+/// \brief The packed square root of four lanes (in a kernel compiled for AVX).
+[[gnu::target("avx")]] inline Pack4 sqrt(Pack4 x) noexcept {
+  return _mm256_sqrt_pd(x);
+}
+/// \brief The packed square root of eight lanes (in a kernel compiled for AVX-512F).
+[[gnu::target("avx512f")]] inline Pack8 sqrt(Pack8 x) noexcept {
   // The all-lanes mask form: _mm512_sqrt_pd starts from an undefined register, which GCC 12
   // reports as maybe-uninitialised.
   return _mm512_mask_sqrt_pd(x, static_cast<__mmask8>(0xFF), x);
-#elif BEDLOAD_SIMD_WIDTH == 4
-  return _mm256_sqrt_pd(x);
-#else
-  return _mm_sqrt_pd(x);
-#endif
-}
-
-/// \brief Each lane of \p yes where \p mask is set (all bits, as comparisons give), else of
-/// \p no.
-template <class Mask>
-[[gnu::always_inline]] inline Pack select(Mask mask, Pack yes, Pack no) noexcept {
-  return mask ? yes : no;
-}
-/// \brief select() with a constant for the unset lanes.
-template <class Mask>
-[[gnu::always_inline]] inline Pack select(Mask mask, Pack yes, double no) noexcept {
-  return mask ? yes : Pack{} + no;
 }
 
 /// \brief Whether any lane of \p mask (a comparison's result) is set: lets a kernel skip work
 /// (a square root, a division) that no lane of the pack needs.
-template <class Mask>
-[[gnu::always_inline]] inline bool any(Mask mask) noexcept {
-#if BEDLOAD_SIMD_WIDTH == 8
-  return _mm512_test_epi64_mask(reinterpret_cast<__m512i>(mask), reinterpret_cast<__m512i>(mask)) !=
-         0;
-#elif BEDLOAD_SIMD_WIDTH == 4
-  return _mm256_movemask_pd(reinterpret_cast<__m256d>(mask)) != 0;
-#else
+[[gnu::always_inline]] inline bool any(Mask2 mask) noexcept {
   return _mm_movemask_pd(reinterpret_cast<__m128d>(mask)) != 0;
-#endif
+}
+/// \brief any() for four lanes.
+[[gnu::target("avx")]] inline bool any(Mask4 mask) noexcept {
+  return _mm256_movemask_pd(reinterpret_cast<__m256d>(mask)) != 0;
+}
+/// \brief any() for eight lanes.
+[[gnu::target("avx512f")]] inline bool any(Mask8 mask) noexcept {
+  return _mm512_test_epi64_mask(reinterpret_cast<__m512i>(mask),
+                                reinterpret_cast<__m512i>(mask)) != 0;
 }
 
+// The operations on packs, for each width. Each wider one carries its target, like the
+// kernels it is inlined into: a function of the default target that takes or returns a pack
+// wider than its registers would change the calling convention (GCC's -Wpsabi).
+#define BEDLOAD_SIMD_PACK_OPS(PACK, MASK, TARGET)                                             \
+  /** \brief Each lane of \p yes where \p mask is set (all bits, as comparisons give), else \
+   * of \p no. */                                                                             \
+  TARGET inline PACK select(const MASK& mask, const PACK& yes, const PACK& no) noexcept {      \
+    return mask ? yes : no;                                                                   \
+  }                                                                                           \
+  /** \brief select() with a constant for the unset lanes. */                                 \
+  TARGET inline PACK select(const MASK& mask, const PACK& yes, double no) noexcept {           \
+    return mask ? yes : PACK{} + no;                                                          \
+  }                                                                                           \
+  /** \brief Lanes set in both masks. */                                                      \
+  TARGET inline MASK both(const MASK& a, const MASK& b) noexcept { return a & b; }            \
+  /** \brief A pack read from \p p (unaligned). */                                             \
+  template <>                                                                                 \
+  TARGET inline PACK load<PACK>(const double* p) noexcept {                                   \
+    PACK v;                                                                                   \
+    std::memcpy(&v, p, sizeof v);                                                             \
+    return v;                                                                                 \
+  }
+
+/// \brief A T, one double or a pack, read from \p p: the kernels' templates load their
+/// operands the same way in both forms.
+template <class T>
+[[gnu::always_inline]] inline T load(const double* p) noexcept {
+  return *p;
+}
+
+BEDLOAD_SIMD_PACK_OPS(Pack2, Mask2, [[gnu::always_inline]])
+BEDLOAD_SIMD_PACK_OPS(Pack4, Mask4, [[gnu::target("avx")]])
+BEDLOAD_SIMD_PACK_OPS(Pack8, Mask8, [[gnu::target("avx512f")]])
+#undef BEDLOAD_SIMD_PACK_OPS
 #else
 /// \brief One double: no vector unit, or a compiler without GNU vectors.
 using Pack = double;
 #endif
 
-/// \brief A T, one double or a Pack of width doubles, read from \p p: the kernels' templates
-/// load their operands the same way in both forms.
+/// \brief Doubles in a T: 1 for a double, else the pack's lanes.
+template <class T>
+inline constexpr std::size_t width_of = sizeof(T) / sizeof(double);
+
+#if !BEDLOAD_SIMD_PACKS
+/// \brief One double read from \p p (the only T without packs).
 template <class T>
 inline T load(const double* p) noexcept {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
+  return *p;
 }
-/// \brief Write \p v (one double or a Pack) to \p p.
+#endif
+/// \brief Write \p v (one double or a pack) to \p p.
 template <class T>
-inline void store(double* p, T v) noexcept {
+[[gnu::always_inline]] inline void store(double* p, const T& v) noexcept {
   std::memcpy(p, &v, sizeof v);
 }
 
-/// \brief Lanes set in both masks.
-template <class Mask>
-[[gnu::always_inline]] inline Mask both(Mask a, Mask b) noexcept {
-  return a & b;
-}
 /// \brief The condition itself (the scalar form of any()).
 inline bool any(bool condition) noexcept {
   return condition;
@@ -114,7 +197,6 @@ inline bool any(bool condition) noexcept {
 inline bool both(bool a, bool b) noexcept {
   return a && b;
 }
-
 /// \brief The square root of one double (the scalar form of the kernels).
 inline double sqrt(double x) noexcept {
   return std::sqrt(x);
@@ -124,4 +206,45 @@ inline double select(bool condition, double yes, double no) noexcept {
   return condition ? yes : no;
 }
 
+namespace detail {
+inline std::size_t cpu_width() noexcept {
+#if BEDLOAD_SIMD_DISPATCH
+  if (__builtin_cpu_supports("avx512f")) return 8;
+  if (__builtin_cpu_supports("avx")) return 4;
+#endif
+  return BEDLOAD_SIMD_WIDTH;
+}
+inline std::atomic<std::size_t>& width_limit() noexcept {
+  static std::atomic<std::size_t> limit{8};
+  return limit;
+}
+}  // namespace detail
+
+/// \brief The widest pack this build can run on this CPU: the compile-time width, or with run-
+/// time dispatch (BEDLOAD_SIMD_DISPATCH) 8 on a CPU with AVX-512F and 4 on one with AVX.
+[[nodiscard]] inline std::size_t supported_width() noexcept {
+  static const std::size_t w = detail::cpu_width();
+  return w < width ? width : w;
+}
+
+/// \brief The pack width the contact kernels run: supported_width(), capped by limit_width().
+[[nodiscard]] inline std::size_t dispatch_width() noexcept {
+  const std::size_t limit = detail::width_limit().load(std::memory_order_relaxed);
+  const std::size_t w = supported_width();
+  return limit < w ? limit : w;
+}
+
+/// \brief Cap the pack width of the contact kernels, for every System of the process (1: one
+/// pair at a time; 2, 4, 8: at most that many lanes). The results are the same bits at every
+/// width; this is for testing that, and for timing the kernels at each width. Throws
+/// ParameterError for another value.
+inline void limit_width(std::size_t max_width) {
+  if (max_width != 1 && max_width != 2 && max_width != 4 && max_width != 8) {
+    throw_parameter_error("simd_width", static_cast<double>(max_width), "1, 2, 4 or 8");
+  }
+  detail::width_limit().store(max_width, std::memory_order_relaxed);
+}
+
 }  // namespace bedload::simd
+
+BEDLOAD_SIMD_KERNELS_END

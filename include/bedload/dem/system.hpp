@@ -20,6 +20,7 @@
 #include <utility>
 #include <vector>
 
+BEDLOAD_SIMD_KERNELS_BEGIN
 namespace bedload::dem {
 
 /// \brief Numerical parameters of a System.
@@ -470,7 +471,10 @@ class System {
   // lanes); the sums do not depend on where a batch ends, so neither do the forces. An entry
   // that stops touching has its history and stored force cleared once, not at every step it
   // stays apart.
-  template <class Visitor>
+  //
+  // \p P is the pack of the geometry and law lanes (double: one pair at a time); every width
+  // gives the same bits. block_forces_dispatched() picks it for this CPU.
+  template <class P, class Visitor>
   std::size_t block_forces(std::size_t first_row, std::size_t last_row, Visitor& visit) noexcept {
     ParticleStore& p = m_particles;
     const double* x = p.position.x.data();
@@ -570,7 +574,9 @@ class System {
         b.geometry.radius_j[k] = r[j];
       }
       b.count = count;
-      if (count > 0) contacts += evaluate_batch(b, history, pair, fx, fy, fz, tx, ty, tz, visit);
+      if (count > 0) {
+        contacts += evaluate_batch<P>(b, history, pair, fx, fy, fz, tx, ty, tz, visit);
+      }
     }
     return contacts;
   }
@@ -580,47 +586,48 @@ class System {
   template <class T>
   BEDLOAD_INLINE static void geometry_lanes(PairBatch& b, std::size_t k) noexcept {
     using simd::select;
-    auto get = [k](const double* a) { return simd::load<T>(a + k); };
-    auto put = [k](double* a, T v) { simd::store(a + k, v); };
-    const T d2 = get(b.d2);
-    const T reach = get(b.reach);
+    const T d2 = simd::load<T>(b.d2 + k);
+    const T reach = simd::load<T>(b.reach + k);
     const T inverse_distance = 1.0 / simd::sqrt(d2);
     const auto apart = d2 > 0.0;  // coincident centres: push along z
-    const T nx = select(apart, get(b.dx) * inverse_distance, 0.0);
-    const T ny = select(apart, get(b.dy) * inverse_distance, 0.0);
-    const T nz = select(apart, get(b.dz) * inverse_distance, 1.0);
-    const T ax = get(b.arm_x);
-    const T ay = get(b.arm_y);
-    const T az = get(b.arm_z);
+    const T nx = select(apart, simd::load<T>(b.dx + k) * inverse_distance, 0.0);
+    const T ny = select(apart, simd::load<T>(b.dy + k) * inverse_distance, 0.0);
+    const T nz = select(apart, simd::load<T>(b.dz + k) * inverse_distance, 1.0);
+    const T ax = simd::load<T>(b.arm_x + k);
+    const T ay = simd::load<T>(b.arm_y + k);
+    const T az = simd::load<T>(b.arm_z + k);
     contact::ContactGeometryBatch& g = b.geometry;
-    put(g.normal_x, nx);
-    put(g.normal_y, ny);
-    put(g.normal_z, nz);
-    put(g.overlap, select(apart, reach - d2 * inverse_distance, reach));
+    simd::store(g.normal_x + k, nx);
+    simd::store(g.normal_y + k, ny);
+    simd::store(g.normal_z + k, nz);
+    simd::store(g.overlap + k, select(apart, reach - d2 * inverse_distance, reach));
     // (v_i − v_j) + (ω_i r_i + ω_j r_j) × n
-    put(g.velocity_x, get(b.dvx) + (ay * nz - az * ny));
-    put(g.velocity_y, get(b.dvy) + (az * nx - ax * nz));
-    put(g.velocity_z, get(b.dvz) + (ax * ny - ay * nx));
-    put(g.effective_mass, 1.0 / get(b.inverse_mass_sum));
+    simd::store(g.velocity_x + k, simd::load<T>(b.dvx + k) + (ay * nz - az * ny));
+    simd::store(g.velocity_y + k, simd::load<T>(b.dvy + k) + (az * nx - ax * nz));
+    simd::store(g.velocity_z + k, simd::load<T>(b.dvz + k) + (ax * ny - ay * nx));
+    simd::store(g.effective_mass + k, 1.0 / simd::load<T>(b.inverse_mass_sum + k));
   }
 
   // The geometry of each pair of \p b (in SIMD lanes), the law, then the sums into the rows'
   // grains and the partners' shares, in batch order (which is entry order). Returns the
   // contacts (pairs with a positive normal force).
-  template <class Visitor>
-  std::size_t evaluate_batch(PairBatch& b, History* history, PairForce* pair, double* fx,
-                             double* fy, double* fz, double* tx, double* ty, double* tz,
-                             Visitor& visit) const noexcept {
+  template <class P, class Visitor>
+  BEDLOAD_INLINE std::size_t evaluate_batch(PairBatch& b, History* history, PairForce* pair,
+                                            double* fx, double* fy, double* fz, double* tx,
+                                            double* ty, double* tz, Visitor& visit) const noexcept {
     contact::ContactGeometryBatch& g = b.geometry;
     const std::size_t count = b.count;
-    const std::size_t packed = count - count % simd::width;
-    for (std::size_t k = 0; k < packed; k += simd::width)
-      geometry_lanes<simd::Pack>(b, k);
+    constexpr std::size_t w = simd::width_of<P>;
+    const std::size_t packed = count - count % w;
+    for (std::size_t k = 0; k < packed; k += w)
+      geometry_lanes<P>(b, k);
     for (std::size_t k = packed; k < count; ++k)
       geometry_lanes<double>(b, k);
     contact::ContactForceBatch& c = b.result;
-    if constexpr (BatchedContactLaw<Law>) {
-      m_law.force_batch(g, count, history, m_dt, c);
+    if constexpr (requires { m_law.template force_batch<P>(g, count, history, m_dt, c); }) {
+      m_law.template force_batch<P>(g, count, history, m_dt, c);  // lanes of P
+    } else if constexpr (BatchedContactLaw<Law>) {
+      m_law.force_batch(g, count, history, m_dt, c);  // the law's own choice of lanes
     } else {
       for (std::size_t k = 0; k < count; ++k)
         c.set(k, m_law.force(g[k], history[g.entry[k]], m_dt));
@@ -643,6 +650,47 @@ class System {
     }
     return contacts;
   }
+
+  // block_forces() with the widest pack this CPU runs (simd::dispatch_width()). With run-time
+  // dispatch the wider kernels are whole copies of block_forces() compiled for AVX or
+  // AVX-512F (everything they call is inlined into them), entered only on a CPU that has it.
+  template <class Visitor>
+  std::size_t block_forces_dispatched(std::size_t width, std::size_t first_row,
+                                      std::size_t last_row, Visitor& visit) noexcept {
+#if BEDLOAD_SIMD_PACKS
+    if constexpr (simd::width >= 8) {
+      if (width >= 8) return block_forces<simd::Pack8>(first_row, last_row, visit);
+    }
+    if constexpr (simd::width >= 4) {
+      if (width >= 4) return block_forces<simd::Pack4>(first_row, last_row, visit);
+    }
+#if BEDLOAD_SIMD_DISPATCH
+    if constexpr (simd::width < 8) {
+      if (width >= 8) return block_forces_avx512(first_row, last_row, visit);
+    }
+    if constexpr (simd::width < 4) {
+      if (width >= 4) return block_forces_avx(first_row, last_row, visit);
+    }
+#endif
+    if (width >= 2) return block_forces<simd::Pack2>(first_row, last_row, visit);
+#endif
+    (void)width;
+    return block_forces<double>(first_row, last_row, visit);
+  }
+
+#if BEDLOAD_SIMD_DISPATCH
+  template <class Visitor>
+  [[gnu::target("avx512f"), gnu::flatten]] std::size_t block_forces_avx512(
+      std::size_t first_row, std::size_t last_row, Visitor& visit) noexcept {
+    return block_forces<simd::Pack8>(first_row, last_row, visit);
+  }
+  template <class Visitor>
+  [[gnu::target("avx"), gnu::flatten]] std::size_t block_forces_avx(std::size_t first_row,
+                                                                     std::size_t last_row,
+                                                                     Visitor& visit) noexcept {
+    return block_forces<simd::Pack4>(first_row, last_row, visit);
+  }
+#endif
 
   // Each grain adds what its partners' rows stored for it, in entry order, and its weight.
   void gather_partner_forces() noexcept {
@@ -692,16 +740,17 @@ class System {
     ParticleStore& p = m_particles;
     const std::size_t n = p.size();
     std::size_t contacts = 0;
+    const std::size_t width = simd::dispatch_width();
     if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
       const auto rows = static_cast<std::ptrdiff_t>(n);
       BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items)) {
         const int t = parallel::thread_index();
         const int team = parallel::team_size();
-        contacts += block_forces(parallel::block_begin(n, t, team),
-                                 parallel::block_begin(n, t + 1, team), visit);
+        contacts += block_forces_dispatched(width, parallel::block_begin(n, t, team),
+                                            parallel::block_begin(n, t + 1, team), visit);
       }
     } else {
-      contacts = block_forces(0, n, visit);
+      contacts = block_forces_dispatched(width, 0, n, visit);
     }
     gather_partner_forces();
     m_contacts = contacts;
@@ -745,3 +794,4 @@ class System {
 };
 
 }  // namespace bedload::dem
+BEDLOAD_SIMD_KERNELS_END
