@@ -77,7 +77,8 @@ dem::System<L> make_dense_lattice(std::uint64_t seed = 5) {
       for (int i = 0; i < side; ++i) {
         const Vec3 c((i + 0.5) * spacing, (j + 0.5) * spacing, (k + 0.5) * spacing);
         const Vec3 v(rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05));
-        p.add(c, r * (1.0 + 0.003 * rng.uniform(-1.0, 1.0)), 2500.0, k == 0, k == 0 ? Vec3::Zero() : v);
+        p.add(c, r * (1.0 + 0.003 * rng.uniform(-1.0, 1.0)), 2500.0, k == 0,
+              k == 0 ? Vec3::Zero() : v);
       }
     }
   }
@@ -85,8 +86,8 @@ dem::System<L> make_dense_lattice(std::uint64_t seed = 5) {
   lp.normal_stiffness = 5e4;
   dem::SystemParameters sp;
   sp.sort_interval = 2;
-  return dem::System<L>(std::move(p), dem::Domain(side * spacing, side * spacing, 0.3),
-                        L{Law(lp)}, sp);
+  return dem::System<L>(std::move(p), dem::Domain(side * spacing, side * spacing, 0.3), L{Law(lp)},
+                        sp);
 }
 
 // The state, in order of grain id.

@@ -112,6 +112,28 @@ TEST_CASE("pair forces conserve momentum and fixed grains never move") {
     const Vec3 momentum = sys.particles().momentum();
     REQUIRE((momentum - momentum0).norm() < 1e-12 * (1.0 + momentum0.norm()));
   }
+  SECTION("so does a gas of several tiles of rows, sorted or not") {
+    // 2000 grains are four tiles of the contact pass: unsorted, most pairs cross tiles (their
+    // shares are stored and gathered); sorted, most lie within one (summed directly).
+    g.count = 2000;
+    g.length = 0.15;
+    for (std::size_t sort_interval : {0, 1}) {
+      dem::SystemParameters sp;
+      sp.sort_interval = sort_interval;
+      dem::System<Law> sys(bedload_test::random_gas(g), dem::Domain(g.length, g.length, 0.0, 0.0),
+                           Law(lp), sp);
+      const Vec3 momentum0 = sys.particles().momentum();
+      std::size_t contacts = 0;
+      for (int s = 0; s < 2000; ++s) {
+        sys.step();
+        contacts += sys.contact_count();
+      }
+      INFO("sort interval " << sort_interval);
+      REQUIRE(contacts > 5000);
+      const Vec3 momentum = sys.particles().momentum();
+      REQUIRE((momentum - momentum0).norm() < 1e-12 * (1.0 + momentum0.norm()));
+    }
+  }
   SECTION("fixed grains hit by the gas stay where they are, with zero velocity") {
     g.fixed_fraction = 0.2;
     auto p = bedload_test::random_gas(g);

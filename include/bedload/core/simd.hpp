@@ -29,6 +29,9 @@
 
 #include <bedload/core/error.hpp>
 
+/// \def BEDLOAD_SIMD_PACKS
+/// \brief 1 where GNU vectors of doubles (simd::Pack2, Pack4, Pack8) are available, else 0.
+
 /// \def BEDLOAD_SIMD_WIDTH
 /// \brief Doubles per simd::Pack on this target (8, 4, 2 or 1), set by the compiler's target
 /// flags (-march=...).
@@ -64,6 +67,9 @@
 /// inline function changes the calling convention between targets (GCC's -Wpsabi); the kernels
 /// are inlined into the dispatched function, whose target is fixed, so the warning is silenced
 /// there. BEDLOAD_SIMD_KERNELS_END closes the region.
+
+/// \def BEDLOAD_SIMD_KERNELS_END
+/// \brief Closes the region that BEDLOAD_SIMD_KERNELS_BEGIN opened.
 #if BEDLOAD_SIMD_PACKS && !defined(__clang__)
 #define BEDLOAD_SIMD_KERNELS_BEGIN \
   _Pragma("GCC diagnostic push") _Pragma("GCC diagnostic ignored \"-Wpsabi\"")
@@ -129,31 +135,33 @@ using Pack = Pack2;
 }
 /// \brief any() for eight lanes.
 [[gnu::target("avx512f")]] inline bool any(Mask8 mask) noexcept {
-  return _mm512_test_epi64_mask(reinterpret_cast<__m512i>(mask),
-                                reinterpret_cast<__m512i>(mask)) != 0;
+  return _mm512_test_epi64_mask(reinterpret_cast<__m512i>(mask), reinterpret_cast<__m512i>(mask)) !=
+         0;
 }
 
 // The operations on packs, for each width. Each wider one carries its target, like the
 // kernels it is inlined into: a function of the default target that takes or returns a pack
 // wider than its registers would change the calling convention (GCC's -Wpsabi).
-#define BEDLOAD_SIMD_PACK_OPS(PACK, MASK, TARGET)                                             \
+#define BEDLOAD_SIMD_PACK_OPS(PACK, MASK, TARGET)                                           \
   /** \brief Each lane of \p yes where \p mask is set (all bits, as comparisons give), else \
-   * of \p no. */                                                                             \
-  TARGET inline PACK select(const MASK& mask, const PACK& yes, const PACK& no) noexcept {      \
-    return mask ? yes : no;                                                                   \
-  }                                                                                           \
-  /** \brief select() with a constant for the unset lanes. */                                 \
-  TARGET inline PACK select(const MASK& mask, const PACK& yes, double no) noexcept {           \
-    return mask ? yes : PACK{} + no;                                                          \
-  }                                                                                           \
-  /** \brief Lanes set in both masks. */                                                      \
-  TARGET inline MASK both(const MASK& a, const MASK& b) noexcept { return a & b; }            \
-  /** \brief A pack read from \p p (unaligned). */                                             \
-  template <>                                                                                 \
-  TARGET inline PACK load<PACK>(const double* p) noexcept {                                   \
-    PACK v;                                                                                   \
-    std::memcpy(&v, p, sizeof v);                                                             \
-    return v;                                                                                 \
+   * of \p no. */                                                                           \
+  TARGET inline PACK select(const MASK& mask, const PACK& yes, const PACK& no) noexcept {   \
+    return mask ? yes : no;                                                                 \
+  }                                                                                         \
+  /** \brief select() with a constant for the unset lanes. */                               \
+  TARGET inline PACK select(const MASK& mask, const PACK& yes, double no) noexcept {        \
+    return mask ? yes : PACK{} + no;                                                        \
+  }                                                                                         \
+  /** \brief Lanes set in both masks. */                                                    \
+  TARGET inline MASK both(const MASK& a, const MASK& b) noexcept {                          \
+    return a & b;                                                                           \
+  }                                                                                         \
+  /** \brief A pack read from \p p (unaligned). */                                          \
+  template <>                                                                               \
+  TARGET inline PACK load<PACK>(const double* p) noexcept {                                 \
+    PACK v;                                                                                 \
+    std::memcpy(&v, p, sizeof v);                                                           \
+    return v;                                                                               \
   }
 
 /// \brief A T, one double or a pack, read from \p p: the kernels' templates load their
