@@ -112,9 +112,9 @@ TEST_CASE("pair forces conserve momentum and fixed grains never move") {
     const Vec3 momentum = sys.particles().momentum();
     REQUIRE((momentum - momentum0).norm() < 1e-12 * (1.0 + momentum0.norm()));
   }
-  SECTION("so does a gas of several tiles of rows, sorted or not") {
-    // 2000 grains are four tiles of the contact pass: unsorted, most pairs cross tiles (their
-    // shares are stored and gathered); sorted, most lie within one (summed directly).
+  SECTION("so does a larger gas, sorted or not, split over threads") {
+    // 2000 grains: unsorted, a pair's partner lies anywhere in memory; sorted, mostly nearby.
+    // Either way each partner's share goes through the transpose's gather.
     g.count = 2000;
     g.length = 0.15;
     for (std::size_t sort_interval : {0, 1}) {

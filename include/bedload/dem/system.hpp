@@ -127,10 +127,12 @@ class System {
   /// touching pair, with the branch vector from i to the image of j and the force on i.
   template <class External = NoExternalForce, class Visitor = NoContactVisitor>
   void step(External&& external = {}, Visitor&& visit = {}) {
-    if (!m_forces_valid) compute_forces(external, visit, false);
-    kick_and_drift();
+    if (!m_forces_valid) compute_forces(external, visit);
+    kick();
+    drift();
     if (m_list.needs_rebuild(m_particles)) rebuild_list();
-    compute_forces(external, visit, true);
+    compute_forces(external, visit);
+    kick();
     m_time += m_dt;
     ++m_steps;
   }
@@ -169,8 +171,7 @@ class System {
   /// force buffer.
   [[nodiscard]] std::size_t bytes() const noexcept {
     return m_particles.bytes() + m_list.bytes() + m_pair.capacity() * sizeof(PairForce) +
-           m_sum.capacity() * sizeof(GrainSum) + m_was_touching.capacity() +
-           (m_remote_offsets.capacity() + m_remote_entries.capacity()) * sizeof(std::int32_t);
+           m_was_touching.capacity();
   }
 
   /// \brief Tilt gravity to the slope \p alpha (rad), keeping the box; e.g. to load a settled bed.
@@ -367,50 +368,7 @@ class System {
       pair[e] = PairForce{};
       was_touching[e] = 1;
     }
-    build_remote_transpose();
   }
-
-  // The entries whose row lies in another tile than their partner (see tile_rows), for each
-  // partner in increasing entry order: the part of the list's transpose that the force pass
-  // gathers. The others are added to their partner's running sum (m_sum) as they are computed.
-  void build_remote_transpose() {
-    const std::size_t n = m_particles.size();
-    const std::int32_t* offsets = m_list.partner_offsets().data();
-    const std::int32_t* entries = m_list.partner_entries().data();
-    const std::int32_t* rows = m_list.rows().data();
-    detail::resize_exact(m_sum, n);
-    detail::resize_exact(m_remote_offsets, n + 1);
-    std::int32_t* remote_offsets = m_remote_offsets.data();
-    const auto count = static_cast<std::ptrdiff_t>(n);
-    const bool parallel = count >= parallel::min_parallel_items;
-    remote_offsets[0] = 0;
-    BEDLOAD_OMP(parallel for schedule(static) if (parallel))
-    for (std::ptrdiff_t j = 0; j < count; ++j) {
-      std::int32_t remote = 0;
-      for (std::int32_t k = offsets[j]; k < offsets[j + 1]; ++k)
-        remote += tile_of(rows[entries[k]]) != tile_of(j) ? 1 : 0;
-      remote_offsets[j + 1] = remote;
-    }
-    for (std::size_t j = 0; j < n; ++j)
-      remote_offsets[j + 1] += remote_offsets[j];
-    detail::resize_exact(m_remote_entries, static_cast<std::size_t>(remote_offsets[n]));
-    std::int32_t* remote_entries = m_remote_entries.data();
-    BEDLOAD_OMP(parallel for schedule(static) if (parallel))
-    for (std::ptrdiff_t j = 0; j < count; ++j) {
-      std::int32_t at = remote_offsets[j];
-      for (std::int32_t k = offsets[j]; k < offsets[j + 1]; ++k) {
-        if (tile_of(rows[entries[k]]) != tile_of(j)) remote_entries[at++] = entries[k];
-      }
-    }
-  }
-
-  // Rows are taken in tiles of tile_rows grains, whatever the thread count, each tile by one
-  // thread in entry order: a pair whose two grains lie in one tile adds its force to both
-  // grains' running sums at once, and only the pairs across tiles go through the stored
-  // per-entry forces and the gather. After a spatial sort about four pairs in five are within
-  // a tile of 512 grains (settled bed).
-  static constexpr std::ptrdiff_t tile_rows = 512;
-  static constexpr std::ptrdiff_t tile_of(std::ptrdiff_t i) noexcept { return i / tile_rows; }
 
   void check_unique_ids() const {
     std::vector<std::int64_t> ids = m_particles.id;
@@ -451,38 +409,18 @@ class System {
     }
   }
 
-  // The first half kick and the drift, in one pass over the grains (the same operations as
-  // kick() then drift()).
-  void kick_and_drift() noexcept {
+  void drift() noexcept {
     ParticleStore& p = m_particles;
     const auto n = static_cast<std::ptrdiff_t>(p.size());
-    const double h = 0.5 * m_dt;
     const double dt = m_dt;
     double* x = p.position.x.data();
     double* y = p.position.y.data();
     double* z = p.position.z.data();
-    double* vx = p.velocity.x.data();
-    double* vy = p.velocity.y.data();
-    double* vz = p.velocity.z.data();
-    double* wx = p.angular_velocity.x.data();
-    double* wy = p.angular_velocity.y.data();
-    double* wz = p.angular_velocity.z.data();
-    const double* fx = p.force.x.data();
-    const double* fy = p.force.y.data();
-    const double* fz = p.force.z.data();
-    const double* tx = p.torque.x.data();
-    const double* ty = p.torque.y.data();
-    const double* tz = p.torque.z.data();
-    const double* im = p.inverse_mass.data();
-    const double* ii = p.inverse_inertia.data();
+    const double* vx = p.velocity.x.data();
+    const double* vy = p.velocity.y.data();
+    const double* vz = p.velocity.z.data();
     BEDLOAD_OMP(parallel for simd schedule(static) if (n >= parallel::min_parallel_items))
     for (std::ptrdiff_t i = 0; i < n; ++i) {
-      vx[i] += h * fx[i] * im[i];
-      vy[i] += h * fy[i] * im[i];
-      vz[i] += h * fz[i] * im[i];
-      wx[i] += h * tx[i] * ii[i];
-      wy[i] += h * ty[i] * ii[i];
-      wz[i] += h * tz[i] * ii[i];
       x[i] += dt * vx[i];
       y[i] += dt * vy[i];
       z[i] += dt * vz[i];
@@ -493,15 +431,6 @@ class System {
   struct PairForce {
     double force[3];
     double torque_j[3];
-  };
-  // A grain's running sums during the contact pass: over its own rows, and over the shares
-  // handed to it by rows of its tile (kept apart, so that a system of one tile sums in the
-  // same order as one whose shares are all gathered).
-  struct GrainSum {
-    double force[3];
-    double torque[3];
-    double partner_force[3];
-    double partner_torque[3];
   };
 
   // Scratch of the contact pass, one per thread: the touching pairs met in a run of rows, with
@@ -533,9 +462,6 @@ class System {
     alignas(64) double chunk_d2[capacity];
     alignas(64) double chunk_reach[capacity];
     std::int32_t local[capacity];
-    // Where the contact pass writes what it does not keep (see evaluate_batch()).
-    GrainSum scratch_sum{};
-    PairForce scratch_pair{};
   };
 
   // The contacts of rows [first_row, last_row): the force and torque on each row's grain are
@@ -550,27 +476,7 @@ class System {
   // gives the same bits. block_forces_dispatched() picks it for this CPU.
   template <class P, class Visitor>
   std::size_t block_forces(std::size_t first_row, std::size_t last_row, Visitor& visit) noexcept {
-    GrainSum* sum = m_sum.data();
-    PairBatch b;
-    std::size_t contacts = 0;
-    // Tile by tile: its grains' sums are cleared (they stay in cache for the tile's pairs).
-    for (std::size_t tile_first = first_row; tile_first < last_row;) {
-      const std::size_t tile_last = std::min(
-          last_row, static_cast<std::size_t>(tile_of(static_cast<std::ptrdiff_t>(tile_first)) + 1) *
-                        static_cast<std::size_t>(tile_rows));
-      for (std::size_t i = tile_first; i < tile_last; ++i)
-        sum[i] = GrainSum{};
-      contacts += tile_forces<P>(tile_first, tile_last, b, visit);
-      tile_first = tile_last;
-    }
-    return contacts;
-  }
-
-  // The pairs of rows [first_row, last_row) of one tile, a batch's worth of entries at a time.
-  template <class P, class Visitor>
-  BEDLOAD_INLINE std::size_t tile_forces(std::size_t first_row, std::size_t last_row, PairBatch& b,
-                                         Visitor& visit) noexcept {
-    const ParticleStore& p = m_particles;
+    ParticleStore& p = m_particles;
     const double* x = p.position.x.data();
     const double* y = p.position.y.data();
     const double* z = p.position.z.data();
@@ -582,20 +488,31 @@ class System {
     const double* wz = p.angular_velocity.z.data();
     const double* r = p.radius.data();
     const double* im = p.inverse_mass.data();
+    double* fx = p.force.x.data();
+    double* fy = p.force.y.data();
+    double* fz = p.force.z.data();
+    double* tx = p.torque.x.data();
+    double* ty = p.torque.y.data();
+    double* tz = p.torque.z.data();
     const std::int32_t* offsets = m_list.offsets().data();
     const std::int32_t* neighbors = m_list.neighbors().data();
     const std::int8_t* image_x = m_list.image_x().data();
     const std::int8_t* image_y = m_list.image_y().data();
     History* history = m_list.history().data();
     PairForce* pair = m_pair.data();
-    GrainSum* sum = m_sum.data();
     std::uint8_t* was_touching = m_was_touching.data();
     const double lx = m_domain.length_x();
     const double ly = m_domain.length_y();
-    const std::int32_t* rows = m_list.rows().data();
+
+    for (std::size_t i = first_row; i < last_row; ++i) {
+      fx[i] = fy[i] = fz[i] = 0.0;
+      tx[i] = ty[i] = tz[i] = 0.0;
+    }
+    // The entries of the rows, a batch's worth at a time. Every entry is written to the next
+    // free slot and the slot is kept only if the pair touches: no branch to mispredict.
+    PairBatch b;
     std::size_t contacts = 0;
-    // Every entry is written to the next free slot of the batch and the slot is kept only if
-    // the pair touches: no branch to mispredict.
+    const std::int32_t* rows = m_list.rows().data();
     const auto entries_end = static_cast<std::size_t>(offsets[last_row]);
     for (auto e0 = static_cast<std::size_t>(offsets[first_row]); e0 < entries_end;
          e0 += PairBatch::capacity) {
@@ -658,7 +575,7 @@ class System {
       }
       b.count = count;
       if (count > 0) {
-        contacts += evaluate_batch<P>(b, history, pair, sum, visit);
+        contacts += evaluate_batch<P>(b, history, pair, fx, fy, fz, tx, ty, tz, visit);
       }
     }
     return contacts;
@@ -696,7 +613,8 @@ class System {
   // contacts (pairs with a positive normal force).
   template <class P, class Visitor>
   BEDLOAD_INLINE std::size_t evaluate_batch(PairBatch& b, History* history, PairForce* pair,
-                                            GrainSum* sum, Visitor& visit) const noexcept {
+                                            double* fx, double* fy, double* fz, double* tx,
+                                            double* ty, double* tz, Visitor& visit) const noexcept {
     contact::ContactGeometryBatch& g = b.geometry;
     const std::size_t count = b.count;
     constexpr std::size_t w = simd::width_of<P>;
@@ -717,29 +635,14 @@ class System {
     std::size_t contacts = 0;
     for (std::size_t k = 0; k < count; ++k) {
       const std::size_t i = static_cast<std::size_t>(b.row[k]);
-      GrainSum& si = sum[i];
-      si.force[0] += c.force_x[k];
-      si.force[1] += c.force_y[k];
-      si.force[2] += c.force_z[k];
-      si.torque[0] += c.torque_i_x[k];
-      si.torque[1] += c.torque_i_y[k];
-      si.torque[2] += c.torque_i_z[k];
-      // The partner's share: added to its running sum if it lies in this tile (the same
-      // thread owns it; entry order), else stored for the gather. Both are done, one of them
-      // into a scratch slot, so that nothing branches on where the partner lies.
-      const auto j = static_cast<std::size_t>(b.partner[k]);
-      const bool local =
-          tile_of(static_cast<std::ptrdiff_t>(i)) == tile_of(static_cast<std::ptrdiff_t>(j));
-      GrainSum& sj = local ? sum[j] : b.scratch_sum;
-      sj.partner_force[0] -= c.force_x[k];
-      sj.partner_force[1] -= c.force_y[k];
-      sj.partner_force[2] -= c.force_z[k];
-      sj.partner_torque[0] += c.torque_j_x[k];
-      sj.partner_torque[1] += c.torque_j_y[k];
-      sj.partner_torque[2] += c.torque_j_z[k];
-      PairForce& q = local ? b.scratch_pair : pair[g.entry[k]];
-      q = PairForce{{c.force_x[k], c.force_y[k], c.force_z[k]},
-                    {c.torque_j_x[k], c.torque_j_y[k], c.torque_j_z[k]}};
+      fx[i] += c.force_x[k];
+      fy[i] += c.force_y[k];
+      fz[i] += c.force_z[k];
+      tx[i] += c.torque_i_x[k];
+      ty[i] += c.torque_i_y[k];
+      tz[i] += c.torque_i_z[k];
+      pair[g.entry[k]] = PairForce{{c.force_x[k], c.force_y[k], c.force_z[k]},
+                                   {c.torque_j_x[k], c.torque_j_y[k], c.torque_j_z[k]}};
       contacts += c.normal_force[k] > 0.0 ? 1 : 0;
       if constexpr (!std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
         visit(i, static_cast<std::size_t>(b.partner[k]), Vec3(b.dx[k], b.dy[k], b.dz[k]), c[k]);
@@ -783,25 +686,19 @@ class System {
   }
   template <class Visitor>
   [[gnu::target("avx"), gnu::flatten]] std::size_t block_forces_avx(std::size_t first_row,
-                                                                    std::size_t last_row,
-                                                                    Visitor& visit) noexcept {
+                                                                     std::size_t last_row,
+                                                                     Visitor& visit) noexcept {
     return block_forces<simd::Pack4>(first_row, last_row, visit);
   }
 #endif
 
-  // Each grain's force and torque: the sum over its rows, plus the shares of its partners (those
-  // of its tile, in entry order, then those stored by rows of other tiles, in entry order) and
-  // its weight. With \p then_kick the closing half kick follows in the same pass (the same
-  // operations as kick()).
-  template <bool then_kick>
+  // Each grain adds what its partners' rows stored for it, in entry order, and its weight.
   void gather_partner_forces() noexcept {
     ParticleStore& p = m_particles;
-    const std::size_t n = p.size();
-    const std::int32_t* offsets = m_remote_offsets.data();
-    const std::int32_t* entries = m_remote_entries.data();
-    const std::int32_t* neighbors = m_list.neighbors().data();
+    const auto n = static_cast<std::ptrdiff_t>(p.size());
+    const std::int32_t* offsets = m_list.partner_offsets().data();
+    const std::int32_t* entries = m_list.partner_entries().data();
     const PairForce* pair = m_pair.data();
-    GrainSum* sum = m_sum.data();
     const Vec3 g = m_domain.gravity();
     const double* m = p.mass.data();
     const std::uint8_t* fixed = p.fixed.data();
@@ -811,51 +708,26 @@ class System {
     double* tx = p.torque.x.data();
     double* ty = p.torque.y.data();
     double* tz = p.torque.z.data();
-    double* vx = p.velocity.x.data();
-    double* vy = p.velocity.y.data();
-    double* vz = p.velocity.z.data();
-    double* wx = p.angular_velocity.x.data();
-    double* wy = p.angular_velocity.y.data();
-    double* wz = p.angular_velocity.z.data();
-    const double* im = p.inverse_mass.data();
-    const double* ii = p.inverse_inertia.data();
-    const double h = 0.5 * m_dt;
-    BEDLOAD_OMP(parallel if (static_cast<std::ptrdiff_t>(n) >= parallel::min_parallel_items)) {
-      const int t = parallel::thread_index();
-      const int team = parallel::team_size();
-      const std::size_t first = parallel::block_begin(n, t, team);
-      const std::size_t last = parallel::block_begin(n, t + 1, team);
-      // The stored shares, grouped by partner and in entry order within each: one flat loop
-      // (no loop per grain whose length the branch predictor would have to guess).
-      for (std::int32_t k = offsets[first]; k < offsets[last]; ++k) {
-        const auto e = static_cast<std::size_t>(entries[k]);
-        const PairForce& q = pair[e];
-        GrainSum& sj = sum[neighbors[e]];
-        sj.partner_force[0] -= q.force[0];
-        sj.partner_force[1] -= q.force[1];
-        sj.partner_force[2] -= q.force[2];
-        sj.partner_torque[0] += q.torque_j[0];
-        sj.partner_torque[1] += q.torque_j[1];
-        sj.partner_torque[2] += q.torque_j[2];
+    BEDLOAD_OMP(parallel for schedule(static) if (n >= parallel::min_parallel_items))
+    for (std::ptrdiff_t j = 0; j < n; ++j) {
+      double f[3] = {0.0, 0.0, 0.0};
+      double t[3] = {0.0, 0.0, 0.0};
+      for (std::int32_t k = offsets[j]; k < offsets[j + 1]; ++k) {
+        const PairForce& q = pair[entries[k]];
+        f[0] -= q.force[0];
+        f[1] -= q.force[1];
+        f[2] -= q.force[2];
+        t[0] += q.torque_j[0];
+        t[1] += q.torque_j[1];
+        t[2] += q.torque_j[2];
       }
-      for (std::size_t j = first; j < last; ++j) {
-        const GrainSum& own = sum[j];
-        const double weight = fixed[j] ? 0.0 : m[j];
-        fx[j] = own.force[0] + (own.partner_force[0] + weight * g.x());
-        fy[j] = own.force[1] + (own.partner_force[1] + weight * g.y());
-        fz[j] = own.force[2] + (own.partner_force[2] + weight * g.z());
-        tx[j] = own.torque[0] + own.partner_torque[0];
-        ty[j] = own.torque[1] + own.partner_torque[1];
-        tz[j] = own.torque[2] + own.partner_torque[2];
-        if constexpr (then_kick) {
-          vx[j] += h * fx[j] * im[j];
-          vy[j] += h * fy[j] * im[j];
-          vz[j] += h * fz[j] * im[j];
-          wx[j] += h * tx[j] * ii[j];
-          wy[j] += h * ty[j] * ii[j];
-          wz[j] += h * tz[j] * ii[j];
-        }
-      }
+      const double weight = fixed[j] ? 0.0 : m[j];
+      fx[j] += f[0] + weight * g.x();
+      fy[j] += f[1] + weight * g.y();
+      fz[j] += f[2] + weight * g.z();
+      tx[j] += t[0];
+      ty[j] += t[1];
+      tz[j] += t[2];
     }
   }
 
@@ -863,41 +735,28 @@ class System {
   // grains and its own entries), then a gather over the transpose. Every sum runs in an order fixed
   // by the indices, so the forces are bit-identical for any thread count. A visitor (not
   // thread-safe in general) makes the row pass serial, with the same arithmetic.
-  //
-  // With \p then_kick the closing half kick follows; without external forces or damping it is
-  // done in the gather's pass.
   template <class External, class Visitor>
-  void compute_forces(External& external, Visitor& visit, bool then_kick) {
+  void compute_forces(External& external, Visitor& visit) {
     ParticleStore& p = m_particles;
     const std::size_t n = p.size();
     std::size_t contacts = 0;
     const std::size_t width = simd::dispatch_width();
     if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
       const auto rows = static_cast<std::ptrdiff_t>(n);
-      const std::size_t tiles = (n + tile_rows - 1) / tile_rows;
       BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items)) {
         const int t = parallel::thread_index();
         const int team = parallel::team_size();
-        const auto tr = static_cast<std::size_t>(tile_rows);
-        contacts += block_forces_dispatched(
-            width, std::min(n, parallel::block_begin(tiles, t, team) * tr),
-            std::min(n, parallel::block_begin(tiles, t + 1, team) * tr), visit);
+        contacts += block_forces_dispatched(width, parallel::block_begin(n, t, team),
+                                            parallel::block_begin(n, t + 1, team), visit);
       }
     } else {
       contacts = block_forces_dispatched(width, 0, n, visit);
     }
+    gather_partner_forces();
     m_contacts = contacts;
-    constexpr bool no_external = std::is_same_v<std::remove_cvref_t<External>, NoExternalForce>;
-    if (no_external && then_kick && !(m_parameters.local_damping > 0.0)) {
-      gather_partner_forces<true>();
-      m_forces_valid = true;
-      return;
-    }
-    gather_partner_forces<false>();
     external(p);
     if (m_parameters.local_damping > 0.0) apply_local_damping();
     m_forces_valid = true;
-    if (then_kick) kick();
   }
 
   void apply_local_damping() noexcept {
@@ -923,10 +782,7 @@ class System {
   Law m_law;
   SystemParameters m_parameters;
   NeighborList<History> m_list;
-  std::vector<PairForce> m_pair;  // per entry across tiles: the partner's share
-  std::vector<GrainSum> m_sum;    // per grain: the running sums of the contact pass
-  std::vector<std::int32_t> m_remote_offsets;
-  std::vector<std::int32_t> m_remote_entries;
+  std::vector<PairForce> m_pair;
   std::vector<std::uint8_t> m_was_touching;
   double m_dt = 0.0;
   double m_time = 0.0;
