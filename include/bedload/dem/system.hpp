@@ -686,8 +686,8 @@ class System {
   }
   template <class Visitor>
   [[gnu::target("avx"), gnu::flatten]] std::size_t block_forces_avx(std::size_t first_row,
-                                                                     std::size_t last_row,
-                                                                     Visitor& visit) noexcept {
+                                                                    std::size_t last_row,
+                                                                    Visitor& visit) noexcept {
     return block_forces<simd::Pack4>(first_row, last_row, visit);
   }
 #endif
