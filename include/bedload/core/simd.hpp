@@ -25,7 +25,6 @@
 #include <cmath>
 #include <cstddef>
 #include <cstring>
-#include <string>
 
 #include <bedload/core/error.hpp>
 
@@ -85,6 +84,13 @@ namespace bedload::simd {
 
 /// \brief Doubles per Pack on this target: 8, 4, 2 or 1.
 inline constexpr std::size_t width = BEDLOAD_SIMD_WIDTH;
+
+/// \brief A T, one double or a pack, read from \p p: the kernels' templates load their
+/// operands the same way in both forms (each pack's form is a specialisation below).
+template <class T>
+[[gnu::always_inline]] inline T load(const double* p) noexcept {
+  return *p;
+}
 
 #if BEDLOAD_SIMD_PACKS
 /// \brief Two doubles (SSE2).
@@ -164,13 +170,6 @@ using Pack = Pack2;
     return v;                                                                               \
   }
 
-/// \brief A T, one double or a pack, read from \p p: the kernels' templates load their
-/// operands the same way in both forms.
-template <class T>
-[[gnu::always_inline]] inline T load(const double* p) noexcept {
-  return *p;
-}
-
 BEDLOAD_SIMD_PACK_OPS(Pack2, Mask2, [[gnu::always_inline]])
 BEDLOAD_SIMD_PACK_OPS(Pack4, Mask4, [[gnu::target("avx")]])
 BEDLOAD_SIMD_PACK_OPS(Pack8, Mask8, [[gnu::target("avx512f")]])
@@ -184,13 +183,6 @@ using Pack = double;
 template <class T>
 inline constexpr std::size_t width_of = sizeof(T) / sizeof(double);
 
-#if !BEDLOAD_SIMD_PACKS
-/// \brief One double read from \p p (the only T without packs).
-template <class T>
-inline T load(const double* p) noexcept {
-  return *p;
-}
-#endif
 /// \brief Write \p v (one double or a pack) to \p p.
 template <class T>
 [[gnu::always_inline]] inline void store(double* p, const T& v) noexcept {
