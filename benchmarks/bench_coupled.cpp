@@ -6,6 +6,9 @@
 #include <bedload/core/parallel.hpp>
 #include <bedload/simulation.hpp>
 #include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
 
 namespace {
 
@@ -32,10 +35,27 @@ void coupled_period(benchmark::State& state) {
   using namespace bedload;
   parallel::set_thread_count(static_cast<int>(state.range(1)));
   const auto samples = static_cast<std::size_t>(state.range(2));
-  Simulation<PaperModel> sim(config_for(static_cast<int>(state.range(0))));
-  sim.deposit();
-  for (int k = 0; k < 50; ++k)
-    sim.advance_period();  // let the flow start
+  const int side = static_cast<int>(state.range(0));
+  Simulation<PaperModel> sim(config_for(side));
+  // The deposited bed after 0.5 s of flow, cached as a checkpoint in the working directory
+  // (the paper bed takes minutes to deposit); a stale or foreign file is simply rebuilt.
+  const std::string cache = "bedload_coupled_bed_" + std::to_string(side) + ".bin";
+  bool cached = false;
+  if (std::filesystem::exists(cache)) {
+    try {
+      sim.load_checkpoint(cache);
+      cached = true;
+    } catch (const Error&) {
+    }
+  }
+  if (!cached) {
+    std::fprintf(stderr, "depositing the %d d bed and starting its flow (cached in %s)...\n", side,
+                 cache.c_str());
+    sim.deposit();
+    for (int k = 0; k < 50; ++k)
+      sim.advance_period();  // let the flow start
+    sim.save_checkpoint(cache);
+  }
   double fluid_seconds = 0.0;
   double averaging_seconds = 0.0;
   double period_seconds = 0.0;
