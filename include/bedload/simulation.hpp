@@ -670,15 +670,7 @@ class Simulation {
   }
 
   // Hand the summed impulses to the fluid cells, from the grains' current positions.
-  void spread_drag() noexcept {
-    const auto& p = m_dem.particles();
-    for (std::size_t i = 0; i < m_grain_impulse.size(); ++i) {
-      if (m_grain_impulse[i] != 0.0) {
-        m_drag.add_impulse(p.position.z[i], p.radius[i], m_grain_impulse[i]);
-        m_grain_impulse[i] = 0.0;
-      }
-    }
-  }
+  void spread_drag() { m_drag.spread(m_dem.particles(), m_grain_impulse); }
 
   void sample_and_update_phi(bool with_contacts) {
     m_profile =

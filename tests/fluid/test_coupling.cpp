@@ -1,11 +1,17 @@
 #include <bedload/contact/linear_spring_dashpot.hpp>
+#include <bedload/core/parallel.hpp>
+#include <bedload/core/random.hpp>
 #include <bedload/dem/bed_builder.hpp>
 #include <bedload/dem/system.hpp>
 #include <bedload/drag/dallavalle_richardson_zaki.hpp>
+#include <bedload/drag/di_felice.hpp>
+#include <bedload/drag/schiller_naumann.hpp>
 #include <bedload/fluid/column.hpp>
 #include <bedload/fluid/fluid_forces.hpp>
 #include <bedload/fluid/li_sawamoto.hpp>
 #include <cmath>
+#include <limits>
+#include <span>
 #include <vector>
 
 #include "support/catch.hpp"
@@ -88,4 +94,149 @@ TEST_CASE("the drag accumulator shares each grain's impulse by its volume in eac
   REQUIRE(acc.total() == Approx(1.0).epsilon(1e-14));
   BEDLOAD_REQUIRE_THROWS_NAMING(fluid::DragAccumulator(10, 0.0, 1.0), "dz");
   BEDLOAD_REQUIRE_THROWS_NAMING(acc.sink(0.0), "duration");
+}
+
+namespace {
+
+struct ThreadCount {
+  int saved = parallel::thread_count();
+  explicit ThreadCount(int n) { parallel::set_thread_count(n); }
+  ~ThreadCount() { parallel::set_thread_count(saved); }
+};
+
+// The column seen only through velocity_at, solid_fraction_at and height: FluidForces then
+// evaluates the closure grain by grain.
+struct PointwiseView {
+  const fluid::Column<fluid::LiSawamoto>* column;
+  double velocity_at(double z) const noexcept { return column->velocity_at(z); }
+  double solid_fraction_at(double z) const noexcept { return column->solid_fraction_at(z); }
+  double height() const noexcept { return column->height(); }
+};
+
+// 6000 grains (above the one-thread threshold) scattered from below the wall to above the
+// free surface of \p column, with random velocities.
+dem::ParticleStore scattered_grains(const fluid::Column<fluid::LiSawamoto>& column) {
+  Random rng(20261214);
+  dem::ParticleStore p;
+  const double r = 0.003;
+  for (int k = 0; k < 6000; ++k) {
+    const auto i = p.add(Vec3(rng.uniform(0.0, 0.1), rng.uniform(0.0, 0.1),
+                              rng.uniform(-2 * r, column.height() + 2 * r)),
+                         r, 2500.0);
+    p.velocity.x[i] = rng.uniform(-0.2, 0.8);
+    p.velocity.y[i] = rng.uniform(-0.1, 0.1);
+    p.velocity.z[i] = rng.uniform(-0.1, 0.1);
+  }
+  return p;
+}
+
+fluid::Column<fluid::LiSawamoto> sheared_column() {
+  fluid::ColumnParameters cp;
+  cp.height = 0.066;
+  cp.cell_size = 0.0002;
+  fluid::Column<fluid::LiSawamoto> column(cp);
+  std::vector<double> u(column.cells());
+  std::vector<double> phi(column.cells());
+  for (std::size_t c = 0; c < column.cells(); ++c) {
+    const double z = column.cell_centre(c);
+    u[c] = 0.6 * z / cp.height;
+    phi[c] = z < 0.02 ? 0.6 * (1.0 - z / 0.02) : 0.0;  // a bed with a graded top
+  }
+  column.set_velocity(u);
+  column.set_solid_fraction(phi);
+  return column;
+}
+
+}  // namespace
+
+TEST_CASE("the Richardson-Zaki closures factor their hindrance out bit for bit") {
+  static_assert(SeparableDragClosure<drag::DallavalleRichardsonZaki>);
+  static_assert(SeparableDragClosure<drag::SchillerNaumann>);
+  static_assert(!SeparableDragClosure<drag::DiFelice>);  // its exponent depends on Re
+  static_assert(CellwiseField<fluid::Column<fluid::LiSawamoto>>);
+  static_assert(!CellwiseField<PointwiseView>);
+  const drag::DallavalleRichardsonZaki drz;
+  const drag::SchillerNaumann sn{.exponent = 3.1};
+  for (double re : {1e-12, 0.37, 12.0, 999.0, 1001.0, 4.2e4}) {
+    for (double phi : {0.0, 0.05, 0.3, 0.58}) {
+      REQUIRE(drz.drag_coefficient(re, phi) ==
+              drz.drag_coefficient_hindered(re, drz.hindrance(phi)));
+      REQUIRE(sn.drag_coefficient(re, phi) == sn.drag_coefficient_hindered(re, sn.hindrance(phi)));
+    }
+  }
+  REQUIRE(drz.hindrance(0.0) == 1.0);
+  REQUIRE(drz.hindrance(0.5) == Approx(std::pow(2.0, 3.1)).epsilon(1e-15));
+}
+
+TEST_CASE("fluid forces from a cell-wise column (hindrance per cell) are those grain by grain") {
+  const auto column = sheared_column();
+  const dem::Domain domain(0.1, 0.1, 0.1);
+  const fluid::FluidForces<drag::DallavalleRichardsonZaki> forces({}, {.lift_coefficient = 0.2});
+  for (int threads : {1, 2}) {
+    const ThreadCount use(threads);
+    auto tabulated = scattered_grains(column);
+    auto pointwise = tabulated;
+    // A drag buffer of the wrong size and stale values is sized and every element written.
+    std::vector<double> drag_tabulated(17, std::numeric_limits<double>::quiet_NaN());
+    std::vector<double> drag_pointwise;
+    forces.apply(tabulated, domain, column, &drag_tabulated);
+    forces.apply(pointwise, domain, PointwiseView{&column}, &drag_pointwise);
+    REQUIRE(drag_tabulated.size() == tabulated.size());
+    std::size_t above = 0, hindered = 0;
+    for (std::size_t i = 0; i < tabulated.size(); ++i) {
+      INFO("threads " << threads << ", grain " << i << " at z = " << tabulated.position.z[i]);
+      REQUIRE(drag_tabulated[i] == drag_pointwise[i]);
+      REQUIRE(tabulated.force[i] == pointwise.force[i]);
+      if (tabulated.position.z[i] > column.height()) {
+        REQUIRE(drag_tabulated[i] == 0.0);
+        ++above;
+      } else if (column.solid_fraction_at(tabulated.position.z[i]) > 0.0) {
+        ++hindered;
+      }
+    }
+    REQUIRE(above > 0);       // grains above the surface are in the sample
+    REQUIRE(hindered > 500);  // and many inside the bed, where the hindrance is not 1
+  }
+}
+
+TEST_CASE("spreading the grains' impulses on several threads hands over every newton-second") {
+  const auto column = sheared_column();
+  const auto grains = scattered_grains(column);
+  Random rng(7);
+  std::vector<double> impulse(grains.size());
+  for (std::size_t i = 0; i < impulse.size(); ++i)
+    impulse[i] = i % 7 == 0 ? 0.0 : rng.uniform(-1e-6, 4e-6);
+  double total = 0.0;
+  fluid::DragAccumulator one_by_one(column.cells(), column.cell_size(), 0.01);
+  for (std::size_t i = 0; i < impulse.size(); ++i) {
+    total += impulse[i];
+    if (impulse[i] != 0.0)
+      one_by_one.add_impulse(grains.position.z[i], grains.radius[i], impulse[i]);
+  }
+  for (int threads : {1, 2, 3}) {
+    const ThreadCount use(threads);
+    fluid::DragAccumulator spread(column.cells(), column.cell_size(), 0.01);
+    auto left = impulse;
+    spread.spread(grains, left);
+    for (double value : left)
+      REQUIRE(value == 0.0);  // every impulse was handed over once
+    INFO("threads " << threads);
+    REQUIRE(spread.total() == Approx(total).epsilon(1e-12));
+    double worst = 0.0;
+    for (std::size_t c = 0; c < column.cells(); ++c)
+      worst = std::max(worst, std::abs(spread.impulse()[c] - one_by_one.impulse()[c]));
+    if (threads == 1) {
+      REQUIRE(worst == 0.0);  // one thread: the bits of add_impulse grain by grain
+    } else {
+      REQUIRE(worst <= 1e-14 * std::abs(total));  // several: the same sums to round-off
+    }
+    // Spreading again hands over nothing more.
+    const auto before = spread.impulse();
+    spread.spread(grains, left);
+    REQUIRE(spread.impulse() == before);
+  }
+  fluid::DragAccumulator acc(column.cells(), column.cell_size(), 0.01);
+  std::vector<double> short_list(10, 1.0);
+  BEDLOAD_REQUIRE_THROWS_NAMING(acc.spread(grains, short_list), "impulse.size");
+  REQUIRE(short_list == std::vector<double>(10, 1.0));  // nothing was touched
 }

@@ -62,6 +62,37 @@ concept DragClosure = std::copy_constructible<D> && requires(const D& drag, doub
   drag.validate();
 };
 
+/// \brief A drag closure whose solid-fraction dependence is a factor of its own,
+/// C_D(Re, φ) = C_D,0(Re) h(φ), as the Richardson-Zaki closures.
+///
+/// Optional: FluidForces then evaluates h once per fluid cell, not once per grain, when the
+/// field is cell-wise (CellwiseField). Required in addition to DragClosure, for a `const D
+/// drag`, a Reynolds number `re` > 0, a solid fraction `phi` and a hindrance `h`:
+/// - `drag.hindrance(phi)`, `noexcept`, returning h(φ);
+/// - `drag.drag_coefficient_hindered(re, h)`, `noexcept`, returning C_D from a precomputed h;
+/// - and `drag.drag_coefficient(re, phi)` is, bit for bit,
+///   `drag.drag_coefficient_hindered(re, drag.hindrance(phi))` (the library's closures define
+///   it that way; the tests check it).
+template <class D>
+concept SeparableDragClosure = DragClosure<D> &&
+    requires(const D& drag, double re, double phi, double h) {
+  { drag.hindrance(phi) }
+  noexcept->std::convertible_to<double>;
+  { drag.drag_coefficient_hindered(re, h) }
+  noexcept->std::convertible_to<double>;
+};
+
+/// \brief A fluid field whose solid fraction is uniform over each of its cells, as
+/// fluid::Column: `field.cells()`, `field.cell_of(z)` (the index < cells() of the cell whose
+/// value `field.solid_fraction_at(z)` returns) and `field.solid_fraction()` (the cells' values,
+/// a span of cells() doubles).
+template <class F>
+concept CellwiseField = requires(const F& field, double z) {
+  { field.cells() } -> std::convertible_to<std::size_t>;
+  { field.cell_of(z) } -> std::convertible_to<std::size_t>;
+  { field.solid_fraction() } -> std::convertible_to<std::span<const double>>;
+};
+
 /// \brief A mixing-length model: the turbulent length l_m at the faces of the fluid column.
 ///
 /// Required, for a `const M model`, the cell size `dz` and column height `h` (m), the solid

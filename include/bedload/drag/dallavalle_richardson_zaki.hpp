@@ -9,7 +9,7 @@
 namespace bedload::drag {
 
 /// \brief C_D = (a + b/Re_p)(1 − φ)^−n with a = 0.4, b = 24.4, n = 3.1 (paper, Eq. 7); a
-/// DragClosure.
+/// SeparableDragClosure.
 struct DallavalleRichardsonZaki {
   /// \brief Inertial constant a (≥ 0); the paper's 0.4 (its authors' Yade scripts use 0.44).
   double inertial = 0.4;
@@ -29,7 +29,15 @@ struct DallavalleRichardsonZaki {
 
   /// \brief C_D at particle Reynolds number \p re (> 0) and solid fraction \p phi ∈ [0, 1).
   [[nodiscard]] double drag_coefficient(double re, double phi) const noexcept {
-    return (inertial + viscous / re) * std::pow(1.0 - phi, -exponent);
+    return drag_coefficient_hindered(re, hindrance(phi));
+  }
+  /// \brief The Richardson-Zaki hindrance (1 − φ)^−n.
+  [[nodiscard]] double hindrance(double phi) const noexcept {
+    return std::pow(1.0 - phi, -exponent);
+  }
+  /// \brief C_D at particle Reynolds number \p re (> 0) for a hindrance \p h = hindrance(φ).
+  [[nodiscard]] double drag_coefficient_hindered(double re, double h) const noexcept {
+    return (inertial + viscous / re) * h;
   }
 };
 

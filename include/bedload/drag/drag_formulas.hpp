@@ -18,17 +18,37 @@ constexpr double particle_reynolds(double relative_speed, double diameter, doubl
 /// Stokes limit, where C_D Re is constant, so β is still exact to round-off at rest.
 inline constexpr double min_reynolds = 1e-12;
 
+namespace detail {
+/// \brief β = ½ ρ_f (π d²/4) C_D |w| for a drag coefficient \p cd of the Reynolds number.
+template <class Coefficient>
+double momentum_exchange_of(const Coefficient& cd, double relative_speed, double diameter,
+                            const fluid::FluidProperties& fluid) noexcept {
+  const double nu = fluid.kinematic_viscosity;
+  double re = particle_reynolds(relative_speed, diameter, nu);
+  re = re > min_reynolds ? re : min_reynolds;
+  // |w| = Re ν / d, so β = ½ ρ (π d²/4) (C_D Re) ν / d, finite as Re → 0.
+  return 0.125 * constants::pi * fluid.density * diameter * nu * cd(re) * re;
+}
+}  // namespace detail
+
 /// \brief Momentum-exchange coefficient β = ½ ρ_f (π d²/4) C_D |w|, kg/s, of a closure with
 /// drag coefficient C_D(Re, φ): the drag is F = β w, w = u_f − v_p (Eq. 6).
 template <class Closure>
 double momentum_exchange(const Closure& closure, double relative_speed, double diameter, double phi,
                          const fluid::FluidProperties& fluid) noexcept {
-  const double nu = fluid.kinematic_viscosity;
-  double re = particle_reynolds(relative_speed, diameter, nu);
-  re = re > min_reynolds ? re : min_reynolds;
-  // |w| = Re ν / d, so β = ½ ρ (π d²/4) (C_D Re) ν / d, finite as Re → 0.
-  return 0.125 * constants::pi * fluid.density * diameter * nu * closure.drag_coefficient(re, phi) *
-         re;
+  return detail::momentum_exchange_of(
+      [&](double re) noexcept { return closure.drag_coefficient(re, phi); }, relative_speed,
+      diameter, fluid);
+}
+
+/// \brief β of a SeparableDragClosure whose hindrance h(φ) is already known: the same bits as
+/// momentum_exchange(closure, relative_speed, diameter, φ, fluid) for h = closure.hindrance(φ).
+template <class Closure>
+double momentum_exchange_hindered(const Closure& closure, double relative_speed, double diameter,
+                                  double hindrance, const fluid::FluidProperties& fluid) noexcept {
+  return detail::momentum_exchange_of(
+      [&](double re) noexcept { return closure.drag_coefficient_hindered(re, hindrance); },
+      relative_speed, diameter, fluid);
 }
 
 /// \brief Drag on a grain of diameter \p diameter moving at \p relative_velocity = u_f − v_p

@@ -282,10 +282,13 @@ class Column {
 
   /// \brief Solid fraction of the cell holding height \p z (the bottom cell below z = 0, the
   /// top cell above the surface).
-  [[nodiscard]] double solid_fraction_at(double z) const noexcept {
+  [[nodiscard]] double solid_fraction_at(double z) const noexcept { return m_phi[cell_of(z)]; }
+
+  /// \brief Index of the cell holding height \p z: the bottom cell below z = 0, the top cell
+  /// above the surface.
+  [[nodiscard]] std::size_t cell_of(double z) const noexcept {
     const double s = std::floor(z / m_dz);
-    const auto c = static_cast<std::size_t>(std::clamp(s, 0.0, static_cast<double>(m_n - 1)));
-    return m_phi[c];
+    return static_cast<std::size_t>(std::clamp(s, 0.0, static_cast<double>(m_n - 1)));
   }
 
   /// \brief Velocity at the free surface: the quadratic through the last two centres with zero

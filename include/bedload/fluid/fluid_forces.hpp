@@ -16,6 +16,8 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <span>
+#include <string>
 #include <vector>
 
 namespace bedload::fluid {
@@ -81,27 +83,33 @@ class FluidForces {
   /// solid_fraction_at(z) and height()) to \p grains in \p domain. If \p drag_x is not null it
   /// receives each grain's streamwise drag (N, 0 for grains above the surface). The grains are
   /// shared among the threads, so the field's const members must be safe to call concurrently.
+  ///
+  /// With a SeparableDragClosure and a CellwiseField (the paper's closure on a Column) the
+  /// hindrance h(φ) is evaluated once per cell rather than once per grain: the same bits, at a
+  /// tenth of the power functions on the paper's bed.
   template <class Field>
   void apply(dem::ParticleStore& grains, const dem::Domain& domain, const Field& field,
              std::vector<double>* drag_x = nullptr) const {
     const std::size_t n = grains.size();
-    if (drag_x) drag_x->assign(n, 0.0);
+    if (drag_x) drag_x->resize(n);  // every element is written below
     const Vec3 g = domain.gravity();
     const Vec3 buoyancy_direction = m_p.full_buoyancy ? Vec3(-g) : Vec3(0.0, 0.0, -g.z());
     const double rho = m_p.fluid.density;
     const double surface = field.height();
     const auto count = static_cast<std::ptrdiff_t>(n);
-    BEDLOAD_OMP(parallel for schedule(static) if (count >= parallel::min_parallel_items))
-    for (std::ptrdiff_t k = 0; k < count; ++k) {
-      const auto i = static_cast<std::size_t>(k);
+    // The forces on grain i, whose β the caller forms from (z, |w|, d).
+    auto grain = [&](std::size_t i, const auto& beta) {
       const double z = grains.position.z[i];
-      if (!(z <= surface)) continue;  // no fluid force above the free surface
+      if (!(z <= surface)) {  // no fluid force above the free surface
+        if (drag_x) (*drag_x)[i] = 0.0;
+        return;
+      }
       const double r = grains.radius[i];
       const double d = 2.0 * r;
       const Vec3 v = grains.velocity[i];
       const double u = field.velocity_at(z);
       const Vec3 w(u - v.x(), -v.y(), -v.z());
-      Vec3 f = drag::drag_force(m_drag, w, d, field.solid_fraction_at(z), m_p.fluid);
+      Vec3 f = beta(z, w.norm(), d) * w;
       if (drag_x) (*drag_x)[i] = f.x();
       f += rho * constants::sphere_volume(r) * buoyancy_direction;
       if (m_p.lift_coefficient > 0.0) {
@@ -111,6 +119,30 @@ class FluidForces {
                  (w_top * w_top - w_bottom * w_bottom);
       }
       grains.force.add(i, f);
+    };
+    if constexpr (SeparableDragClosure<Drag> && CellwiseField<Field>) {
+      const std::span<const double> phi = field.solid_fraction();
+      const auto cells = static_cast<std::ptrdiff_t>(phi.size());
+      std::vector<double> hindrance(phi.size());
+      double* h = hindrance.data();
+      auto beta = [&](double z, double speed, double d) {
+        return drag::momentum_exchange_hindered(m_drag, speed, d, h[field.cell_of(z)], m_p.fluid);
+      };
+      BEDLOAD_OMP(parallel if (count >= parallel::min_parallel_items)) {
+        BEDLOAD_OMP(for schedule(static))
+        for (std::ptrdiff_t c = 0; c < cells; ++c)
+          h[c] = m_drag.hindrance(phi[static_cast<std::size_t>(c)]);
+        BEDLOAD_OMP(for schedule(static))
+        for (std::ptrdiff_t k = 0; k < count; ++k)
+          grain(static_cast<std::size_t>(k), beta);
+      }
+    } else {
+      auto beta = [&](double z, double speed, double d) {
+        return drag::momentum_exchange(m_drag, speed, d, field.solid_fraction_at(z), m_p.fluid);
+      };
+      BEDLOAD_OMP(parallel for schedule(static) if (count >= parallel::min_parallel_items))
+      for (std::ptrdiff_t k = 0; k < count; ++k)
+        grain(static_cast<std::size_t>(k), beta);
     }
   }
 
@@ -143,6 +175,50 @@ class DragAccumulator {
   /// cap volume below each cell top is evaluated once and differenced, so the shares telescope
   /// to the whole impulse.
   void add_impulse(double z, double r, double impulse) noexcept {
+    add_impulse_to(m_impulse.data(), z, r, impulse);
+  }
+
+  /// \brief Spread every grain's impulse \p impulse[i] (N s) from its current centre, as
+  /// add_impulse() does, and set it to 0. The grains are shared among the threads: each sums
+  /// its block into cells of its own, added to the collected impulse in thread order, so the
+  /// bits are the same for a given thread count, and with one thread (or fewer grains than
+  /// parallel::min_parallel_items) they are those of add_impulse() grain by grain.
+  void spread(const dem::ParticleStore& grains, std::span<double> impulse) {
+    const std::size_t n = grains.size();
+    if (impulse.size() != n) {
+      throw ParameterError("impulse.size", std::to_string(impulse.size()),
+                           "= number of grains " + std::to_string(n));
+    }
+    const int threads = parallel::threads_for(n);
+    auto spread_block = [&](double* cells, std::size_t begin, std::size_t end) noexcept {
+      for (std::size_t i = begin; i < end; ++i) {
+        if (impulse[i] != 0.0) {
+          add_impulse_to(cells, grains.position.z[i], grains.radius[i], impulse[i]);
+          impulse[i] = 0.0;
+        }
+      }
+    };
+    if (threads == 1) {
+      spread_block(m_impulse.data(), 0, n);
+      return;
+    }
+    const std::size_t cells = m_impulse.size();
+    m_partial.assign(static_cast<std::size_t>(threads) * cells, 0.0);
+    BEDLOAD_OMP(parallel num_threads(threads)) {
+      const int t = parallel::thread_index();
+      const int team = parallel::team_size();
+      spread_block(m_partial.data() + static_cast<std::size_t>(t) * cells,
+                   parallel::block_begin(n, t, team), parallel::block_begin(n, t + 1, team));
+    }
+    for (int t = 0; t < threads; ++t) {
+      const double* part = m_partial.data() + static_cast<std::size_t>(t) * cells;
+      for (std::size_t c = 0; c < cells; ++c)
+        m_impulse[c] += part[c];
+    }
+  }
+
+ private:
+  void add_impulse_to(double* cells, double z, double r, double impulse) const noexcept {
     const std::size_t n = m_impulse.size();
     const double scale = impulse / constants::sphere_volume(r);
     const auto first =
@@ -152,14 +228,15 @@ class DragAccumulator {
     double below = 0.0;  // the cell tops below the grain hold nothing of it
     for (std::size_t c = first; c < last; ++c) {
       const double v = averaging::sphere_volume_below(z, r, static_cast<double>(c + 1) * m_dz);
-      m_impulse[c] += scale * (v - below);
+      cells[c] += scale * (v - below);
       below = v;
     }
     // The last cell takes the rest: all of the grain above its bottom, the part above the
     // surface included.
-    m_impulse[last] += scale * (constants::sphere_volume(r) - below);
+    cells[last] += scale * (constants::sphere_volume(r) - below);
   }
 
+ public:
   /// \brief Add every grain's streamwise drag \p drag_x over \p dt.
   void add(const dem::ParticleStore& grains, const std::vector<double>& drag_x,
            double dt) noexcept {
@@ -194,6 +271,7 @@ class DragAccumulator {
   double m_dz;
   double m_area;
   std::vector<double> m_impulse;
+  std::vector<double> m_partial;  // the threads' cells during spread()
 };
 
 }  // namespace bedload::fluid
