@@ -8,7 +8,11 @@
 /// fixed by the grain and pair indices, never by the threads. The averaging reduces
 /// thread-private accumulators in thread order, which is reproducible for a given thread count.
 
+#include <algorithm>
+#include <chrono>
 #include <cstddef>
+#include <utility>
+#include <vector>
 
 #if defined(_OPENMP)
 #include <omp.h>
@@ -81,5 +85,145 @@ inline constexpr std::ptrdiff_t min_parallel_items = 4096;
 [[nodiscard]] constexpr std::size_t block_begin(std::size_t n, int block, int blocks) noexcept {
   return n * static_cast<std::size_t>(block) / static_cast<std::size_t>(blocks);
 }
+
+/// \brief The first row r of a compressed-row structure (\p n rows, row offsets \p offsets,
+/// n + 1 of them, non-decreasing) whose weight, entries plus rows before it,
+/// offsets[r] − offsets[0] + r, reaches the fraction \p fraction ∈ [0, 1] of the total.
+template <class Offset>
+[[nodiscard]] std::size_t row_at_weight(const Offset* offsets, std::size_t n,
+                                        double fraction) noexcept {
+  const auto weight = [&](std::size_t r) {
+    return static_cast<std::size_t>(offsets[r] - offsets[0]) + r;
+  };
+  const double target = fraction * static_cast<double>(weight(n));
+  std::size_t lo = 0, hi = n;  // weight(hi) >= target
+  while (lo < hi) {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    if (static_cast<double>(weight(mid)) >= target) {
+      hi = mid;
+    } else {
+      lo = mid + 1;
+    }
+  }
+  return lo;
+}
+
+/// \brief First row of block \p block of \p blocks blocks of a compressed-row structure, cut
+/// so that each block holds about the same number of entries plus rows (see row_at_weight()).
+template <class Offset>
+[[nodiscard]] std::size_t balanced_block_begin(const Offset* offsets, std::size_t n, int block,
+                                               int blocks) noexcept {
+  if (block <= 0) return 0;
+  if (block >= blocks) return n;
+  return row_at_weight(offsets, n, static_cast<double>(block) / static_cast<double>(blocks));
+}
+
+/// \brief Seconds since \p start on the steady clock.
+[[nodiscard]] inline double seconds_since(std::chrono::steady_clock::time_point start) noexcept {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+/// \brief Cuts a loop over the rows of a compressed-row structure among the threads so that
+/// their blocks take equal times.
+///
+/// Each block's share of the weight (entries plus rows, see row_at_weight()) starts equal and,
+/// after every timed pass, moves towards the speeds the threads showed. Threads of unequal
+/// speed (a virtual CPU that also takes the host's interrupts, memory placed nearer one core)
+/// and rows of unequal cost (a touching pair costs more than a near miss) are both evened out.
+/// Only for loops whose results do not depend on where a block ends, as the DEM's force
+/// passes: the cuts then move without changing a bit.
+///
+/// Use: prepare(team) before the parallel region; in it, thread t takes the rows
+/// [begin(…, t), begin(…, t + 1)) and reports its time with record(t, seconds); after it,
+/// update().
+class LoadBalancer {
+ public:
+  /// \brief Get ready for a pass on \p team threads (≥ 1); a new team size starts from equal
+  /// shares.
+  void prepare(int team) {
+    if (team < 1) team = 1;
+    if (team == m_team) return;
+    m_team = team;
+    m_cut.resize(static_cast<std::size_t>(team) + 1);
+    for (int t = 0; t <= team; ++t)
+      m_cut[static_cast<std::size_t>(t)] = static_cast<double>(t) / static_cast<double>(team);
+    m_seconds.assign(static_cast<std::size_t>(team), 0.0);
+  }
+
+  /// \brief Threads the shares are kept for (0 before the first prepare()).
+  [[nodiscard]] int team() const noexcept { return m_team; }
+
+  /// \brief Fraction of the weight before block \p block (0 for the first, 1 past the last).
+  [[nodiscard]] double cut(int block) const noexcept {
+    if (block <= 0) return 0.0;
+    if (block >= m_team) return 1.0;
+    return m_cut[static_cast<std::size_t>(block)];
+  }
+
+  /// \brief First row of block \p block.
+  template <class Offset>
+  [[nodiscard]] std::size_t begin(const Offset* offsets, std::size_t n, int block) const noexcept {
+    if (block <= 0) return 0;
+    if (block >= m_team) return n;
+    return row_at_weight(offsets, n, cut(block));
+  }
+
+  /// \brief The rows [first, second) of block \p block of a region of \p team threads: the
+  /// kept cuts when \p team is the prepared team, equal weights otherwise.
+  template <class Offset>
+  [[nodiscard]] std::pair<std::size_t, std::size_t> rows(const Offset* offsets, std::size_t n,
+                                                         int block, int team) const noexcept {
+    if (team != m_team) {
+      return {balanced_block_begin(offsets, n, block, team),
+              balanced_block_begin(offsets, n, block + 1, team)};
+    }
+    return {begin(offsets, n, block), begin(offsets, n, block + 1)};
+  }
+
+  /// \brief Block \p block of a region of \p team threads took \p seconds (called by its own
+  /// thread). Ignored unless \p team is the prepared team.
+  void record(int block, int team, double seconds) noexcept {
+    if (team == m_team && block >= 0 && block < m_team)
+      m_seconds[static_cast<std::size_t>(block)] = seconds;
+  }
+
+  /// \brief Move the shares a part of the way towards those that would have equalised the
+  /// times just recorded: each block's new share is proportional to its speed, its share
+  /// over its time. A pass with an untimed or empty block leaves the shares as they are.
+  void update() noexcept {
+    if (m_team < 2) return;
+    double total_speed = 0.0;
+    bool complete = true;
+    for (std::size_t k = 0; k < m_seconds.size(); ++k) {
+      const double share = m_cut[k + 1] - m_cut[k];
+      complete = complete && m_seconds[k] > 0.0 && share > 0.0;
+      if (complete) total_speed += share / m_seconds[k];
+    }
+    if (complete) {
+      const double floor_share = 0.1 / static_cast<double>(m_team);
+      double sum = 0.0;
+      for (std::size_t k = 0; k < m_seconds.size(); ++k) {
+        const double share = m_cut[k + 1] - m_cut[k];
+        const double wanted = share / m_seconds[k] / total_speed;
+        m_seconds[k] = std::max(floor_share, (1.0 - rate) * share + rate * wanted);  // new share
+        sum += m_seconds[k];
+      }
+      double cut = 0.0;
+      for (std::size_t k = 0; k < m_seconds.size(); ++k) {
+        m_cut[k] = cut;
+        cut += m_seconds[k] / sum;
+      }
+      m_cut.back() = 1.0;
+    }
+    std::fill(m_seconds.begin(), m_seconds.end(), 0.0);  // the next pass is timed afresh
+  }
+
+ private:
+  // Part of the way moved per pass: the times of one pass are noisy, the imbalance is steady.
+  static constexpr double rate = 0.25;
+  int m_team = 0;
+  std::vector<double> m_cut;
+  std::vector<double> m_seconds;
+};
 
 }  // namespace bedload::parallel

@@ -708,27 +708,35 @@ class System {
     double* tx = p.torque.x.data();
     double* ty = p.torque.y.data();
     double* tz = p.torque.z.data();
-    BEDLOAD_OMP(parallel for schedule(static) if (n >= parallel::min_parallel_items))
-    for (std::ptrdiff_t j = 0; j < n; ++j) {
-      double f[3] = {0.0, 0.0, 0.0};
-      double t[3] = {0.0, 0.0, 0.0};
-      for (std::int32_t k = offsets[j]; k < offsets[j + 1]; ++k) {
-        const PairForce& q = pair[entries[k]];
-        f[0] -= q.force[0];
-        f[1] -= q.force[1];
-        f[2] -= q.force[2];
-        t[0] += q.torque_j[0];
-        t[1] += q.torque_j[1];
-        t[2] += q.torque_j[2];
+    parallel::LoadBalancer& balance = m_gather_balance;
+    balance.prepare(parallel::threads_for(p.size()));
+    BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
+      const auto start = std::chrono::steady_clock::now();
+      const int block = parallel::thread_index();
+      const auto [begin, end] = balance.rows(offsets, p.size(), block, parallel::team_size());
+      for (std::size_t j = begin; j < end; ++j) {
+        double f[3] = {0.0, 0.0, 0.0};
+        double t[3] = {0.0, 0.0, 0.0};
+        for (std::int32_t k = offsets[j]; k < offsets[j + 1]; ++k) {
+          const PairForce& q = pair[entries[k]];
+          f[0] -= q.force[0];
+          f[1] -= q.force[1];
+          f[2] -= q.force[2];
+          t[0] += q.torque_j[0];
+          t[1] += q.torque_j[1];
+          t[2] += q.torque_j[2];
+        }
+        const double weight = fixed[j] ? 0.0 : m[j];
+        fx[j] += f[0] + weight * g.x();
+        fy[j] += f[1] + weight * g.y();
+        fz[j] += f[2] + weight * g.z();
+        tx[j] += t[0];
+        ty[j] += t[1];
+        tz[j] += t[2];
       }
-      const double weight = fixed[j] ? 0.0 : m[j];
-      fx[j] += f[0] + weight * g.x();
-      fy[j] += f[1] + weight * g.y();
-      fz[j] += f[2] + weight * g.z();
-      tx[j] += t[0];
-      ty[j] += t[1];
-      tz[j] += t[2];
+      balance.record(block, parallel::team_size(), parallel::seconds_since(start));
     }
+    balance.update();
   }
 
   // Contacts without write conflicts: blocks of rows in parallel (each writes only its own
@@ -743,12 +751,17 @@ class System {
     const std::size_t width = simd::dispatch_width();
     if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
       const auto rows = static_cast<std::ptrdiff_t>(n);
+      const std::int32_t* offsets = m_list.offsets().data();
+      parallel::LoadBalancer& balance = m_contact_balance;
+      balance.prepare(parallel::threads_for(n));
       BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items)) {
+        const auto start = std::chrono::steady_clock::now();
         const int t = parallel::thread_index();
-        const int team = parallel::team_size();
-        contacts += block_forces_dispatched(width, parallel::block_begin(n, t, team),
-                                            parallel::block_begin(n, t + 1, team), visit);
+        const auto [begin, end] = balance.rows(offsets, n, t, parallel::team_size());
+        contacts += block_forces_dispatched(width, begin, end, visit);
+        balance.record(t, parallel::team_size(), parallel::seconds_since(start));
       }
+      balance.update();
     } else {
       contacts = block_forces_dispatched(width, 0, n, visit);
     }
@@ -783,6 +796,8 @@ class System {
   SystemParameters m_parameters;
   NeighborList<History> m_list;
   std::vector<PairForce> m_pair;
+  parallel::LoadBalancer m_contact_balance;  // the threads' cuts of the contact pass
+  parallel::LoadBalancer m_gather_balance;   // and of the partner gather
   std::vector<std::uint8_t> m_was_touching;
   double m_dt = 0.0;
   double m_time = 0.0;

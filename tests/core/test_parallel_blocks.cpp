@@ -1,0 +1,101 @@
+// The cuts of the threads' blocks: rows balanced by entries, and the load balancer that moves
+// the cuts towards equal times.
+#include <bedload/core/parallel.hpp>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "support/catch.hpp"
+
+using namespace bedload;
+
+namespace {
+
+// Offsets of 1000 rows: the first 500 hold 9 entries each, the last 500 one each.
+std::vector<std::int32_t> uneven_rows() {
+  std::vector<std::int32_t> offsets{0};
+  for (int r = 0; r < 1000; ++r)
+    offsets.push_back(offsets.back() + (r < 500 ? 9 : 1));
+  return offsets;
+}
+
+std::size_t weight(const std::vector<std::int32_t>& offsets, std::size_t begin, std::size_t end) {
+  return static_cast<std::size_t>(offsets[end] - offsets[begin]) + (end - begin);
+}
+
+}  // namespace
+
+TEST_CASE("rows are cut into blocks of equal entries plus rows") {
+  const auto offsets = uneven_rows();  // weight 5000 + 1000
+  REQUIRE(parallel::balanced_block_begin(offsets.data(), 1000, 0, 2) == 0);
+  REQUIRE(parallel::balanced_block_begin(offsets.data(), 1000, 2, 2) == 1000);
+  // Half the weight, 3000, is reached after 300 of the heavy rows (10 each).
+  REQUIRE(parallel::balanced_block_begin(offsets.data(), 1000, 1, 2) == 300);
+  for (int blocks : {1, 3, 7}) {
+    std::size_t previous = 0;
+    for (int b = 1; b <= blocks; ++b) {
+      const std::size_t begin = parallel::balanced_block_begin(offsets.data(), 1000, b, blocks);
+      REQUIRE(begin >= previous);
+      // Each block's weight is within one row (at most 10) of an equal share.
+      const double share = 6000.0 / blocks;
+      REQUIRE(std::abs(static_cast<double>(weight(offsets, previous, begin)) - share) <= 10.0);
+      previous = begin;
+    }
+    REQUIRE(previous == 1000);
+  }
+  const std::vector<std::int32_t> empty{0};
+  REQUIRE(parallel::balanced_block_begin(empty.data(), 0, 1, 2) == 0);
+}
+
+TEST_CASE("the load balancer moves the cuts until the threads' times are equal") {
+  const auto offsets = uneven_rows();
+  parallel::LoadBalancer balance;
+  balance.prepare(2);
+  REQUIRE(balance.team() == 2);
+  REQUIRE(balance.cut(1) == 0.5);
+  // Thread 0 runs at a third of thread 1's speed: the times are equal when it holds a quarter
+  // of the weight.
+  const double speed[2] = {1.0, 3.0};
+  for (int pass = 0; pass < 60; ++pass) {
+    for (int t = 0; t < 2; ++t) {
+      const auto [begin, end] = balance.rows(offsets.data(), 1000, t, 2);
+      balance.record(t, 2, static_cast<double>(weight(offsets, begin, end)) / speed[t]);
+    }
+    balance.update();
+  }
+  REQUIRE(balance.cut(1) == Approx(0.25).margin(1e-3));
+  const auto [begin0, end0] = balance.rows(offsets.data(), 1000, 0, 2);
+  const auto [begin1, end1] = balance.rows(offsets.data(), 1000, 1, 2);
+  REQUIRE(begin0 == 0);
+  REQUIRE(end0 == begin1);  // the blocks tile the rows
+  REQUIRE(end1 == 1000);
+  REQUIRE(weight(offsets, begin0, end0) == Approx(1500).margin(10));
+
+  SECTION("a pass with a block untimed, or timed in another team, leaves the cuts") {
+    const double cut = balance.cut(1);
+    balance.record(0, 2, 1.0);
+    balance.record(1, 3, 1.0);  // from a region of three threads: ignored
+    balance.update();
+    REQUIRE(balance.cut(1) == cut);
+    balance.record(1, 2, 1.0);  // the earlier pass's time of block 0 is not carried over
+    balance.update();
+    REQUIRE(balance.cut(1) == cut);
+  }
+  SECTION("no block is starved, however slow its thread") {
+    for (int pass = 0; pass < 100; ++pass) {
+      balance.record(0, 2, 1e6);
+      balance.record(1, 2, 1e-6);
+      balance.update();
+    }
+    REQUIRE(balance.cut(1) >= 0.05 / (0.05 + 1.0) - 1e-12);
+  }
+  SECTION("another team starts from equal shares; a region of another size gets equal cuts") {
+    const auto [b, e] = balance.rows(offsets.data(), 1000, 1, 3);
+    REQUIRE(b == parallel::balanced_block_begin(offsets.data(), 1000, 1, 3));
+    REQUIRE(e == parallel::balanced_block_begin(offsets.data(), 1000, 2, 3));
+    balance.prepare(4);
+    REQUIRE(balance.cut(1) == 0.25);
+    REQUIRE(balance.cut(3) == 0.75);
+    REQUIRE(balance.cut(4) == 1.0);
+  }
+}
