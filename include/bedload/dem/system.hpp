@@ -171,7 +171,7 @@ class System {
   /// force buffer.
   [[nodiscard]] std::size_t bytes() const noexcept {
     return m_particles.bytes() + m_list.bytes() + m_pair.capacity() * sizeof(PairForce) +
-           m_was_touching.capacity();
+           m_slot.capacity() * sizeof(std::int32_t) + m_was_touching.capacity();
   }
 
   /// \brief Tilt gravity to the slope \p alpha (rad), keeping the box; e.g. to load a settled bed.
@@ -357,16 +357,20 @@ class System {
   void reset_pair_buffers() {
     const std::size_t pairs = m_list.pair_count();
     detail::resize_exact(m_pair, pairs);
+    detail::resize_exact(m_slot, pairs);
     detail::resize_exact(m_was_touching, pairs);
     PairForce* pair = m_pair.data();
+    std::int32_t* slot = m_slot.data();
+    const std::int32_t* by_partner = m_list.partner_entries().data();
     std::uint8_t* was_touching = m_was_touching.data();
     const auto count = static_cast<std::ptrdiff_t>(pairs);
     // Filled in parallel, in the blocks the force pass will use, so each thread finds its
     // part in its own cache.
     BEDLOAD_OMP(parallel for schedule(static) if (count >= parallel::min_parallel_items))
-    for (std::ptrdiff_t e = 0; e < count; ++e) {
-      pair[e] = PairForce{};
-      was_touching[e] = 1;
+    for (std::ptrdiff_t k = 0; k < count; ++k) {
+      pair[k] = PairForce{};
+      slot[by_partner[k]] = static_cast<std::int32_t>(k);
+      was_touching[k] = 1;
     }
   }
 
@@ -500,6 +504,7 @@ class System {
     const std::int8_t* image_y = m_list.image_y().data();
     History* history = m_list.history().data();
     PairForce* pair = m_pair.data();
+    const std::int32_t* slot = m_slot.data();
     std::uint8_t* was_touching = m_was_touching.data();
     const double lx = m_domain.length_x();
     const double ly = m_domain.length_y();
@@ -546,7 +551,7 @@ class System {
         was_touching[e] = static_cast<std::uint8_t>(touching);
         if (ended != 0u) {  // rare
           history[e] = History{};
-          pair[e] = PairForce{};
+          pair[slot[e]] = PairForce{};
         }
       }
       // 3. The geometry's inputs for the touching pairs.
@@ -575,7 +580,7 @@ class System {
       }
       b.count = count;
       if (count > 0) {
-        contacts += evaluate_batch<P>(b, history, pair, fx, fy, fz, tx, ty, tz, visit);
+        contacts += evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, visit);
       }
     }
     return contacts;
@@ -613,8 +618,9 @@ class System {
   // contacts (pairs with a positive normal force).
   template <class P, class Visitor>
   BEDLOAD_INLINE std::size_t evaluate_batch(PairBatch& b, History* history, PairForce* pair,
-                                            double* fx, double* fy, double* fz, double* tx,
-                                            double* ty, double* tz, Visitor& visit) const noexcept {
+                                            const std::int32_t* slot, double* fx, double* fy,
+                                            double* fz, double* tx, double* ty, double* tz,
+                                            Visitor& visit) const noexcept {
     contact::ContactGeometryBatch& g = b.geometry;
     const std::size_t count = b.count;
     constexpr std::size_t w = simd::width_of<P>;
@@ -641,8 +647,8 @@ class System {
       tx[i] += c.torque_i_x[k];
       ty[i] += c.torque_i_y[k];
       tz[i] += c.torque_i_z[k];
-      pair[g.entry[k]] = PairForce{{c.force_x[k], c.force_y[k], c.force_z[k]},
-                                   {c.torque_j_x[k], c.torque_j_y[k], c.torque_j_z[k]}};
+      pair[slot[g.entry[k]]] = PairForce{{c.force_x[k], c.force_y[k], c.force_z[k]},
+                                         {c.torque_j_x[k], c.torque_j_y[k], c.torque_j_z[k]}};
       contacts += c.normal_force[k] > 0.0 ? 1 : 0;
       if constexpr (!std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
         visit(i, static_cast<std::size_t>(b.partner[k]), Vec3(b.dx[k], b.dy[k], b.dz[k]), c[k]);
@@ -697,7 +703,6 @@ class System {
     ParticleStore& p = m_particles;
     const auto n = static_cast<std::ptrdiff_t>(p.size());
     const std::int32_t* offsets = m_list.partner_offsets().data();
-    const std::int32_t* entries = m_list.partner_entries().data();
     const PairForce* pair = m_pair.data();
     const Vec3 g = m_domain.gravity();
     const double* m = p.mass.data();
@@ -718,7 +723,7 @@ class System {
         double f[3] = {0.0, 0.0, 0.0};
         double t[3] = {0.0, 0.0, 0.0};
         for (std::int32_t k = offsets[j]; k < offsets[j + 1]; ++k) {
-          const PairForce& q = pair[entries[k]];
+          const PairForce& q = pair[k];  // the shares are stored in partner order
           f[0] -= q.force[0];
           f[1] -= q.force[1];
           f[2] -= q.force[2];
@@ -795,7 +800,8 @@ class System {
   Law m_law;
   SystemParameters m_parameters;
   NeighborList<History> m_list;
-  std::vector<PairForce> m_pair;
+  std::vector<PairForce> m_pair;             // each entry's share for its partner, in partner order
+  std::vector<std::int32_t> m_slot;          // where entry e's share is stored in m_pair
   parallel::LoadBalancer m_contact_balance;  // the threads' cuts of the contact pass
   parallel::LoadBalancer m_gather_balance;   // and of the partner gather
   std::vector<std::uint8_t> m_was_touching;
