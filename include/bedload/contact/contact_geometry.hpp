@@ -43,8 +43,9 @@ struct ContactForce {
 /// The library fills the first `count` slots of each array, and `entry` with each pair's index
 /// in the history array handed to the law alongside (see BatchedContactLaw).
 struct ContactGeometryBatch {
-  /// \brief Slots per batch: a few kilobytes, so a batch and its results stay in L1 cache.
-  static constexpr std::size_t capacity = 64;
+  /// \brief Slots per batch: about twenty kilobytes with the results, so a batch stays in
+  /// the L1 or L2 cache.
+  static constexpr std::size_t capacity = 128;
   /// \brief Unit normal from i to j, x component (see ContactGeometry::normal).
   alignas(64) double normal_x[capacity];
   /// \brief Unit normal, y component.

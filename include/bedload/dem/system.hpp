@@ -441,6 +441,9 @@ class System {
   // what their geometry is computed from, and the law's results.
   struct PairBatch {
     static constexpr std::size_t capacity = contact::ContactGeometryBatch::capacity;
+    // List entries looked at per round: the touching ones of a chunk are appended to the
+    // batch, which is evaluated when the next chunk might not fit.
+    static constexpr std::size_t chunk = 64;
     contact::ContactGeometryBatch geometry;
     contact::ContactForceBatch result;
     alignas(64) double dx[capacity];  // branch vector from i to the image of j
@@ -460,13 +463,40 @@ class System {
     std::size_t count = 0;
     // The same for every entry of a chunk of the list, touching or not, and where each
     // touching one sits in the chunk.
-    alignas(64) double chunk_dx[capacity];
-    alignas(64) double chunk_dy[capacity];
-    alignas(64) double chunk_dz[capacity];
-    alignas(64) double chunk_d2[capacity];
-    alignas(64) double chunk_reach[capacity];
-    std::int32_t local[capacity];
+    alignas(64) double chunk_dx[chunk];
+    alignas(64) double chunk_dy[chunk];
+    alignas(64) double chunk_dz[chunk];
+    alignas(64) double chunk_d2[chunk];
+    alignas(64) double chunk_reach[chunk];
+    std::int32_t local[chunk];
+
+    // Move the pairs [from, count) to the front (the partial pack left after an evaluation).
+    void keep_tail(std::size_t from) noexcept {
+      const std::size_t left = count - from;
+      for (std::size_t k = 0; k < left; ++k) {
+        const std::size_t q = from + k;
+        geometry.entry[k] = geometry.entry[q];
+        geometry.radius_i[k] = geometry.radius_i[q];
+        geometry.radius_j[k] = geometry.radius_j[q];
+        row[k] = row[q];
+        partner[k] = partner[q];
+        dx[k] = dx[q];
+        dy[k] = dy[q];
+        dz[k] = dz[q];
+        d2[k] = d2[q];
+        reach[k] = reach[q];
+        dvx[k] = dvx[q];
+        dvy[k] = dvy[q];
+        dvz[k] = dvz[q];
+        arm_x[k] = arm_x[q];
+        arm_y[k] = arm_y[q];
+        arm_z[k] = arm_z[q];
+        inverse_mass_sum[k] = inverse_mass_sum[q];
+      }
+      count = left;
+    }
   };
+  static_assert(PairBatch::capacity >= 2 * PairBatch::chunk);
 
   // The contacts of rows [first_row, last_row): the force and torque on each row's grain are
   // summed in entry order, and each entry's share for its partner is stored for
@@ -513,15 +543,17 @@ class System {
       fx[i] = fy[i] = fz[i] = 0.0;
       tx[i] = ty[i] = tz[i] = 0.0;
     }
-    // The entries of the rows, a batch's worth at a time. Every entry is written to the next
-    // free slot and the slot is kept only if the pair touches: no branch to mispredict.
+    // The entries of the rows, a chunk at a time; the touching ones are appended to a batch,
+    // evaluated in whole packs of P's width when the next chunk might not fit (the partial
+    // pack left over waits for the next chunk's pairs) and in full at the end.
+    constexpr std::size_t w = simd::width_of<P>;
     PairBatch b;
     std::size_t contacts = 0;
     const std::int32_t* rows = m_list.rows().data();
     const auto entries_end = static_cast<std::size_t>(offsets[last_row]);
     for (auto e0 = static_cast<std::size_t>(offsets[first_row]); e0 < entries_end;
-         e0 += PairBatch::capacity) {
-      const std::size_t e1 = std::min(entries_end, e0 + PairBatch::capacity);
+         e0 += PairBatch::chunk) {
+      const std::size_t e1 = std::min(entries_end, e0 + PairBatch::chunk);
       // 1. Distances of every entry: no branch, so the compiler may vectorise it (gathers).
       const std::size_t m = e1 - e0;
       for (std::size_t q = 0; q < m; ++q) {
@@ -554,9 +586,10 @@ class System {
           pair[slot[e]] = PairForce{};
         }
       }
-      // 3. The geometry's inputs for the touching pairs.
-      for (std::size_t k = 0; k < count; ++k) {
-        const auto q = static_cast<std::size_t>(b.local[k]);
+      // 3. The geometry's inputs for the touching pairs, after those already in the batch.
+      for (std::size_t n = 0; n < count; ++n) {
+        const std::size_t k = b.count + n;
+        const auto q = static_cast<std::size_t>(b.local[n]);
         const std::size_t e = e0 + q;
         const auto i = static_cast<std::size_t>(rows[e]);
         const auto j = static_cast<std::size_t>(neighbors[e]);
@@ -578,10 +611,17 @@ class System {
         b.geometry.radius_i[k] = r[i];
         b.geometry.radius_j[k] = r[j];
       }
-      b.count = count;
-      if (count > 0) {
+      b.count += count;
+      if (b.count + PairBatch::chunk > PairBatch::capacity) {
+        const std::size_t total = b.count;
+        b.count = total - total % w;  // whole packs now, the rest with the next chunk's pairs
         contacts += evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, visit);
+        b.count = total;
+        b.keep_tail(total - total % w);
       }
+    }
+    if (b.count > 0) {
+      contacts += evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, visit);
     }
     return contacts;
   }
