@@ -128,14 +128,13 @@ template <class Offset>
 ///
 /// Each block's share of the weight (entries plus rows, see row_at_weight()) starts equal and,
 /// after every timed pass, moves towards the speeds the threads showed. Threads of unequal
-/// speed (a virtual CPU that also takes the host's interrupts, memory placed nearer one core)
-/// and rows of unequal cost (a touching pair costs more than a near miss) are both evened out.
-/// Only for loops whose results do not depend on where a block ends, as the DEM's force
-/// passes: the cuts then move without changing a bit.
+/// speed (virtual CPUs slowed by their host by different amounts) and rows of unequal cost (a
+/// touching pair costs more than a near miss) are both evened out. Only for loops whose
+/// results do not depend on where a block ends, as the DEM's force passes: the cuts then move
+/// without changing a bit.
 ///
-/// Use: prepare(team) before the parallel region; in it, thread t takes the rows
-/// [begin(…, t), begin(…, t + 1)) and reports its time with record(t, seconds); after it,
-/// update().
+/// Use: prepare(team) before the parallel region; in it, thread t takes rows(…, t, team) and
+/// reports its time with record(t, team, seconds); after it, update().
 class LoadBalancer {
  public:
   /// \brief Get ready for a pass on \p team threads (≥ 1); a new team size starts from equal
