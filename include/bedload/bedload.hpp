@@ -27,6 +27,7 @@
 #include <bedload/drag/dallavalle_richardson_zaki.hpp>
 #include <bedload/drag/di_felice.hpp>
 #include <bedload/drag/drag_formulas.hpp>
+#include <bedload/drag/richardson_zaki.hpp>
 #include <bedload/drag/schiller_naumann.hpp>
 #include <bedload/drag/stokes.hpp>
 #include <bedload/fluid/column.hpp>

@@ -6,6 +6,7 @@
 #include <bedload/drag/dallavalle_richardson_zaki.hpp>
 #include <bedload/drag/di_felice.hpp>
 #include <bedload/drag/schiller_naumann.hpp>
+#include <bedload/drag/stokes.hpp>
 #include <bedload/fluid/column.hpp>
 #include <bedload/fluid/fluid_forces.hpp>
 #include <bedload/fluid/li_sawamoto.hpp>
@@ -152,16 +153,20 @@ fluid::Column<fluid::LiSawamoto> sheared_column() {
 TEST_CASE("the Richardson-Zaki closures factor their hindrance out bit for bit") {
   static_assert(SeparableDragClosure<drag::DallavalleRichardsonZaki>);
   static_assert(SeparableDragClosure<drag::SchillerNaumann>);
+  static_assert(SeparableDragClosure<drag::Stokes>);
   static_assert(!SeparableDragClosure<drag::DiFelice>);  // its exponent depends on Re
   static_assert(CellwiseField<fluid::Column<fluid::LiSawamoto>>);
   static_assert(!CellwiseField<PointwiseView>);
   const drag::DallavalleRichardsonZaki drz;
   const drag::SchillerNaumann sn{.exponent = 3.1};
+  const drag::Stokes stokes{.exponent = 3.1};
   for (double re : {1e-12, 0.37, 12.0, 999.0, 1001.0, 4.2e4}) {
     for (double phi : {0.0, 0.05, 0.3, 0.58}) {
       REQUIRE(drz.drag_coefficient(re, phi) ==
               drz.drag_coefficient_hindered(re, drz.hindrance(phi)));
       REQUIRE(sn.drag_coefficient(re, phi) == sn.drag_coefficient_hindered(re, sn.hindrance(phi)));
+      REQUIRE(stokes.drag_coefficient(re, phi) ==
+              stokes.drag_coefficient_hindered(re, stokes.hindrance(phi)));
     }
   }
   REQUIRE(drz.hindrance(0.0) == 1.0);

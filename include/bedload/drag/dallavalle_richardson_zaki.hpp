@@ -4,7 +4,7 @@
 /// hindrance, C_D = (a + b/Re_p)(1 − φ)^−n.
 
 #include <bedload/core/error.hpp>
-#include <cmath>
+#include <bedload/drag/richardson_zaki.hpp>
 
 namespace bedload::drag {
 
@@ -33,7 +33,7 @@ struct DallavalleRichardsonZaki {
   }
   /// \brief The Richardson-Zaki hindrance (1 − φ)^−n.
   [[nodiscard]] double hindrance(double phi) const noexcept {
-    return std::pow(1.0 - phi, -exponent);
+    return richardson_zaki_hindrance(phi, exponent);
   }
   /// \brief C_D at particle Reynolds number \p re (> 0) for a hindrance \p h = hindrance(φ).
   [[nodiscard]] double drag_coefficient_hindered(double re, double h) const noexcept {

@@ -3,6 +3,7 @@
 /// \brief Schiller & Naumann's drag coefficient, with an optional Richardson-Zaki hindrance.
 
 #include <bedload/core/error.hpp>
+#include <bedload/drag/richardson_zaki.hpp>
 #include <cmath>
 
 namespace bedload::drag {
@@ -23,7 +24,7 @@ struct SchillerNaumann {
   }
   /// \brief The Richardson-Zaki hindrance (1 − φ)^−n.
   [[nodiscard]] double hindrance(double phi) const noexcept {
-    return std::pow(1.0 - phi, -exponent);
+    return richardson_zaki_hindrance(phi, exponent);
   }
   /// \brief C_D at particle Reynolds number \p re (> 0) for a hindrance \p h = hindrance(φ).
   [[nodiscard]] double drag_coefficient_hindered(double re, double h) const noexcept {

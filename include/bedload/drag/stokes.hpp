@@ -3,12 +3,12 @@
 /// \brief Stokes drag, C_D = 24/Re_p, with an optional Richardson-Zaki hindrance.
 
 #include <bedload/core/error.hpp>
-#include <cmath>
+#include <bedload/drag/richardson_zaki.hpp>
 
 namespace bedload::drag {
 
 /// \brief C_D = (24/Re_p)(1 − φ)^−n: Stokes' law (F = 3π ρ ν d w for a lone grain); valid for
-/// Re_p ≲ 0.5; a DragClosure.
+/// Re_p ≲ 0.5; a SeparableDragClosure.
 struct Stokes {
   /// \brief Hindrance exponent n (≥ 0); 0 by default (a lone grain).
   double exponent = 0.0;
@@ -18,7 +18,15 @@ struct Stokes {
 
   /// \brief C_D at particle Reynolds number \p re (> 0) and solid fraction \p phi ∈ [0, 1).
   [[nodiscard]] double drag_coefficient(double re, double phi) const noexcept {
-    return 24.0 / re * std::pow(1.0 - phi, -exponent);
+    return drag_coefficient_hindered(re, hindrance(phi));
+  }
+  /// \brief The Richardson-Zaki hindrance (1 − φ)^−n.
+  [[nodiscard]] double hindrance(double phi) const noexcept {
+    return richardson_zaki_hindrance(phi, exponent);
+  }
+  /// \brief C_D at particle Reynolds number \p re (> 0) for a hindrance \p h = hindrance(φ).
+  [[nodiscard]] double drag_coefficient_hindered(double re, double h) const noexcept {
+    return 24.0 / re * h;
   }
 };
 
