@@ -364,8 +364,9 @@ class System {
     const std::int32_t* by_partner = m_list.partner_entries().data();
     std::uint8_t* was_touching = m_was_touching.data();
     const auto count = static_cast<std::ptrdiff_t>(pairs);
-    // Filled in parallel, in the blocks the force pass will use, so each thread finds its
-    // part in its own cache.
+    // Filled in parallel, in equal blocks (near the cuts the force pass will use), so each
+    // thread finds most of its part in its own cache; the slots, each entry's place in partner
+    // order, are scattered writes.
     BEDLOAD_OMP(parallel for schedule(static) if (count >= parallel::min_parallel_items))
     for (std::ptrdiff_t k = 0; k < count; ++k) {
       pair[k] = PairForce{};

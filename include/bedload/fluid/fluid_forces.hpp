@@ -217,26 +217,6 @@ class DragAccumulator {
     }
   }
 
- private:
-  void add_impulse_to(double* cells, double z, double r, double impulse) const noexcept {
-    const std::size_t n = m_impulse.size();
-    const double scale = impulse / constants::sphere_volume(r);
-    const auto first =
-        static_cast<std::size_t>(std::clamp(std::floor((z - r) / m_dz), 0.0, n - 1.0));
-    const auto last =
-        static_cast<std::size_t>(std::clamp(std::floor((z + r) / m_dz), 0.0, n - 1.0));
-    double below = 0.0;  // the cell tops below the grain hold nothing of it
-    for (std::size_t c = first; c < last; ++c) {
-      const double v = averaging::sphere_volume_below(z, r, static_cast<double>(c + 1) * m_dz);
-      cells[c] += scale * (v - below);
-      below = v;
-    }
-    // The last cell takes the rest: all of the grain above its bottom, the part above the
-    // surface included.
-    cells[last] += scale * (constants::sphere_volume(r) - below);
-  }
-
- public:
   /// \brief Add every grain's streamwise drag \p drag_x over \p dt.
   void add(const dem::ParticleStore& grains, const std::vector<double>& drag_x,
            double dt) noexcept {
@@ -268,6 +248,24 @@ class DragAccumulator {
   void reset() noexcept { std::fill(m_impulse.begin(), m_impulse.end(), 0.0); }
 
  private:
+  void add_impulse_to(double* cells, double z, double r, double impulse) const noexcept {
+    const std::size_t n = m_impulse.size();
+    const double scale = impulse / constants::sphere_volume(r);
+    const auto first =
+        static_cast<std::size_t>(std::clamp(std::floor((z - r) / m_dz), 0.0, n - 1.0));
+    const auto last =
+        static_cast<std::size_t>(std::clamp(std::floor((z + r) / m_dz), 0.0, n - 1.0));
+    double below = 0.0;  // the cell tops below the grain hold nothing of it
+    for (std::size_t c = first; c < last; ++c) {
+      const double v = averaging::sphere_volume_below(z, r, static_cast<double>(c + 1) * m_dz);
+      cells[c] += scale * (v - below);
+      below = v;
+    }
+    // The last cell takes the rest: all of the grain above its bottom, the part above the
+    // surface included.
+    cells[last] += scale * (constants::sphere_volume(r) - below);
+  }
+
   double m_dz;
   double m_area;
   std::vector<double> m_impulse;
