@@ -147,7 +147,30 @@ class NeighborList {
   /// reports it.
   [[nodiscard]] bool needs_rebuild(const ParticleStore& p) const noexcept {
     const std::size_t n = p.size();
-    if (m_reference_x.size() != n || m_builds == 0) return true;
+    if (!built_for(n)) return true;
+    const auto count = static_cast<std::ptrdiff_t>(n);
+    int moved = 0;
+    BEDLOAD_OMP(parallel reduction(| : moved) if (count >= parallel::min_parallel_items)) {
+      const int t = parallel::thread_index();
+      const int team = parallel::team_size();
+      moved |= moved_beyond_skin(p, parallel::block_begin(n, t, team),
+                                 parallel::block_begin(n, t + 1, team))
+                   ? 1
+                   : 0;
+    }
+    return moved != 0;
+  }
+
+  /// \brief Whether the list was built for \p n grains (and built at all).
+  [[nodiscard]] bool built_for(std::size_t n) const noexcept {
+    return m_builds > 0 && m_reference_x.size() == n;
+  }
+
+  /// \brief Whether any of the grains [\p begin, \p end) moved more than half the skin since
+  /// the last build (a NaN position counts as moved). The list must be built_for() the grains:
+  /// needs_rebuild() split into blocks, for a caller that already runs one block per thread.
+  [[nodiscard]] bool moved_beyond_skin(const ParticleStore& p, std::size_t begin,
+                                       std::size_t end) const noexcept {
     const double limit = 0.25 * m_skin * m_skin;
     const double* x = p.position.x.data();
     const double* y = p.position.y.data();
@@ -155,10 +178,9 @@ class NeighborList {
     const double* rx = m_reference_x.data();
     const double* ry = m_reference_y.data();
     const double* rz = m_reference_z.data();
-    const auto count = static_cast<std::ptrdiff_t>(n);
     int moved = 0;
-    BEDLOAD_OMP(parallel for simd schedule(static) reduction(| : moved) if (count >= parallel::min_parallel_items))
-    for (std::ptrdiff_t i = 0; i < count; ++i) {
+    BEDLOAD_OMP(simd reduction(| : moved))
+    for (std::size_t i = begin; i < end; ++i) {
       const double dx = x[i] - rx[i];
       const double dy = y[i] - ry[i];
       const double dz = z[i] - rz[i];

@@ -128,9 +128,8 @@ class System {
   template <class External = NoExternalForce, class Visitor = NoContactVisitor>
   void step(External&& external = {}, Visitor&& visit = {}) {
     if (!m_forces_valid) compute_forces(external, visit);
-    kick();
-    drift();
-    if (m_list.needs_rebuild(m_particles)) rebuild_list();
+    const bool moved = kick_and_drift();
+    if (moved || !m_list.built_for(m_particles.size())) rebuild_list();
     compute_forces(external, visit);
     kick();
     m_time += m_dt;
@@ -269,6 +268,7 @@ class System {
                   std::to_string(m_list.reference_count()) + " grains, this run " +
                   std::to_string(grains) + ")");
     }
+    refresh_cuts();
     reset_pair_buffers();
   }
 
@@ -348,6 +348,7 @@ class System {
 
   void rebuild_list() {
     m_list.build(m_particles, m_domain);
+    refresh_cuts();  // the rows' weights changed
     reset_pair_buffers();
   }
 
@@ -362,16 +363,23 @@ class System {
     PairForce* pair = m_pair.data();
     std::int32_t* slot = m_slot.data();
     const std::int32_t* by_partner = m_list.partner_entries().data();
+    const std::int32_t* offsets = m_list.offsets().data();
+    const std::int32_t* partner_offsets = m_list.partner_offsets().data();
     std::uint8_t* was_touching = m_was_touching.data();
-    const auto count = static_cast<std::ptrdiff_t>(pairs);
-    // Filled in parallel, in equal blocks (near the cuts the force pass will use), so each
-    // thread finds most of its part in its own cache; the slots, each entry's place in partner
-    // order, are scattered writes.
-    BEDLOAD_OMP(parallel for schedule(static) if (count >= parallel::min_parallel_items))
-    for (std::ptrdiff_t k = 0; k < count; ++k) {
-      pair[k] = PairForce{};
-      slot[by_partner[k]] = static_cast<std::int32_t>(k);
-      was_touching[k] = 1;
+    const std::size_t n = m_particles.size();
+    // Each thread fills the entries of its own grains (the rows' entries, and the shares for
+    // them in partner order), so that it finds them in its own cache in the force pass; the
+    // slots, each entry's place in partner order, are scattered writes.
+    BEDLOAD_OMP(parallel if (static_cast<std::ptrdiff_t>(n) >= parallel::min_parallel_items)) {
+      const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
+      for (auto e = static_cast<std::size_t>(offsets[begin]);
+           e < static_cast<std::size_t>(offsets[end]); ++e)
+        was_touching[e] = 1;
+      for (auto k = static_cast<std::size_t>(partner_offsets[begin]);
+           k < static_cast<std::size_t>(partner_offsets[end]); ++k) {
+        pair[k] = PairForce{};
+        slot[by_partner[k]] = static_cast<std::int32_t>(k);
+      }
     }
   }
 
@@ -384,10 +392,35 @@ class System {
     }
   }
 
-  // Half kick: v += dt/2 F/m, ω += dt/2 T/I. Element-wise, so threads change nothing.
-  void kick() noexcept {
+  // The grains [first, second) of thread t of a region of team threads. Every per-grain loop
+  // of the step (kicks, drift, the contact pass's rows, the gather, the damping) uses the same
+  // blocks, the contact pass's balanced cuts, so that each grain's data stays in the cache of
+  // one core from loop to loop; blocks that differed from loop to loop moved the grains near
+  // the cuts from core to core twice a step. Any blocks give the same bits.
+  [[nodiscard]] std::pair<std::size_t, std::size_t> grain_block(int t, int team) const noexcept {
+    const std::size_t n = m_particles.size();
+    if (team <= 1) return {0, n};
+    if (static_cast<std::size_t>(team) + 1 == m_cuts.size()) {
+      return {m_cuts[static_cast<std::size_t>(t)], m_cuts[static_cast<std::size_t>(t) + 1]};
+    }
+    return m_contact_balance.rows(m_list.offsets().data(), n, t, team);
+  }
+
+  // The blocks of grain_block() for the balancer's current shares and the list's rows: after
+  // every list build and every move of the shares.
+  void refresh_cuts() {
+    const int team = m_contact_balance.team();
+    m_cuts.resize(static_cast<std::size_t>(team) + 1);
+    for (int t = 0; t <= team; ++t) {
+      m_cuts[static_cast<std::size_t>(t)] =
+          m_contact_balance.begin(m_list.offsets().data(), m_particles.size(), t);
+    }
+  }
+
+  // Half kick of grains [begin, end): v += dt/2 F/m, ω += dt/2 T/I. Element-wise, so threads
+  // change nothing.
+  void kick_rows(std::size_t begin, std::size_t end) noexcept {
     ParticleStore& p = m_particles;
-    const auto n = static_cast<std::ptrdiff_t>(p.size());
     const double h = 0.5 * m_dt;
     double* vx = p.velocity.x.data();
     double* vy = p.velocity.y.data();
@@ -403,8 +436,8 @@ class System {
     const double* tz = p.torque.z.data();
     const double* im = p.inverse_mass.data();
     const double* ii = p.inverse_inertia.data();
-    BEDLOAD_OMP(parallel for simd schedule(static) if (n >= parallel::min_parallel_items))
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
+    BEDLOAD_OMP(simd)
+    for (std::size_t i = begin; i < end; ++i) {
       vx[i] += h * fx[i] * im[i];
       vy[i] += h * fy[i] * im[i];
       vz[i] += h * fz[i] * im[i];
@@ -414,9 +447,9 @@ class System {
     }
   }
 
-  void drift() noexcept {
+  // Drift of grains [begin, end): x += dt v.
+  void drift_rows(std::size_t begin, std::size_t end) noexcept {
     ParticleStore& p = m_particles;
-    const auto n = static_cast<std::ptrdiff_t>(p.size());
     const double dt = m_dt;
     double* x = p.position.x.data();
     double* y = p.position.y.data();
@@ -424,12 +457,38 @@ class System {
     const double* vx = p.velocity.x.data();
     const double* vy = p.velocity.y.data();
     const double* vz = p.velocity.z.data();
-    BEDLOAD_OMP(parallel for simd schedule(static) if (n >= parallel::min_parallel_items))
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
+    BEDLOAD_OMP(simd)
+    for (std::size_t i = begin; i < end; ++i) {
       x[i] += dt * vx[i];
       y[i] += dt * vy[i];
       z[i] += dt * vz[i];
     }
+  }
+
+  // The half kick of every grain.
+  void kick() noexcept {
+    const auto n = static_cast<std::ptrdiff_t>(m_particles.size());
+    BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
+      const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
+      kick_rows(begin, end);
+    }
+  }
+
+  // The first half kick and the drift of every grain, one block at a time in one parallel
+  // region, and whether some grain moved far enough to need a new list.
+  [[nodiscard]] bool kick_and_drift() noexcept {
+    const std::size_t n = m_particles.size();
+    const bool listed = m_list.built_for(n);
+    int moved = 0;
+    BEDLOAD_OMP(parallel reduction(|
+                                   : moved) if (static_cast<std::ptrdiff_t>(n) >=
+                                                parallel::min_parallel_items)) {
+      const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
+      kick_rows(begin, end);
+      drift_rows(begin, end);
+      if (listed) moved |= m_list.moved_beyond_skin(m_particles, begin, end) ? 1 : 0;
+    }
+    return moved != 0;
   }
 
   // What a pair hands to its partner j: the force on j is −force.
@@ -754,12 +813,8 @@ class System {
     double* tx = p.torque.x.data();
     double* ty = p.torque.y.data();
     double* tz = p.torque.z.data();
-    parallel::LoadBalancer& balance = m_gather_balance;
-    balance.prepare(parallel::threads_for(p.size()));
     BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
-      const auto start = std::chrono::steady_clock::now();
-      const int block = parallel::thread_index();
-      const auto [begin, end] = balance.rows(offsets, p.size(), block, parallel::team_size());
+      const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
       for (std::size_t j = begin; j < end; ++j) {
         double f[3] = {0.0, 0.0, 0.0};
         double t[3] = {0.0, 0.0, 0.0};
@@ -780,9 +835,7 @@ class System {
         ty[j] += t[1];
         tz[j] += t[2];
       }
-      balance.record(block, parallel::team_size(), parallel::seconds_since(start));
     }
-    balance.update();
   }
 
   // Contacts without write conflicts: blocks of rows in parallel (each writes only its own
@@ -797,21 +850,27 @@ class System {
     const std::size_t width = simd::dispatch_width();
     if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
       const auto rows = static_cast<std::ptrdiff_t>(n);
-      const std::int32_t* offsets = m_list.offsets().data();
       parallel::LoadBalancer& balance = m_contact_balance;
-      balance.prepare(parallel::threads_for(n));
+      const int team = parallel::threads_for(n);
+      if (balance.team() != team) {
+        balance.prepare(team);
+        refresh_cuts();
+      }
       BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items)) {
         const auto start = std::chrono::steady_clock::now();
         const int t = parallel::thread_index();
-        const auto [begin, end] = balance.rows(offsets, n, t, parallel::team_size());
+        const auto [begin, end] = grain_block(t, parallel::team_size());
         contacts += block_forces_dispatched(width, begin, end, visit);
         balance.record(t, parallel::team_size(), parallel::seconds_since(start));
       }
-      balance.update();
     } else {
       contacts = block_forces_dispatched(width, 0, n, visit);
     }
     gather_partner_forces();
+    if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
+      m_contact_balance.update();  // after the gather, which used the same blocks
+      refresh_cuts();
+    }
     m_contacts = contacts;
     external(p);
     if (m_parameters.local_damping > 0.0) apply_local_damping();
@@ -825,14 +884,16 @@ class System {
       f -= lambda * std::abs(f) * (v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0));
     };
     const auto n = static_cast<std::ptrdiff_t>(p.size());
-    BEDLOAD_OMP(parallel for schedule(static) if (n >= parallel::min_parallel_items))
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-      damp(p.force.x[i], p.velocity.x[i]);
-      damp(p.force.y[i], p.velocity.y[i]);
-      damp(p.force.z[i], p.velocity.z[i]);
-      damp(p.torque.x[i], p.angular_velocity.x[i]);
-      damp(p.torque.y[i], p.angular_velocity.y[i]);
-      damp(p.torque.z[i], p.angular_velocity.z[i]);
+    BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
+      const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
+      for (std::size_t i = begin; i < end; ++i) {
+        damp(p.force.x[i], p.velocity.x[i]);
+        damp(p.force.y[i], p.velocity.y[i]);
+        damp(p.force.z[i], p.velocity.z[i]);
+        damp(p.torque.x[i], p.angular_velocity.x[i]);
+        damp(p.torque.y[i], p.angular_velocity.y[i]);
+        damp(p.torque.z[i], p.angular_velocity.z[i]);
+      }
     }
   }
 
@@ -843,8 +904,8 @@ class System {
   NeighborList<History> m_list;
   std::vector<PairForce> m_pair;             // each entry's share for its partner, in partner order
   std::vector<std::int32_t> m_slot;          // where entry e's share is stored in m_pair
-  parallel::LoadBalancer m_contact_balance;  // the threads' cuts of the contact pass
-  parallel::LoadBalancer m_gather_balance;   // and of the partner gather
+  parallel::LoadBalancer m_contact_balance;  // the threads' shares of the contact pass
+  std::vector<std::size_t> m_cuts;           // and their grain blocks, see grain_block()
   std::vector<std::uint8_t> m_was_touching;
   double m_dt = 0.0;
   double m_time = 0.0;
