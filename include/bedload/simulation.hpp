@@ -467,7 +467,7 @@ class Simulation {
   }
 
   /// \brief Format version of checkpoints.
-  static constexpr std::uint32_t checkpoint_version = 2;
+  static constexpr std::uint32_t checkpoint_version = 3;
 
   /// \brief Write the whole state at a period boundary to \p path (atomically, checksummed);
   /// \p extra, if given, is called with the writer to append the caller's own state.

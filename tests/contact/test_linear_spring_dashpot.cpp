@@ -143,36 +143,31 @@ TEST_CASE("a batch of pairs gets the bits of the pair-by-pair law, in every bran
     const Vec3 t =
         (Vec3(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)).cross(n))
             .normalized();
+    h.previous_approach = rng.uniform(-0.1, 0.1);  // touching at the last step ...
     switch (k % 6) {
-      case 0:  // a fresh contact: the first-impact branch if it approaches fast enough
+      case 0:  // ... but for a fresh contact: the first-impact branch if it approaches fast enough
         h = {};
         first_impacts += (v.dot(n) > 0.0 && overlap < v.dot(n) * dt) ? 1 : 0;
         break;
       case 1:  // zero spring, already touching
-        h.touching = 1;
         zero_springs += 1;
         break;
       case 2:  // a long spring: slides
-        h.touching = 1;
         h.spring = t * 1e-3;
         sliding += 1;
         break;
       case 3:  // a short spring, turned a little out of the plane (the series)
-        h.touching = 1;
         h.spring = (t + 3e-3 * n) * 1e-7;
         break;
       case 4:  // turned far out of the plane (the square root)
-        h.touching = 1;
         h.spring = (t + 0.5 * n) * 1e-7;
         turned += 1;
         break;
       default:  // along the normal: nothing left in the plane
-        h.touching = 1;
         h.spring = n * 1e-7;
         along_normal += 1;
         break;
     }
-    h.previous_approach = rng.uniform(-0.1, 0.1);
   }
   REQUIRE(first_impacts > 0);
   REQUIRE(sliding > 0);
@@ -200,7 +195,8 @@ TEST_CASE("a batch of pairs gets the bits of the pair-by-pair law, in every bran
     }
     REQUIRE(same(b.normal_force, c.normal_force));
     REQUIRE(same(hb.previous_approach, h.previous_approach));
-    REQUIRE(hb.touching == h.touching);
+    REQUIRE(hb.touching() == h.touching());
+    REQUIRE(hb.touching());
     if (k % 6 == 2) {  // the sliding pairs sit on the Coulomb cone
       const Vec3 n(g.normal_x[k], g.normal_y[k], g.normal_z[k]);
       const Vec3 ft = c.force + c.normal_force * n;
@@ -209,7 +205,7 @@ TEST_CASE("a batch of pairs gets the bits of the pair-by-pair law, in every bran
   }
   // The histories outside the batch are untouched.
   for (std::size_t e = 0; e < 4; ++e) {
-    REQUIRE(histories[e].touching == 0);
+    REQUIRE(!histories[e].touching());
     REQUIRE(histories[e].spring.isZero(0.0));
   }
 }

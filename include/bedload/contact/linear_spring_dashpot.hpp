@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 BEDLOAD_SIMD_KERNELS_BEGIN
 namespace bedload::contact {
@@ -50,17 +51,19 @@ inline double rigid_grain_stiffness(double max_pressure, double diameter, double
 /// to the spring length that gives the capped force. Torques are r n × F_t on both grains.
 class LinearSpringDashpot {
  public:
-  /// \brief The per-contact memory: the tangential spring elongation ξ, m.
+  /// \brief The per-contact memory: the tangential spring elongation ξ and the last approach
+  /// speed, 32 bytes (two per cache line; the contact pass streams one per listed pair).
   struct history_type {
     /// \brief Tangential spring elongation, m.
     Vec3 spring = Vec3::Zero();
-    /// \brief Approach speed δ̇ at the previous step (half-step velocities), m/s.
-    double previous_approach = 0.0;
-    /// \brief Whether the pair already touched at the previous step (0 or 1). A byte, not a
-    /// bool: histories are checkpointed bit for bit, and every byte read back from a damaged
-    /// file must still be a valid value (the checkpoint fuzzer found a bool holding 254).
-    std::uint8_t touching = 0;
+    /// \brief Approach speed δ̇ at the previous step (half-step velocities), m/s; NaN (a fresh
+    /// history) while the pair did not touch at the previous step. Every bit pattern is valid,
+    /// as a checkpointed history must be: any NaN means "not touching".
+    double previous_approach = std::numeric_limits<double>::quiet_NaN();
+    /// \brief Whether the pair already touched at the previous step.
+    [[nodiscard]] bool touching() const noexcept { return !std::isnan(previous_approach); }
   };
+  static_assert(sizeof(history_type) == 32);
 
   /// \brief Validate \p parameters and precompute the damping ratios.
   explicit LinearSpringDashpot(const LinearSpringDashpotParameters& parameters = {})
@@ -121,12 +124,12 @@ class LinearSpringDashpot {
     l.sx = h.spring.x();
     l.sy = h.spring.y();
     l.sz = h.spring.z();
-    l.previous = h.previous_approach;
-    l.touching = h.touching ? 1.0 : 0.0;
+    const bool touching = h.touching();
+    l.previous = touching ? h.previous_approach : 0.0;
+    l.touching = touching ? 1.0 : 0.0;
     lane_force(l, dt_terms(dt));
     h.spring = Vec3(l.sx, l.sy, l.sz);
-    h.previous_approach = l.previous;
-    h.touching = 1;
+    h.previous_approach = l.previous;  // the approach now: touching at the next step
     return ContactForce{Vec3(l.fx, l.fy, l.fz), Vec3(l.tix, l.tiy, l.tiz),
                         Vec3(l.tjx, l.tjy, l.tjz), l.fn};
   }
@@ -152,8 +155,9 @@ class LinearSpringDashpot {
       sx[k] = h.spring.x();
       sy[k] = h.spring.y();
       sz[k] = h.spring.z();
-      previous[k] = h.previous_approach;
-      touching[k] = h.touching ? 1.0 : 0.0;
+      const bool was_touching = !std::isnan(h.previous_approach);
+      previous[k] = was_touching ? h.previous_approach : 0.0;
+      touching[k] = was_touching ? 1.0 : 0.0;
     }
     const DtTerms t = dt_terms(dt);
     // Whole packs of P's width, then the rest one by one: the same arithmetic.
@@ -167,7 +171,6 @@ class LinearSpringDashpot {
       history_type& h = histories[g.entry[k]];
       h.spring = Vec3(sx[k], sy[k], sz[k]);
       h.previous_approach = previous[k];
-      h.touching = 1;
     }
   }
 
