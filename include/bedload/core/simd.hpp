@@ -78,6 +78,20 @@
 #define BEDLOAD_SIMD_KERNELS_END
 #endif
 
+#if defined(__GNUC__)
+/// \def BEDLOAD_SCALAR_LOOP
+/// \brief Placed last in a loop's body, keeps the compiler from vectorising the loop (an
+/// empty volatile asm statement: no instruction, no memory clobber). For loops of indirect
+/// loads (x[j] for a listed partner j), which GCC would otherwise vectorise by loading each
+/// lane alone and inserting it, with spills: the scalar loops of the contact pass are 3.7%
+/// faster on the settled bed (docs/performance.md), and hardware gathers slower still.
+#define BEDLOAD_SCALAR_LOOP() asm volatile("")
+#else
+/// \def BEDLOAD_SCALAR_LOOP
+/// \brief Nothing, on a compiler without GNU inline assembly.
+#define BEDLOAD_SCALAR_LOOP()
+#endif
+
 BEDLOAD_SIMD_KERNELS_BEGIN
 
 namespace bedload::simd {

@@ -614,7 +614,7 @@ class System {
     for (auto e0 = static_cast<std::size_t>(offsets[first_row]); e0 < entries_end;
          e0 += PairBatch::chunk) {
       const std::size_t e1 = std::min(entries_end, e0 + PairBatch::chunk);
-      // 1. Distances of every entry: no branch, so the compiler may vectorise it (gathers).
+      // 1. Distances of every entry, one at a time (see BEDLOAD_SCALAR_LOOP).
       const std::size_t m = e1 - e0;
       for (std::size_t q = 0; q < m; ++q) {
         const std::size_t e = e0 + q;
@@ -629,6 +629,7 @@ class System {
         b.chunk_dz[q] = dz;
         b.chunk_d2[q] = dx * dx + dy * dy + dz * dz;
         b.chunk_reach[q] = reach;
+        BEDLOAD_SCALAR_LOOP();  // faster than emulated gathers
       }
       // 2. Keep the touching ones: each entry's index goes to the next free slot, which is
       // kept only if the pair touches (no branch to mispredict).
@@ -670,6 +671,7 @@ class System {
         b.inverse_mass_sum[k] = im[i] + im[j];
         b.geometry.radius_i[k] = r[i];
         b.geometry.radius_j[k] = r[j];
+        BEDLOAD_SCALAR_LOOP();
       }
       b.count += count;
       if (b.count + PairBatch::chunk > PairBatch::capacity) {
