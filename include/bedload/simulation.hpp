@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -242,7 +243,8 @@ class Simulation {
   /// numerical damping first, as dem::deposit().
   dem::DepositionReport deposit(const dem::DepositionParameters& p = {}) {
     auto still = [this](dem::ParticleStore& g) {
-      m_forces.apply(g, m_dem.domain(), fluid::UniformFluid{.surface = m_column.height()});
+      m_forces.apply(g, m_dem.domain(), fluid::UniformFluid{.surface = m_column.height()}, nullptr,
+                     m_dem.grain_blocks());
     };
     auto report = dem::deposit(m_dem, p, still);
     check_health();
@@ -275,7 +277,7 @@ class Simulation {
     const double period = m_config.coupling_period;
     const double end = m_dem.time() + period;
     auto add_fluid = [this](dem::ParticleStore& g) {
-      m_forces.apply(g, m_dem.domain(), m_column, &m_grain_drag);
+      m_forces.apply(g, m_dem.domain(), m_column, &m_grain_drag, m_dem.grain_blocks());
     };
     const auto steps = static_cast<std::size_t>(std::llround(period / m_dem.time_step()));
     const std::size_t every = samples > 0 ? std::max<std::size_t>(1, steps / samples) : 0;
@@ -661,12 +663,17 @@ class Simulation {
 
   // Sum each grain's streamwise drag impulse of this step.
   void collect_drag(double dt) noexcept {
-    const auto n = static_cast<std::ptrdiff_t>(m_grain_impulse.size());
+    const std::size_t n = m_grain_impulse.size();
     double* impulse = m_grain_impulse.data();
     const double* drag = m_grain_drag.data();
-    BEDLOAD_OMP(parallel for simd schedule(static) if (n >= parallel::min_parallel_items))
-    for (std::ptrdiff_t i = 0; i < n; ++i)
-      impulse[i] += drag[i] * dt;
+    const std::span<const std::size_t> blocks = m_dem.grain_blocks();
+    BEDLOAD_OMP(parallel if (static_cast<std::ptrdiff_t>(n) >= parallel::min_parallel_items)) {
+      const auto [begin, end] =
+          parallel::block_of(blocks, n, parallel::thread_index(), parallel::team_size());
+      BEDLOAD_OMP(simd)
+      for (std::size_t i = begin; i < end; ++i)
+        impulse[i] += drag[i] * dt;
+    }
   }
 
   // Hand the summed impulses to the fluid cells, from the grains' current positions.

@@ -47,6 +47,18 @@ TEST_CASE("rows are cut into blocks of equal entries plus rows") {
   REQUIRE(parallel::balanced_block_begin(empty.data(), 0, 1, 2) == 0);
 }
 
+TEST_CASE("a loop beside the DEM step takes the step's blocks when they fit, else equal ones") {
+  const std::vector<std::size_t> cuts{0, 300, 1000};
+  using Block = std::pair<std::size_t, std::size_t>;
+  REQUIRE(parallel::block_of(cuts, 1000, 0, 2) == Block{0, 300});
+  REQUIRE(parallel::block_of(cuts, 1000, 1, 2) == Block{300, 1000});
+  // Cuts for another team, another grain count, or none: equal blocks.
+  REQUIRE(parallel::block_of(cuts, 1000, 1, 3) == Block{333, 666});
+  REQUIRE(parallel::block_of(cuts, 900, 0, 2) == Block{0, 450});
+  REQUIRE(parallel::block_of({}, 1000, 1, 2) == Block{500, 1000});
+  REQUIRE(parallel::block_of({}, 1000, 0, 1) == Block{0, 1000});
+}
+
 TEST_CASE("the load balancer moves the cuts until the threads' times are equal") {
   const auto offsets = uneven_rows();
   parallel::LoadBalancer balance;

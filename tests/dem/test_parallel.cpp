@@ -125,6 +125,15 @@ TEST_CASE("the DEM step gives the same bits for one, two and three threads") {
       sys.step();
     results.push_back(state_by_id(sys.particles()));
     builds = sys.neighbor_list().build_count();
+    // The blocks every per-grain loop of the step used: one per thread, covering the grains.
+    const auto blocks = sys.grain_blocks();
+    const std::size_t n = sys.particles().size();
+    REQUIRE(n >= static_cast<std::size_t>(parallel::min_parallel_items));
+    REQUIRE(blocks.size() == static_cast<std::size_t>(parallel::thread_count()) + 1);
+    REQUIRE(blocks.front() == 0);
+    REQUIRE(blocks.back() == n);
+    for (std::size_t t = 0; t + 1 < blocks.size(); ++t)
+      REQUIRE(blocks[t] < blocks[t + 1]);
   }
   REQUIRE(builds > 10);  // rebuilds and sorts were exercised
   // Exact equality: every sum runs in an order fixed by indices, not by threads.

@@ -181,17 +181,25 @@ TEST_CASE("fluid forces from a cell-wise column (hindrance per cell) are those g
     const ThreadCount use(threads);
     auto tabulated = scattered_grains(column);
     auto pointwise = tabulated;
+    auto blocked = tabulated;  // uneven thread blocks, as a System's grain_blocks()
+    const std::size_t n = tabulated.size();
+    const std::vector<std::size_t> blocks =
+        threads == 1 ? std::vector<std::size_t>{0, n} : std::vector<std::size_t>{0, n / 5, n};
     // A drag buffer of the wrong size and stale values is sized and every element written.
     std::vector<double> drag_tabulated(17, std::numeric_limits<double>::quiet_NaN());
     std::vector<double> drag_pointwise;
     forces.apply(tabulated, domain, column, &drag_tabulated);
     forces.apply(pointwise, domain, PointwiseView{&column}, &drag_pointwise);
+    std::vector<double> drag_blocked;
+    forces.apply(blocked, domain, column, &drag_blocked, blocks);
     REQUIRE(drag_tabulated.size() == tabulated.size());
     std::size_t above = 0, hindered = 0;
     for (std::size_t i = 0; i < tabulated.size(); ++i) {
       INFO("threads " << threads << ", grain " << i << " at z = " << tabulated.position.z[i]);
       REQUIRE(drag_tabulated[i] == drag_pointwise[i]);
       REQUIRE(tabulated.force[i] == pointwise.force[i]);
+      REQUIRE(drag_blocked[i] == drag_tabulated[i]);
+      REQUIRE(blocked.force[i] == tabulated.force[i]);
       if (tabulated.position.z[i] > column.height()) {
         REQUIRE(drag_tabulated[i] == 0.0);
         ++above;

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <span>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -163,6 +164,13 @@ class System {
   [[nodiscard]] double contact_time() const noexcept { return m_contact_time; }
   /// \brief Effective mass of the lightest pair, kg.
   [[nodiscard]] double lightest_pair_mass() const noexcept { return m_lightest_pair_mass; }
+  /// \brief The blocks of grains the threads take in every per-grain loop of the step: thread t
+  /// of a team of grain_blocks().size() − 1 works on grains [blocks[t], blocks[t + 1]). The cuts
+  /// follow the contact pass's balance of the threads and move after every force evaluation.
+  /// An external force may split its own per-grain loop the same way (parallel::block_of()), so
+  /// that each grain's data stays in one core's cache.
+  [[nodiscard]] std::span<const std::size_t> grain_blocks() const noexcept { return m_cuts; }
+
   /// \brief Number of pairs in contact (positive normal force) at the last force evaluation.
   [[nodiscard]] std::size_t contact_count() const noexcept { return m_contacts; }
 

@@ -82,14 +82,18 @@ class FluidForces {
   /// \brief Add the fluid forces of \p field (anything with velocity_at(z),
   /// solid_fraction_at(z) and height()) to \p grains in \p domain. If \p drag_x is not null it
   /// receives each grain's streamwise drag (N, 0 for grains above the surface). The grains are
-  /// shared among the threads, so the field's const members must be safe to call concurrently.
+  /// shared among the threads, so the field's const members must be safe to call concurrently;
+  /// thread t takes the grains of block t of \p blocks (see parallel::block_of(); the DEM step
+  /// passes its System::grain_blocks()), or an equal block when \p blocks does not fit. The
+  /// blocks change no bit.
   ///
   /// With a SeparableDragClosure and a CellwiseField (the paper's closure on a Column) the
   /// hindrance h(φ) is evaluated once per cell rather than once per grain: the same bits, at a
   /// tenth of the power functions on the paper's bed.
   template <class Field>
   void apply(dem::ParticleStore& grains, const dem::Domain& domain, const Field& field,
-             std::vector<double>* drag_x = nullptr) const {
+             std::vector<double>* drag_x = nullptr,
+             std::span<const std::size_t> blocks = {}) const {
     const std::size_t n = grains.size();
     if (drag_x) drag_x->resize(n);  // every element is written below
     const Vec3 g = domain.gravity();
@@ -132,17 +136,21 @@ class FluidForces {
         BEDLOAD_OMP(for schedule(static))
         for (std::ptrdiff_t c = 0; c < cells; ++c)
           h[c] = m_drag.hindrance(phi[static_cast<std::size_t>(c)]);
-        BEDLOAD_OMP(for schedule(static))
-        for (std::ptrdiff_t k = 0; k < count; ++k)
-          grain(static_cast<std::size_t>(k), beta);
+        const auto [begin, end] =
+            parallel::block_of(blocks, n, parallel::thread_index(), parallel::team_size());
+        for (std::size_t k = begin; k < end; ++k)
+          grain(k, beta);
       }
     } else {
       auto beta = [&](double z, double speed, double d) {
         return drag::momentum_exchange(m_drag, speed, d, field.solid_fraction_at(z), m_p.fluid);
       };
-      BEDLOAD_OMP(parallel for schedule(static) if (count >= parallel::min_parallel_items))
-      for (std::ptrdiff_t k = 0; k < count; ++k)
-        grain(static_cast<std::size_t>(k), beta);
+      BEDLOAD_OMP(parallel if (count >= parallel::min_parallel_items)) {
+        const auto [begin, end] =
+            parallel::block_of(blocks, n, parallel::thread_index(), parallel::team_size());
+        for (std::size_t k = begin; k < end; ++k)
+          grain(k, beta);
+      }
     }
   }
 
