@@ -121,6 +121,8 @@ TEST_CASE("the DEM step gives the same bits for one, two and three threads") {
   for (int threads : {1, 2, 3}) {
     ThreadCount use(threads);
     auto sys = make_gas(5);
+    const std::vector<std::size_t> before(sys.grain_blocks().begin(), sys.grain_blocks().end());
+    REQUIRE(before == std::vector<std::size_t>{0, sys.particles().size()});  // no pass yet
     for (int s = 0; s < 1200; ++s)
       sys.step();
     results.push_back(state_by_id(sys.particles()));

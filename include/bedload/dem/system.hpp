@@ -417,7 +417,8 @@ class System {
   // The blocks of grain_block() for the balancer's current shares and the list's rows: after
   // every list build and every move of the shares.
   void refresh_cuts() {
-    const int team = m_contact_balance.team();
+    // Before the first force pass the balancer has no team yet: one block, all the grains.
+    const int team = std::max(1, m_contact_balance.team());
     m_cuts.resize(static_cast<std::size_t>(team) + 1);
     for (int t = 0; t <= team; ++t) {
       m_cuts[static_cast<std::size_t>(t)] =
