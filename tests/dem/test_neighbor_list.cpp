@@ -2,6 +2,7 @@
 #include <bedload/contact/linear_spring_dashpot.hpp>
 #include <bedload/dem/neighbor_list.hpp>
 #include <bedload/dem/system.hpp>
+#include <limits>
 #include <set>
 #include <utility>
 
@@ -88,6 +89,20 @@ TEST_CASE("a rebuild is due exactly when a grain has moved more than half the sk
   p.position.set(7, start + Vec3(0.000499, 0.0, 0.0));
   REQUIRE_FALSE(list.needs_rebuild(p));
   p.position.set(7, start + Vec3(0.0, 0.0, -0.000501));
+  REQUIRE(list.needs_rebuild(p));
+  // Block by block, as the DEM step checks it: only a block holding grain 7 sees the move.
+  REQUIRE(list.built_for(p.size()));
+  REQUIRE_FALSE(list.built_for(p.size() + 1));
+  REQUIRE_FALSE(dem::NeighborList<int>(0.001).built_for(p.size()));  // never built
+  REQUIRE(list.moved_beyond_skin(p, 0, p.size()));
+  REQUIRE(list.moved_beyond_skin(p, 7, 8));
+  REQUIRE_FALSE(list.moved_beyond_skin(p, 0, 7));
+  REQUIRE_FALSE(list.moved_beyond_skin(p, 8, p.size()));
+  // A NaN position counts as moved, so that the build reports it.
+  p.position.set(7, start);
+  p.position.z[30] = std::numeric_limits<double>::quiet_NaN();
+  REQUIRE(list.moved_beyond_skin(p, 20, 40));
+  REQUIRE_FALSE(list.moved_beyond_skin(p, 0, 20));
   REQUIRE(list.needs_rebuild(p));
 }
 
