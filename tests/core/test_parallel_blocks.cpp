@@ -57,6 +57,9 @@ TEST_CASE("a loop beside the DEM step takes the step's blocks when they fit, els
   REQUIRE(parallel::block_of(cuts, 900, 0, 2) == Block{0, 450});
   REQUIRE(parallel::block_of({}, 1000, 1, 2) == Block{500, 1000});
   REQUIRE(parallel::block_of({}, 1000, 0, 1) == Block{0, 1000});
+  // Cuts that go down somewhere would overlap: equal blocks instead.
+  const std::vector<std::size_t> crossed{0, 700, 300, 1000};
+  REQUIRE(parallel::block_of(crossed, 1000, 1, 3) == Block{333, 666});
 }
 
 TEST_CASE("the load balancer moves the cuts until the threads' times are equal") {

@@ -8,6 +8,7 @@
 #include <bedload/core/error.hpp>
 #include <bedload/core/simd.hpp>
 #include <bedload/core/types.hpp>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -61,7 +62,15 @@ class LinearSpringDashpot {
     /// as a checkpointed history must be: any NaN means "not touching".
     double previous_approach = std::numeric_limits<double>::quiet_NaN();
     /// \brief Whether the pair already touched at the previous step.
-    [[nodiscard]] bool touching() const noexcept { return !std::isnan(previous_approach); }
+    ///
+    /// Tested on the bits, not with std::isnan(), so that it holds in a user's build with
+    /// -ffast-math, which lets the compiler assume that no NaN exists.
+    [[nodiscard]] bool touching() const noexcept {
+      const auto bits = std::bit_cast<std::uint64_t>(previous_approach);
+      constexpr std::uint64_t exponent = 0x7ff0000000000000u;
+      constexpr std::uint64_t mantissa = 0x000fffffffffffffu;
+      return (bits & exponent) != exponent || (bits & mantissa) == 0;  // not a NaN
+    }
   };
   static_assert(sizeof(history_type) == 32);
 
@@ -155,7 +164,7 @@ class LinearSpringDashpot {
       sx[k] = h.spring.x();
       sy[k] = h.spring.y();
       sz[k] = h.spring.z();
-      const bool was_touching = !std::isnan(h.previous_approach);
+      const bool was_touching = h.touching();
       previous[k] = was_touching ? h.previous_approach : 0.0;
       touching[k] = was_touching ? 1.0 : 0.0;
     }

@@ -88,15 +88,16 @@ inline constexpr std::ptrdiff_t min_parallel_items = 4096;
 }
 
 /// \brief The items [first, second) of block \p block of a region of \p team threads over
-/// [0, \p n): [cuts[block], cuts[block + 1]) when \p cuts holds team + 1 cuts from 0 to n (the
-/// blocks of a dem::System, see its grain_blocks()), else equal blocks. A per-grain loop that
+/// [0, \p n): [cuts[block], cuts[block + 1]) when \p cuts holds team + 1 non-decreasing cuts
+/// from 0 to n (the blocks of a dem::System, see its grain_blocks()), else equal blocks, so the
+/// blocks of a team never overlap nor leave a gap. A per-grain loop that
 /// runs beside the DEM step (the fluid forces) takes the step's blocks, so that each grain's
 /// data stays in the cache of the core that works on it in the step.
 [[nodiscard]] inline std::pair<std::size_t, std::size_t> block_of(std::span<const std::size_t> cuts,
                                                                   std::size_t n, int block,
                                                                   int team) noexcept {
   if (team >= 1 && cuts.size() == static_cast<std::size_t>(team) + 1 && cuts.front() == 0 &&
-      cuts.back() == n && block >= 0 && block < team) {
+      cuts.back() == n && block >= 0 && block < team && std::is_sorted(cuts.begin(), cuts.end())) {
     return {cuts[static_cast<std::size_t>(block)], cuts[static_cast<std::size_t>(block) + 1]};
   }
   return {block_begin(n, block, team), block_begin(n, block + 1, team)};

@@ -133,6 +133,10 @@ class System {
     if (moved || !m_list.built_for(m_particles.size())) rebuild_list();
     compute_forces(external, visit);
     kick();
+    // The blocks move once a step, after the last loop that used them (a pass with a visitor,
+    // not timed, leaves them as they are).
+    m_contact_balance.update();
+    refresh_cuts();
     m_time += m_dt;
     ++m_steps;
   }
@@ -165,10 +169,11 @@ class System {
   /// \brief Effective mass of the lightest pair, kg.
   [[nodiscard]] double lightest_pair_mass() const noexcept { return m_lightest_pair_mass; }
   /// \brief The blocks of grains the threads take in every per-grain loop of the step: thread t
-  /// of a team of grain_blocks().size() − 1 works on grains [blocks[t], blocks[t + 1]). The cuts
-  /// follow the contact pass's balance of the threads and move after every force evaluation.
-  /// An external force may split its own per-grain loop the same way (parallel::block_of()), so
-  /// that each grain's data stays in one core's cache.
+  /// of a team of grain_blocks().size() − 1 works on grains [blocks[t], blocks[t + 1]) (a team
+  /// of another size, in the first step after the thread count changed, takes equal blocks
+  /// instead). The cuts follow the contact pass's balance of the threads and move at the end of
+  /// each step and after each list build. An external force may split its own per-grain loop
+  /// the same way (parallel::block_of()), so that each grain's data stays in one core's cache.
   [[nodiscard]] std::span<const std::size_t> grain_blocks() const noexcept { return m_cuts; }
 
   /// \brief Number of pairs in contact (positive normal force) at the last force evaluation.
@@ -878,10 +883,6 @@ class System {
       contacts = block_forces_dispatched(width, 0, n, visit);
     }
     gather_partner_forces();
-    if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
-      m_contact_balance.update();  // after the gather, which used the same blocks
-      refresh_cuts();
-    }
     m_contacts = contacts;
     external(p);
     if (m_parameters.local_damping > 0.0) apply_local_damping();
