@@ -83,7 +83,7 @@
 /// \brief Placed last in a loop's body, keeps the compiler from vectorising the loop (an
 /// empty volatile asm statement: no instruction, no memory clobber). For loops of indirect
 /// loads (x[j] for a listed partner j), which GCC would otherwise vectorise by loading each
-/// lane alone and inserting it, with spills: the scalar loops of the contact pass are 3.7%
+/// lane alone and inserting it, with spills: the scalar loops of the contact pass are 2.8%
 /// faster on the settled bed (docs/performance.md), and hardware gathers slower still.
 #define BEDLOAD_SCALAR_LOOP() asm volatile("")
 #else
