@@ -26,6 +26,7 @@
 #include <span>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace bedload {
@@ -668,8 +669,12 @@ class Simulation {
     const double* drag = m_grain_drag.data();
     const std::span<const std::size_t> blocks = m_dem.grain_blocks();
     BEDLOAD_OMP(parallel if (static_cast<std::ptrdiff_t>(n) >= parallel::min_parallel_items)) {
-      const auto [begin, end] =
+      // Plain variables, not a structured binding: clang 14 cannot name a binding inside
+      // the OpenMP simd construct below.
+      const std::pair<std::size_t, std::size_t> block =
           parallel::block_of(blocks, n, parallel::thread_index(), parallel::team_size());
+      const std::size_t begin = block.first;
+      const std::size_t end = block.second;
       BEDLOAD_OMP(simd)
       for (std::size_t i = begin; i < end; ++i)
         impulse[i] += drag[i] * dt;
