@@ -183,7 +183,9 @@ class System {
   /// force buffer.
   [[nodiscard]] std::size_t bytes() const noexcept {
     return m_particles.bytes() + m_list.bytes() + m_pair.capacity() * sizeof(PairForce) +
-           m_slot.capacity() * sizeof(std::int32_t) + m_was_touching.capacity();
+           m_slot.capacity() * sizeof(std::int32_t) + m_was_touching.capacity() +
+           m_partner_sum.capacity() * sizeof(PartnerSum) +
+           m_partner_rows.capacity() * sizeof(RowSpan);
   }
 
   /// \brief Tilt gravity to the slope \p alpha (rad), keeping the box; e.g. to load a settled bed.
@@ -380,6 +382,11 @@ class System {
     const std::int32_t* partner_offsets = m_list.partner_offsets().data();
     std::uint8_t* was_touching = m_was_touching.data();
     const std::size_t n = m_particles.size();
+    detail::resize_exact(m_partner_sum, n);
+    detail::resize_exact(m_partner_rows, n);
+    PartnerSum* partner_sum = m_partner_sum.data();
+    RowSpan* partner_rows = m_partner_rows.data();
+    const std::int32_t* rows = m_list.rows().data();
     // Each thread fills the entries of its own grains (the rows' entries, and the shares for
     // them in partner order), so that it finds them in its own cache in the force pass; the
     // slots, each entry's place in partner order, are scattered writes.
@@ -392,6 +399,15 @@ class System {
            k < static_cast<std::size_t>(partner_offsets[end]); ++k) {
         pair[k] = PairForce{};
         slot[by_partner[k]] = static_cast<std::int32_t>(k);
+      }
+      // The first and last row naming each grain as partner (the entries in partner order
+      // are in row order); a grain no row names gets {0, 0}.
+      for (std::size_t j = begin; j < end; ++j) {
+        const std::int32_t k0 = partner_offsets[j];
+        const std::int32_t k1 = partner_offsets[j + 1];
+        partner_rows[j] =
+            k0 < k1 ? RowSpan{rows[by_partner[k0]], rows[by_partner[k1 - 1]]} : RowSpan{0, 0};
+        partner_sum[j] = PartnerSum{};
       }
     }
   }
@@ -509,6 +525,18 @@ class System {
   struct PairForce {
     double force[3];
     double torque_j[3];
+  };
+  // What the rows add up for a partner whose rows all lie in one thread's block of the contact
+  // pass: −Σ force and Σ torque_j, in entry order, as gather_partner_forces() would sum the
+  // shares. Zero between force passes (the gather clears it).
+  struct PartnerSum {
+    double force[3];
+    double torque[3];
+  };
+  // The first and last row whose entries name a grain as partner.
+  struct RowSpan {
+    std::int32_t first;
+    std::int32_t last;
   };
 
   // Scratch of the contact pass, one per thread: the touching pairs met in a run of rows, with
@@ -691,13 +719,15 @@ class System {
       if (b.count + PairBatch::chunk > PairBatch::capacity) {
         const std::size_t total = b.count;
         b.count = total - total % w;  // whole packs now, the rest with the next chunk's pairs
-        contacts += evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, visit);
+        contacts += evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, first_row,
+                                      last_row, visit);
         b.count = total;
         b.keep_tail(total - total % w);
       }
     }
     if (b.count > 0) {
-      contacts += evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, visit);
+      contacts += evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, first_row,
+                                    last_row, visit);
     }
     return contacts;
   }
@@ -730,15 +760,20 @@ class System {
   }
 
   // The geometry of each pair of \p b (in SIMD lanes), the law, then the sums into the rows'
-  // grains and the partners' shares, in batch order (which is entry order). Returns the
-  // contacts (pairs with a positive normal force).
+  // grains and the partners' shares, in batch order (which is entry order). A partner whose
+  // rows all lie in this block, [first_row, last_row), gets its share added to its PartnerSum
+  // at once (no other thread writes it); any other partner's share is stored for the gather.
+  // Returns the contacts (pairs with a positive normal force).
   template <class P, class Visitor>
   BEDLOAD_INLINE std::size_t evaluate_batch(PairBatch& b, History* history, PairForce* pair,
                                             const std::int32_t* slot, double* fx, double* fy,
                                             double* fz, double* tx, double* ty, double* tz,
-                                            Visitor& visit) const noexcept {
+                                            std::size_t first_row, std::size_t last_row,
+                                            Visitor& visit) noexcept {
     contact::ContactGeometryBatch& g = b.geometry;
     const std::size_t count = b.count;
+    const RowSpan* partner_rows = m_partner_rows.data();
+    PartnerSum* partner_sum = m_partner_sum.data();
     constexpr std::size_t w = simd::width_of<P>;
     const std::size_t packed = count - count % w;
     for (std::size_t k = 0; k < packed; k += w)
@@ -763,8 +798,21 @@ class System {
       tx[i] += c.torque_i_x[k];
       ty[i] += c.torque_i_y[k];
       tz[i] += c.torque_i_z[k];
-      pair[slot[g.entry[k]]] = PairForce{{c.force_x[k], c.force_y[k], c.force_z[k]},
-                                         {c.torque_j_x[k], c.torque_j_y[k], c.torque_j_z[k]}};
+      const auto j = static_cast<std::size_t>(b.partner[k]);
+      const RowSpan span = partner_rows[j];
+      if (static_cast<std::size_t>(span.first) >= first_row &&
+          static_cast<std::size_t>(span.last) < last_row) {
+        PartnerSum& q = partner_sum[j];
+        q.force[0] -= c.force_x[k];
+        q.force[1] -= c.force_y[k];
+        q.force[2] -= c.force_z[k];
+        q.torque[0] += c.torque_j_x[k];
+        q.torque[1] += c.torque_j_y[k];
+        q.torque[2] += c.torque_j_z[k];
+      } else {
+        pair[slot[g.entry[k]]] = PairForce{{c.force_x[k], c.force_y[k], c.force_z[k]},
+                                           {c.torque_j_x[k], c.torque_j_y[k], c.torque_j_z[k]}};
+      }
       contacts += c.normal_force[k] > 0.0 ? 1 : 0;
       if constexpr (!std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
         visit(i, static_cast<std::size_t>(b.partner[k]), Vec3(b.dx[k], b.dy[k], b.dz[k]), c[k]);
@@ -814,12 +862,20 @@ class System {
   }
 #endif
 
-  // Each grain adds what its partners' rows stored for it, in entry order, and its weight.
+  // Each grain adds what its partners' rows gave it, summed in entry order, and its weight:
+  // the PartnerSum that one block of the contact pass made, or else the shares stored for it
+  // (its rows lay in more than one block), summed here in the same order, so that both ways
+  // give the same bits.
   void gather_partner_forces() noexcept {
     ParticleStore& p = m_particles;
     const auto n = static_cast<std::ptrdiff_t>(p.size());
     const std::int32_t* offsets = m_list.partner_offsets().data();
     const PairForce* pair = m_pair.data();
+    PartnerSum* partner_sum = m_partner_sum.data();
+    const RowSpan* partner_rows = m_partner_rows.data();
+    const std::size_t* pass_begin = m_pass_begin.data();
+    const std::size_t* pass_end = m_pass_end.data();
+    const int pass_team = m_pass_team;
     const Vec3 g = m_domain.gravity();
     const double* m = p.mass.data();
     const std::uint8_t* fixed = p.fixed.data();
@@ -832,16 +888,33 @@ class System {
     BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
       const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
       for (std::size_t j = begin; j < end; ++j) {
+        const RowSpan span = partner_rows[j];
+        const auto first = static_cast<std::size_t>(span.first);
+        const auto last = static_cast<std::size_t>(span.last);
+        bool summed = false;
+        for (int b = 0; b < pass_team; ++b)
+          summed |= pass_begin[b] <= first && last < pass_end[b];
         double f[3] = {0.0, 0.0, 0.0};
         double t[3] = {0.0, 0.0, 0.0};
-        for (std::int32_t k = offsets[j]; k < offsets[j + 1]; ++k) {
-          const PairForce& q = pair[k];  // the shares are stored in partner order
-          f[0] -= q.force[0];
-          f[1] -= q.force[1];
-          f[2] -= q.force[2];
-          t[0] += q.torque_j[0];
-          t[1] += q.torque_j[1];
-          t[2] += q.torque_j[2];
+        if (summed) {
+          PartnerSum& q = partner_sum[j];
+          f[0] = q.force[0];
+          f[1] = q.force[1];
+          f[2] = q.force[2];
+          t[0] = q.torque[0];
+          t[1] = q.torque[1];
+          t[2] = q.torque[2];
+          q = PartnerSum{};
+        } else {
+          for (std::int32_t k = offsets[j]; k < offsets[j + 1]; ++k) {
+            const PairForce& q = pair[k];  // the shares are stored in partner order
+            f[0] -= q.force[0];
+            f[1] -= q.force[1];
+            f[2] -= q.force[2];
+            t[0] += q.torque_j[0];
+            t[1] += q.torque_j[1];
+            t[2] += q.torque_j[2];
+          }
         }
         const double weight = fixed[j] ? 0.0 : m[j];
         fx[j] += f[0] + weight * g.x();
@@ -872,14 +945,28 @@ class System {
         balance.prepare(team);
         refresh_cuts();
       }
+      // Each thread notes its block, for the gather to know which partners were summed.
+      const auto slots = static_cast<std::size_t>(std::max(1, parallel::thread_count()));
+      m_pass_begin.resize(slots);
+      m_pass_end.resize(slots);
+      std::size_t* pass_begin = m_pass_begin.data();
+      std::size_t* pass_end = m_pass_end.data();
+      int pass_team = 1;
       BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items)) {
         const auto start = std::chrono::steady_clock::now();
         const int t = parallel::thread_index();
-        const auto [begin, end] = grain_block(t, parallel::team_size());
-        contacts += block_forces_dispatched(width, begin, end, visit);
+        const std::pair<std::size_t, std::size_t> block = grain_block(t, parallel::team_size());
+        pass_begin[t] = block.first;
+        pass_end[t] = block.second;
+        if (t == 0) pass_team = parallel::team_size();
+        contacts += block_forces_dispatched(width, block.first, block.second, visit);
         balance.record(t, parallel::team_size(), parallel::seconds_since(start));
       }
+      m_pass_team = pass_team;
     } else {
+      m_pass_begin.assign(1, 0);
+      m_pass_end.assign(1, n);
+      m_pass_team = 1;
       contacts = block_forces_dispatched(width, 0, n, visit);
     }
     gather_partner_forces();
@@ -919,6 +1006,11 @@ class System {
   parallel::LoadBalancer m_contact_balance;  // the threads' shares of the contact pass
   std::vector<std::size_t> m_cuts;           // and their grain blocks, see grain_block()
   std::vector<std::uint8_t> m_was_touching;
+  std::vector<PartnerSum> m_partner_sum;  // per grain, see PartnerSum
+  std::vector<RowSpan> m_partner_rows;    // per grain: the rows that name it as partner
+  std::vector<std::size_t> m_pass_begin;  // the blocks of the last contact pass, per thread,
+  std::vector<std::size_t> m_pass_end;    // and how many threads it had
+  int m_pass_team = 1;
   double m_dt = 0.0;
   double m_time = 0.0;
   std::size_t m_steps = 0;
