@@ -400,13 +400,15 @@ class System {
         pair[k] = PairForce{};
         slot[by_partner[k]] = static_cast<std::int32_t>(k);
       }
-      // The first and last row naming each grain as partner (the entries in partner order
-      // are in row order); a grain no row names gets {0, 0}.
+      // The span of each grain and of the rows naming it as partner (the entries in partner
+      // order are in row order).
       for (std::size_t j = begin; j < end; ++j) {
         const std::int32_t k0 = partner_offsets[j];
         const std::int32_t k1 = partner_offsets[j + 1];
-        partner_rows[j] =
-            k0 < k1 ? RowSpan{rows[by_partner[k0]], rows[by_partner[k1 - 1]]} : RowSpan{0, 0};
+        const auto self = static_cast<std::int32_t>(j);
+        partner_rows[j] = k0 < k1 ? RowSpan{std::min(self, rows[by_partner[k0]]),
+                                            std::max(self, rows[by_partner[k1 - 1]])}
+                                  : RowSpan{self, self};
         partner_sum[j] = PartnerSum{};
       }
     }
@@ -526,14 +528,15 @@ class System {
     double force[3];
     double torque_j[3];
   };
-  // What the rows add up for a partner whose rows all lie in one thread's block of the contact
-  // pass: −Σ force and Σ torque_j, in entry order, as gather_partner_forces() would sum the
-  // shares. Zero between force passes (the gather clears it).
+  // What the rows add up for a partner that lies, with all the rows naming it, in one thread's
+  // block of the contact pass: −Σ force and Σ torque_j, in entry order, as
+  // gather_partner_forces() would sum the shares. Only that thread writes and reads it, so it
+  // never moves between cores. Zero between force passes (the gather clears it).
   struct PartnerSum {
     double force[3];
     double torque[3];
   };
-  // The first and last row whose entries name a grain as partner.
+  // The lowest and highest index among a grain and the rows whose entries name it as partner.
   struct RowSpan {
     std::int32_t first;
     std::int32_t last;
@@ -760,9 +763,9 @@ class System {
   }
 
   // The geometry of each pair of \p b (in SIMD lanes), the law, then the sums into the rows'
-  // grains and the partners' shares, in batch order (which is entry order). A partner whose
-  // rows all lie in this block, [first_row, last_row), gets its share added to its PartnerSum
-  // at once (no other thread writes it); any other partner's share is stored for the gather.
+  // grains and the partners' shares, in batch order (which is entry order). A partner that lies,
+  // with all the rows naming it, in this block, [first_row, last_row), gets its share added to
+  // its PartnerSum at once; any other partner's share is stored for the gather.
   // Returns the contacts (pairs with a positive normal force).
   template <class P, class Visitor>
   BEDLOAD_INLINE std::size_t evaluate_batch(PairBatch& b, History* history, PairForce* pair,
