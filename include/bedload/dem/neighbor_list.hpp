@@ -264,30 +264,28 @@ class NeighborList {
     m_old_history.swap(m_history);
     const bool have_old = m_old_offsets.size() == n + 1;
 
-    // Spatial sort: the columns of cells in Morton (Z-curve) order over x and y, each column
-    // bottom to top, so that the neighbors of a grain, above and below as well as beside it,
-    // sit close to it in memory even in a bed of 10^6 grains.
+    // Spatial sort: the columns of cells row by row, along the horizontal axis with fewer
+    // cells, each column bottom to top. A bed is a slab, a few cells deep: a grain's neighbors
+    // beside it sit within one row of columns of it in memory, and those above and below it
+    // within its column. (A Morton order of the columns kept most neighbors closer but sent
+    // some far: 4% slower on a settled bed of 1e4 grains, 3% on 1e5, the same on 1e6.)
     m_permutation.clear();
     if (m_sort_interval > 0 && m_builds % m_sort_interval == 0 && n > 1) {
-      auto morton = [](std::uint32_t a, std::uint32_t b) {
-        std::uint64_t code = 0;
-        for (int bit = 0; bit < 32; ++bit) {
-          code |= static_cast<std::uint64_t>((a >> bit) & 1u) << (2 * bit);
-          code |= static_cast<std::uint64_t>((b >> bit) & 1u) << (2 * bit + 1);
+      std::vector<std::int32_t> cell_order;
+      cell_order.reserve(ncells);
+      const bool x_fastest = ncx <= ncy;
+      const int n_fast = x_fastest ? ncx : ncy;
+      const int n_slow = x_fastest ? ncy : ncx;
+      for (int slow = 0; slow < n_slow; ++slow) {
+        for (int fast = 0; fast < n_fast; ++fast) {
+          const int cx = x_fastest ? fast : slow;
+          const int cy = x_fastest ? slow : fast;
+          for (int cz = 0; cz < ncz; ++cz) {
+            cell_order.push_back(
+                static_cast<std::int32_t>((static_cast<std::size_t>(cz) * ncy + cy) * ncx + cx));
+          }
         }
-        return code;
-      };
-      std::vector<std::int32_t> cell_order(ncells);
-      std::vector<std::uint64_t> cell_key(ncells);
-      for (std::size_t c = 0; c < ncells; ++c) {
-        const auto cx = static_cast<std::uint32_t>(c % ncx);
-        const auto cy = static_cast<std::uint32_t>((c / ncx) % ncy);
-        const auto cz = static_cast<std::uint64_t>(c / (static_cast<std::size_t>(ncx) * ncy));
-        cell_order[c] = static_cast<std::int32_t>(c);
-        cell_key[c] = morton(cx, cy) * static_cast<std::uint64_t>(ncz) + cz;
       }
-      std::sort(cell_order.begin(), cell_order.end(),
-                [&](std::int32_t a, std::int32_t b) { return cell_key[a] < cell_key[b]; });
       m_permutation.reserve(n);  // new → old, also for the history carry-over below
       for (std::int32_t c : cell_order) {
         for (std::int32_t m = m_cell_start[c]; m < m_cell_start[c + 1]; ++m)
