@@ -777,6 +777,7 @@ class System {
     const std::size_t count = b.count;
     const RowSpan* partner_rows = m_partner_rows.data();
     PartnerSum* partner_sum = m_partner_sum.data();
+    const bool whole = first_row == 0 && last_row == m_particles.size();
     constexpr std::size_t w = simd::width_of<P>;
     const std::size_t packed = count - count % w;
     for (std::size_t k = 0; k < packed; k += w)
@@ -802,9 +803,9 @@ class System {
       ty[i] += c.torque_i_y[k];
       tz[i] += c.torque_i_z[k];
       const auto j = static_cast<std::size_t>(b.partner[k]);
-      const RowSpan span = partner_rows[j];
-      if (static_cast<std::size_t>(span.first) >= first_row &&
-          static_cast<std::size_t>(span.last) < last_row) {
+      // (A block of all the grains, one thread's, sums every partner without looking.)
+      if (whole || (static_cast<std::size_t>(partner_rows[j].first) >= first_row &&
+                    static_cast<std::size_t>(partner_rows[j].last) < last_row)) {
         PartnerSum& q = partner_sum[j];
         q.force[0] -= c.force_x[k];
         q.force[1] -= c.force_y[k];
@@ -891,12 +892,13 @@ class System {
     BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
       const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
       for (std::size_t j = begin; j < end; ++j) {
-        const RowSpan span = partner_rows[j];
-        const auto first = static_cast<std::size_t>(span.first);
-        const auto last = static_cast<std::size_t>(span.last);
-        bool summed = false;
-        for (int b = 0; b < pass_team; ++b)
-          summed |= pass_begin[b] <= first && last < pass_end[b];
+        bool summed = pass_team == 1;
+        if (!summed) {
+          const auto first = static_cast<std::size_t>(partner_rows[j].first);
+          const auto last = static_cast<std::size_t>(partner_rows[j].last);
+          for (int b = 0; b < pass_team; ++b)
+            summed |= pass_begin[b] <= first && last < pass_end[b];
+        }
         double f[3] = {0.0, 0.0, 0.0};
         double t[3] = {0.0, 0.0, 0.0};
         if (summed) {
