@@ -253,6 +253,41 @@ TEST_CASE("a spatial sort permutes the grains and carries each contact's history
     REQUIRE(ps.radius[i] == radius_of[ps.id[i]]);
 }
 
+TEST_CASE("the spatial sort lays the grains out row of cell columns by row of cell columns") {
+  auto sys = make_gas(1);  // the list built by the constructor sorted the grains
+  const auto& p = sys.particles();
+  const auto& list = sys.neighbor_list();
+  REQUIRE(list.sort_count() == 1);
+  // The cells of the build: at least one interaction range wide; in this square box the rows of
+  // columns run along x, one row per cell in y.
+  const double length = sys.domain().length_y();
+  const double range = 2.0 * p.max_radius() + list.skin();
+  const int rows_of_columns = static_cast<int>(length / range);
+  REQUIRE(rows_of_columns >= 8);
+  auto row_of = [&](std::size_t i) {
+    return std::clamp(static_cast<int>(p.position.y[i] / (length / rows_of_columns)), 0,
+                      rows_of_columns - 1);
+  };
+  std::vector<std::size_t> per_row(static_cast<std::size_t>(rows_of_columns), 0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (i > 0) REQUIRE(row_of(i - 1) <= row_of(i));  // row by row in memory
+    ++per_row[static_cast<std::size_t>(row_of(i))];
+  }
+  // So a listed partner (not across the periodic seam in y) lies within two rows of the grain
+  // in memory. A Morton order of the columns would send the pairs on either side of its
+  // halving lines about n/2 away.
+  const std::size_t widest = *std::max_element(per_row.begin(), per_row.end());
+  std::size_t farthest = 0;
+  for (std::size_t i = 0; i + 1 < list.offsets().size(); ++i) {
+    for (auto e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e) {
+      if (list.image_y()[e] != 0) continue;
+      const auto j = static_cast<std::size_t>(list.neighbors()[e]);
+      farthest = std::max(farthest, i > j ? i - j : j - i);
+    }
+  }
+  REQUIRE(farthest < 2 * widest);
+}
+
 TEST_CASE("the transpose of the neighbor list holds every entry once, under its partner") {
   auto sys = make_gas(1);
   for (int s = 0; s < 50; ++s)
