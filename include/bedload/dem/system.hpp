@@ -933,9 +933,10 @@ class System {
   }
 
   // Contacts without write conflicts: blocks of rows in parallel (each writes only its own
-  // grains and its own entries), then a gather over the transpose. Every sum runs in an order fixed
-  // by the indices, so the forces are bit-identical for any thread count. A visitor (not
-  // thread-safe in general) makes the row pass serial, with the same arithmetic.
+  // grains, their partner sums and its own entries), then the gather of the partner sums or,
+  // for the partners whose rows straddle a cut, of the shares stored over the transpose. Every sum
+  // runs in an order fixed by the indices, so the forces are bit-identical for any thread count. A
+  // visitor (not thread-safe in general) makes the row pass serial, with the same arithmetic.
   template <class External, class Visitor>
   void compute_forces(External& external, Visitor& visit) {
     ParticleStore& p = m_particles;
