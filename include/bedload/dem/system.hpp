@@ -530,8 +530,9 @@ class System {
   };
   // What the rows add up for a partner that lies, with all the rows naming it, in one thread's
   // block of the contact pass: −Σ force and Σ torque_j, in entry order, as
-  // gather_partner_forces() would sum the shares. Only that thread writes and reads it, so it
-  // never moves between cores. Zero between force passes (the gather clears it).
+  // gather_partner_forces() would sum the shares. In a parallel pass the thread of that block
+  // both writes it and, in the gather, reads it, so it does not move between cores. Zero
+  // between force passes (the gather clears it).
   struct PartnerSum {
     double force[3];
     double torque[3];
