@@ -23,7 +23,8 @@ function(bedload_add_test name)
   catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES TIMEOUT 600)
 endfunction()
 
-bedload_add_test(test_core core/test_error.cpp core/test_version.cpp core/test_parallel_blocks.cpp)
+bedload_add_test(test_core core/test_error.cpp core/test_version.cpp core/test_parallel_blocks.cpp
+  core/test_simd.cpp)
 target_compile_definitions(test_core PRIVATE BEDLOAD_EXPECTED_VERSION="${PROJECT_VERSION}")
 
 # Every public header must compile on its own (and twice in one unit, for the include guard).

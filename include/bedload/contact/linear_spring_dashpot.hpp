@@ -335,7 +335,8 @@ class LinearSpringDashpot {
     // c_n δ̇ dt removes the first-order error that the phase of the touch within the step
     // would otherwise put into the delivered restitution. (The spring force starts from 0
     // continuously and needs no such care.)
-    const auto first = both(both(l.touching == 0.0, approach > 0.0), l.overlap < approach * dt);
+    const auto first = both(both(simd::equal(l.touching, 0.0), simd::greater(approach, 0.0)),
+                            simd::less(l.overlap, approach * dt));
     T fn_first = l.overlap * 0.0;
     T since_touch = fn_first;
     if (simd::any(first)) {  // rare: skip the divisions when no lane needs them
@@ -358,11 +359,12 @@ class LinearSpringDashpot {
     const T c = xi_n * xi_n / xi_len2;
     const T series = 1.0 + c * (0.5 + c * (0.375 + c * 0.3125));
     T f = series;
-    if (simd::any(c >= 1e-4)) {  // rare: a normal that turned fast
+    if (simd::any(simd::greater_equal(c, 1e-4))) {  // rare: a normal that turned fast
       const T exact = 1.0 / simd::sqrt(1.0 - c);
-      f = select(c < 1e-4, series, select(c < 1.0, exact, 0.0));  // c ≥ 1: ξ along n
+      f = select(simd::less(c, 1e-4), series,
+                 select(simd::less(c, 1.0), exact, 0.0));  // c ≥ 1: ξ along n
     }
-    const auto has_spring = xi_len2 > 0.0;
+    const auto has_spring = simd::greater(xi_len2, 0.0);
     const T rx = select(has_spring, (l.sx - xi_n * l.nx) * f, l.sx);
     const T ry = select(has_spring, (l.sy - xi_n * l.ny) * f, l.sy);
     const T rz = select(has_spring, (l.sz - xi_n * l.nz) * f, l.sz);
@@ -371,7 +373,7 @@ class LinearSpringDashpot {
     T xiy = select(first, vty * since_touch, ry + vty * dt);
     T xiz = select(first, vtz * since_touch, rz + vtz * dt);
     T fn = select(first, fn_first, fn_later);
-    fn = select(fn > 0.0, fn, 0.0);  // a contact never pulls (see restitution.hpp)
+    fn = select(simd::greater(fn, 0.0), fn, 0.0);  // a contact never pulls (see restitution.hpp)
 
     const T ct = m_two_zeta_t_sqrt_kt * sqrt_m;
     T ftx = -kt * xix - ct * vtx;
@@ -379,7 +381,7 @@ class LinearSpringDashpot {
     T ftz = -kt * xiz - ct * vtz;
     const T ft_max = m_p.friction * fn;
     const T ft_len2 = (ftx * ftx + fty * fty) + ftz * ftz;
-    const auto sliding = ft_len2 > ft_max * ft_max;
+    const auto sliding = simd::greater(ft_len2, ft_max * ft_max);
     if (simd::any(sliding)) {
       const T scale = ft_max / simd::sqrt(ft_len2);
       ftx = select(sliding, ftx * scale, ftx);

@@ -6,8 +6,9 @@
 /// With GCC or Clang on x86-64 a pack is a GNU vector of 2 (SSE2, the baseline of every
 /// x86-64 build), 4 (AVX) or 8 (AVX-512F) doubles; elsewhere, or with another compiler, only
 /// plain doubles are used. Kernels are written once as templates on the value type and run
-/// either on doubles (one pair) or on packs (width_of<T> pairs): +, −, ×, ÷ and the comparisons
-/// act lane by lane, select() replaces the branches, and sqrt() is the packed square root.
+/// either on doubles (one pair) or on packs (width_of<T> pairs): +, −, ×, ÷ act lane by lane,
+/// the comparisons are the functions greater(), greater_equal(), less() and equal(), select()
+/// replaces the branches, and sqrt() is the packed square root.
 /// Every operation is correctly rounded in both forms, so a kernel gives the same bits per lane
 /// as it does on one double, at every width, provided the compiler does not fuse multiplies and
 /// adds (-ffp-contract=off).
@@ -20,6 +21,13 @@
 ///
 /// Why not leave it to the auto-vectoriser: std::sqrt may set errno, which keeps GCC from
 /// vectorising a loop that calls it unless the user compiles with -fno-math-errno.
+///
+/// Why comparisons are functions and not the operators: GCC 12 lowers a comparison of packs
+/// that the function's own target cannot do in one instruction before inlining. A kernel
+/// template has the default target (SSE2), so `a > b` on eight lanes, written in it, was
+/// compiled as eight scalar compares even once inlined into the AVX-512F kernel: 144 of them in
+/// the contact pass, 12% of its time on the settled bed (docs/performance.md). The functions
+/// carry the pack's target, so the compare is one vcmppd into a mask register.
 
 #include <atomic>
 #include <cmath>
@@ -176,6 +184,30 @@ using Pack = Pack2;
   TARGET inline MASK both(const MASK& a, const MASK& b) noexcept {                          \
     return a & b;                                                                           \
   }                                                                                         \
+  /** \brief Lanes where \p a > \p b. */                                                    \
+  TARGET inline MASK greater(const PACK& a, const PACK& b) noexcept {                       \
+    return a > b;                                                                           \
+  }                                                                                         \
+  /** \brief Lanes where \p a > \p b. */                                                    \
+  TARGET inline MASK greater(const PACK& a, double b) noexcept {                            \
+    return a > b;                                                                           \
+  }                                                                                         \
+  /** \brief Lanes where \p a ≥ \p b. */                                                  \
+  TARGET inline MASK greater_equal(const PACK& a, double b) noexcept {                      \
+    return a >= b;                                                                          \
+  }                                                                                         \
+  /** \brief Lanes where \p a < \p b. */                                                    \
+  TARGET inline MASK less(const PACK& a, const PACK& b) noexcept {                          \
+    return a < b;                                                                           \
+  }                                                                                         \
+  /** \brief Lanes where \p a < \p b. */                                                    \
+  TARGET inline MASK less(const PACK& a, double b) noexcept {                               \
+    return a < b;                                                                           \
+  }                                                                                         \
+  /** \brief Lanes where \p a = \p b. */                                                    \
+  TARGET inline MASK equal(const PACK& a, double b) noexcept {                              \
+    return a == b;                                                                          \
+  }                                                                                         \
   /** \brief A pack read from \p p (unaligned). */                                          \
   template <>                                                                               \
   TARGET inline PACK load<PACK>(const double* p) noexcept {                                 \
@@ -210,6 +242,22 @@ inline bool any(bool condition) noexcept {
 /// \brief Both conditions (the scalar form of both()).
 inline bool both(bool a, bool b) noexcept {
   return a && b;
+}
+/// \brief \p a > \p b (the scalar form of the comparisons).
+inline bool greater(double a, double b) noexcept {
+  return a > b;
+}
+/// \brief \p a ≥ \p b.
+inline bool greater_equal(double a, double b) noexcept {
+  return a >= b;
+}
+/// \brief \p a < \p b.
+inline bool less(double a, double b) noexcept {
+  return a < b;
+}
+/// \brief \p a = \p b.
+inline bool equal(double a, double b) noexcept {
+  return a == b;
 }
 /// \brief The square root of one double (the scalar form of the kernels).
 inline double sqrt(double x) noexcept {

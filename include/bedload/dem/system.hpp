@@ -744,7 +744,7 @@ class System {
     const T d2 = simd::load<T>(b.d2 + k);
     const T reach = simd::load<T>(b.reach + k);
     const T inverse_distance = 1.0 / simd::sqrt(d2);
-    const auto apart = d2 > 0.0;  // coincident centres: push along z
+    const auto apart = simd::greater(d2, 0.0);  // coincident centres: push along z
     const T nx = select(apart, simd::load<T>(b.dx + k) * inverse_distance, 0.0);
     const T ny = select(apart, simd::load<T>(b.dy + k) * inverse_distance, 0.0);
     const T nz = select(apart, simd::load<T>(b.dz + k) * inverse_distance, 1.0);
