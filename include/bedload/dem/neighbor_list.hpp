@@ -26,6 +26,17 @@ void resize_exact(std::vector<T>& v, std::size_t n) {
   v.resize(n);
 }
 
+/// \brief v.resize(n) for the arrays sized by the pair count, which changes by a little at
+/// every rebuild: a vector that must grow gets 1/16 more capacity than n, so that the next
+/// builds do not each reallocate it (a reallocation copies the array and touches fresh pages,
+/// and a first touch of a page is a page fault, 11 µs each on the virtual machine of
+/// docs/performance.md).
+template <class T>
+void resize_with_room(std::vector<T>& v, std::size_t n) {
+  if (n > v.capacity()) v.reserve(n + n / 16);
+  v.resize(n);
+}
+
 /// \brief Stable counting sort of the items 0 … m−1 by key_of(item) ∈ [0, keys): `start` gets
 /// the keys' first positions (keys + 1 values) and `sorted` the items in key order, ties in
 /// item order. Each of up to `threads` threads counts and places a contiguous block of items,
@@ -35,7 +46,7 @@ void counting_sort(std::size_t m, std::size_t keys, const KeyOf& key_of, int thr
                    std::vector<std::int32_t>& start, std::vector<std::int32_t>& sorted,
                    std::vector<std::int32_t>& counts) {
   resize_exact(start, keys + 1);
-  resize_exact(sorted, m);
+  resize_with_room(sorted, m);
   resize_exact(counts, static_cast<std::size_t>(threads) * keys);
   std::int32_t* const first = start.data();
   std::int32_t* const out = sorted.data();
@@ -408,10 +419,10 @@ class NeighborList {
         m_history.shrink_to_fit();
       }
     } else {
-      detail::resize_exact(m_neighbors, total);
-      detail::resize_exact(m_image_x, total);
-      detail::resize_exact(m_image_y, total);
-      detail::resize_exact(m_history, total);
+      detail::resize_with_room(m_neighbors, total);
+      detail::resize_with_room(m_image_x, total);
+      detail::resize_with_room(m_image_y, total);
+      detail::resize_with_room(m_history, total);
       BEDLOAD_OMP(parallel for num_threads(blocks) schedule(static, 1))
       for (int t = 0; t < blocks; ++t) {
         const Chunk& c = m_chunks[t];
@@ -427,16 +438,29 @@ class NeighborList {
       }
     }
     build_transpose(n);
-    // The previous list and the threads' buffers are not needed until the next build; giving
-    // them back keeps one copy of the list (and its history) in memory, not three.
-    release(m_old_offsets);
-    release(m_old_neighbors);
-    release(m_old_history);
-    for (Chunk& c : m_chunks) {
-      release(c.neighbors);
-      release(c.image_x);
-      release(c.image_y);
-      release(c.history);
+    // The previous list and the threads' buffers are not needed until the next build. A build
+    // by one thread gives them back, which keeps one copy of the list (and its history) in
+    // memory, not two: its own buffer becomes the list. A build by several threads keeps them,
+    // emptied: the previous list's arrays become the next build's list arrays, and each
+    // thread's buffer is refilled in place. Allocated afresh at every build, they cost page
+    // faults on every first touch, which made a parallel build of the settled bed of 1e4
+    // grains take twice as long (docs/performance.md), for about 250 bytes per grain kept.
+    if (blocks > 1) {
+      m_old_offsets.clear();
+      m_old_neighbors.clear();
+      m_old_history.clear();
+      for (Chunk& c : m_chunks)
+        c.clear();
+    } else {
+      release(m_old_offsets);
+      release(m_old_neighbors);
+      release(m_old_history);
+      for (Chunk& c : m_chunks) {
+        release(c.neighbors);
+        release(c.image_x);
+        release(c.image_y);
+        release(c.history);
+      }
     }
     ++m_builds;
   }
@@ -550,7 +574,7 @@ class NeighborList {
   void build_transpose(std::size_t n) {
     const std::size_t pairs = m_neighbors.size();
     const int threads = parallel::threads_for(n + pairs);
-    detail::resize_exact(m_rows, pairs);
+    detail::resize_with_room(m_rows, pairs);
     std::int32_t* rows = m_rows.data();
     const std::int32_t* offsets = m_offsets.data();
     const auto count = static_cast<std::ptrdiff_t>(n);

@@ -372,9 +372,9 @@ class System {
   // (clearing twice changes nothing, so a restored run continues bit for bit).
   void reset_pair_buffers() {
     const std::size_t pairs = m_list.pair_count();
-    detail::resize_exact(m_pair, pairs);
-    detail::resize_exact(m_slot, pairs);
-    detail::resize_exact(m_was_touching, pairs);
+    detail::resize_with_room(m_pair, pairs);
+    detail::resize_with_room(m_slot, pairs);
+    detail::resize_with_room(m_was_touching, pairs);
     PairForce* pair = m_pair.data();
     std::int32_t* slot = m_slot.data();
     const std::int32_t* by_partner = m_list.partner_entries().data();
