@@ -419,10 +419,10 @@ class NeighborList {
         m_history.shrink_to_fit();
       }
     } else {
-      detail::resize_with_room(m_neighbors, total);
-      detail::resize_with_room(m_image_x, total);
-      detail::resize_with_room(m_image_y, total);
-      detail::resize_with_room(m_history, total);
+      detail::resize_exact(m_neighbors, total);
+      detail::resize_exact(m_image_x, total);
+      detail::resize_exact(m_image_y, total);
+      detail::resize_exact(m_history, total);
       BEDLOAD_OMP(parallel for num_threads(blocks) schedule(static, 1))
       for (int t = 0; t < blocks; ++t) {
         const Chunk& c = m_chunks[t];
@@ -438,29 +438,18 @@ class NeighborList {
       }
     }
     build_transpose(n);
-    // The previous list and the threads' buffers are not needed until the next build. A build
-    // by one thread gives them back, which keeps one copy of the list (and its history) in
-    // memory, not two: its own buffer becomes the list. A build by several threads keeps them,
-    // emptied: the previous list's arrays become the next build's list arrays, and each
-    // thread's buffer is refilled in place. Allocated afresh at every build, they cost page
-    // faults on every first touch, which made a parallel build of the settled bed of 1e4
-    // grains take twice as long (docs/performance.md), for about 250 bytes per grain kept.
-    if (blocks > 1) {
-      m_old_offsets.clear();
-      m_old_neighbors.clear();
-      m_old_history.clear();
-      for (Chunk& c : m_chunks)
-        c.clear();
-    } else {
-      release(m_old_offsets);
-      release(m_old_neighbors);
-      release(m_old_history);
-      for (Chunk& c : m_chunks) {
-        release(c.neighbors);
-        release(c.image_x);
-        release(c.image_y);
-        release(c.history);
-      }
+    // The previous list and the threads' buffers are not needed until the next build; giving
+    // them back keeps one copy of the list (and its history) in memory, not three. (Keeping
+    // them saved a parallel build its page faults, about 3% of the two-thread step on the
+    // settled 1e4 bed, for 370 bytes per grain: docs/performance.md.)
+    release(m_old_offsets);
+    release(m_old_neighbors);
+    release(m_old_history);
+    for (Chunk& c : m_chunks) {
+      release(c.neighbors);
+      release(c.image_x);
+      release(c.image_y);
+      release(c.history);
     }
     ++m_builds;
   }
