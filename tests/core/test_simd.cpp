@@ -95,12 +95,20 @@ void compare_scalar(const Pairs& p, std::vector<int>& out) {
 void compare_2(const Pairs& p, std::vector<int>& out) {
   compare<simd::Pack2>(p, out);
 }
+// The wider kernels exist where the library runs them: with run-time dispatch (GCC), or up to
+// the compile-time width (Clang needs the target on the whole call chain).
+#if BEDLOAD_SIMD_DISPATCH || BEDLOAD_SIMD_WIDTH >= 4
+#define BEDLOAD_TEST_WIDTH_4 1
 [[gnu::target("avx")]] void compare_4(const Pairs& p, std::vector<int>& out) {
   compare<simd::Pack4>(p, out);
 }
+#endif
+#if BEDLOAD_SIMD_DISPATCH || BEDLOAD_SIMD_WIDTH >= 8
+#define BEDLOAD_TEST_WIDTH_8 1
 [[gnu::target("avx512f")]] void compare_8(const Pairs& p, std::vector<int>& out) {
   compare<simd::Pack8>(p, out);
 }
+#endif
 #endif
 
 BEDLOAD_SIMD_KERNELS_END
@@ -117,13 +125,21 @@ TEST_CASE("the named comparisons set the lanes the scalar comparisons would, at 
 #if BEDLOAD_SIMD_PACKS
   INFO("this CPU runs " << simd::supported_width() << " lanes");
   std::vector<std::size_t> widths = {2};
+#ifdef BEDLOAD_TEST_WIDTH_4
   if (simd::supported_width() >= 4) widths.push_back(4);
+#endif
+#ifdef BEDLOAD_TEST_WIDTH_8
   if (simd::supported_width() >= 8) widths.push_back(8);
+#endif
   for (std::size_t w : widths) {
     INFO("width " << w);
     if (w == 2) compare_2(p, got);
+#ifdef BEDLOAD_TEST_WIDTH_4
     if (w == 4) compare_4(p, got);
+#endif
+#ifdef BEDLOAD_TEST_WIDTH_8
     if (w == 8) compare_8(p, got);
+#endif
     const std::size_t n = (p.a.size() - p.a.size() % w) * kinds;
     REQUIRE(n > 0);
     CHECK(std::vector<int>(got.begin(), got.begin() + static_cast<std::ptrdiff_t>(n)) ==
