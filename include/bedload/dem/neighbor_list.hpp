@@ -358,6 +358,33 @@ class NeighborList {
         const int cx = c % ncx;
         const int cy = (c / ncx) % ncy;
         const int cz = c / (ncx * ncy);
+        // The members [m_begin, m_end) of the cell list, seen through the periodic image
+        // (shift_x, shift_y).
+        auto scan = [&](std::int32_t m_begin, std::int32_t m_end, int shift_x, int shift_y) {
+          for (std::int32_t m = m_begin; m < m_end; ++m) {
+            const std::int32_t j = m_cell_members[m];
+            if (id[j] <= id[i] || (fixed[i] && fixed[j])) continue;
+            const double dx = x[j] + shift_x * lx - x[i];
+            const double dy = y[j] + shift_y * ly - y[i];
+            const double dz = z[j] - z[i];
+            const double reach = r[i] + r[j] + m_skin;
+            if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
+            out.neighbors.push_back(j);
+            out.image_x.push_back(static_cast<std::int8_t>(shift_x));
+            out.image_y.push_back(static_cast<std::int8_t>(shift_y));
+            History h{};
+            if (have_old) {
+              h = sorted ? carried_history(m_permutation[i], m_permutation[j])
+                         : carried_history(static_cast<std::int32_t>(i), j);
+            }
+            out.history.push_back(h);
+          }
+        };
+        // Away from the x edges the three cells cx − 1, cx, cx + 1 of a row are consecutive
+        // cells, so their members are one run of the cell list: one loop instead of three
+        // short ones (whose ends, after one or two grains each, are hard to predict). The
+        // candidates come in the same order either way, so the list is the same.
+        const bool inner_x = cx >= 1 && cx + 1 < ncx;
         for (int oz = -1; oz <= 1; ++oz) {
           const int kz = cz + oz;
           if (kz < 0 || kz >= ncz) continue;
@@ -366,30 +393,18 @@ class NeighborList {
             int shift_y = 0;
             if (ky < 0) ky += ncy, shift_y = -1;
             if (ky >= ncy) ky -= ncy, shift_y = 1;
+            const std::size_t row = (static_cast<std::size_t>(kz) * ncy + ky) * ncx;
+            if (inner_x) {
+              scan(m_cell_start[row + cx - 1], m_cell_start[row + cx + 2], 0, shift_y);
+              continue;
+            }
             for (int ox = -1; ox <= 1; ++ox) {
               int kx = cx + ox;
               int shift_x = 0;
               if (kx < 0) kx += ncx, shift_x = -1;
               if (kx >= ncx) kx -= ncx, shift_x = 1;
-              const std::size_t k = (static_cast<std::size_t>(kz) * ncy + ky) * ncx + kx;
-              for (std::int32_t m = m_cell_start[k]; m < m_cell_start[k + 1]; ++m) {
-                const std::int32_t j = m_cell_members[m];
-                if (id[j] <= id[i] || (fixed[i] && fixed[j])) continue;
-                const double dx = x[j] + shift_x * lx - x[i];
-                const double dy = y[j] + shift_y * ly - y[i];
-                const double dz = z[j] - z[i];
-                const double reach = r[i] + r[j] + m_skin;
-                if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
-                out.neighbors.push_back(j);
-                out.image_x.push_back(static_cast<std::int8_t>(shift_x));
-                out.image_y.push_back(static_cast<std::int8_t>(shift_y));
-                History h{};
-                if (have_old) {
-                  h = sorted ? carried_history(m_permutation[i], m_permutation[j])
-                             : carried_history(static_cast<std::int32_t>(i), j);
-                }
-                out.history.push_back(h);
-              }
+              const std::size_t k = row + kx;
+              scan(m_cell_start[k], m_cell_start[k + 1], shift_x, shift_y);
             }
           }
         }
