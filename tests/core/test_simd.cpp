@@ -3,9 +3,7 @@
 // bits set (what select() needs), for ordinary values, signed zeros, infinities and NaN.
 #include <bedload/core/simd.hpp>
 
-#include <cmath>
 #include <cstddef>
-#include <cstring>
 #include <limits>
 #include <vector>
 
