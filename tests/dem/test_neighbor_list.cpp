@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <bedload/contact/linear_spring_dashpot.hpp>
+#include <bedload/core/parallel.hpp>
 #include <bedload/dem/neighbor_list.hpp>
 #include <bedload/dem/system.hpp>
 #include <limits>
@@ -172,4 +173,56 @@ TEST_CASE("contact history is carried over rebuilds for the pairs that stay list
     }
   }
   REQUIRE(kept > 100);
+}
+
+TEST_CASE("a parallel build lists the brute-force pairs, and its buffers stay bounded") {
+  // Enough grains for the build to run on every thread (parallel::min_parallel_items).
+  bedload_test::GasParameters g;
+  g.seed = 3;
+  g.count = 5000;
+  g.length = 0.2;
+  g.height = 0.11;  // solid fraction about 0.25
+  auto dense = bedload_test::random_gas(g);
+  REQUIRE(dense.size() >= static_cast<std::size_t>(parallel::min_parallel_items));
+  const dem::Domain box(g.length, g.length);
+  const double skin = 0.006;  // one diameter: about 8 pairs per grain, so the pairs dominate
+  // The same grains four times as high: far fewer pairs.
+  auto dilute = dense;
+  for (std::size_t i = 0; i < dilute.size(); ++i)
+    dilute.position.z[i] *= 4.0;
+
+  for (int threads : {1, 2, 3}) {
+    const int saved = parallel::thread_count();
+    parallel::set_thread_count(threads);
+    using History = contact::LinearSpringDashpot::history_type;  // 32 bytes, as in a run
+    dem::NeighborList<History> list(skin);
+    Random rng(17);
+    std::vector<std::size_t> bytes;
+    std::size_t dense_pairs = 0;
+    for (int round = 0; round < 6; ++round) {
+      for (std::size_t i = 0; i < dense.size(); ++i)  // small moves: the list stays about as long
+        dense.position.add(i, Vec3(rng.uniform(-1e-4, 1e-4), rng.uniform(-1e-4, 1e-4), 0.0));
+      list.build(dense, box);
+      REQUIRE(listed_pairs(list) == brute_force_pairs(dense, box, skin));
+      bytes.push_back(list.bytes());
+      dense_pairs = list.pair_count();
+    }
+    // The buffers are kept from build to build, and do not grow while the list does not.
+    CHECK(bytes[5] <= bytes[2] + bytes[2] / 16);
+    // A list that shrank gives back what it no longer needs: after two builds of the dilute
+    // bed it holds no more than twice what a new list of that bed holds.
+    dem::NeighborList<History> fresh(skin);
+    for (int round = 0; round < 2; ++round) {
+      list.build(dilute, box);
+      fresh.build(dilute, box);
+    }
+    REQUIRE(listed_pairs(list) == brute_force_pairs(dilute, box, skin));
+    INFO("threads " << threads << ": dense " << dense_pairs << " pairs, " << bytes[2] << " then "
+                    << bytes[5] << " bytes; dilute " << list.pair_count() << " pairs, "
+                    << list.bytes() << " bytes, a new list " << fresh.bytes());
+    REQUIRE(3 * list.pair_count() < dense_pairs);
+    CHECK(list.bytes() <= 2 * fresh.bytes());
+    REQUIRE(bytes[5] > 2 * fresh.bytes());  // so the check above can fail
+    parallel::set_thread_count(saved);
+  }
 }

@@ -330,9 +330,15 @@ class NeighborList {
       }
     }
 
-    // Rows in parallel: each thread lists a contiguous block of rows into its own buffers,
-    // which are then laid end to end.
+    // Rows in parallel: each thread lists a contiguous block of rows, thread 0 straight into
+    // the list's arrays (the buffers of the list before last, kept with their capacity) and
+    // each other thread into a buffer of its own, kept from build to build, which is then
+    // copied in after thread 0's rows. No buffer is given back between builds: memory first
+    // touched is a page fault (11 µs each on the machine of docs/performance.md), and a build
+    // into fresh buffers took page faults over the whole list, as long again as the listing
+    // at two threads.
     if (m_chunks.size() < static_cast<std::size_t>(threads)) m_chunks.resize(threads);
+    m_chunks[0].swap(m_neighbors, m_image_x, m_image_y, m_history);
     m_offsets.resize(n + 1);
     m_offsets[0] = 0;
     const double* r = p.radius.data();
@@ -347,10 +353,12 @@ class NeighborList {
       out.clear();
       const std::size_t begin = parallel::block_begin(n, t, team);
       const std::size_t end = parallel::block_begin(n, t + 1, team);
-      // Room for this block's share of the last list and a margin, so the buffers rarely
-      // grow by doubling (which would leave up to twice the memory the list needs).
+      // Room for this block's share of the last list (thread 0: the whole list, which its
+      // buffers become) and a margin, so the buffers rarely grow by doubling (which would
+      // leave up to twice the memory the list needs).
       if (have_old && n > 0) {
-        const std::size_t share = m_old_neighbors.size() * (end - begin) / n;
+        const std::size_t last = m_old_neighbors.size();
+        const std::size_t share = t == 0 ? last : last * (end - begin) / n;
         out.reserve(share + share / 16 + 64);
       }
       for (std::size_t i = begin; i < end; ++i) {
@@ -411,36 +419,27 @@ class NeighborList {
         m_offsets[i + 1] = static_cast<std::int32_t>(out.neighbors.size());
       }
     }
-    // Lay the blocks end to end; a block's row offsets are shifted by what comes before it.
+    m_chunks[0].swap(m_neighbors, m_image_x, m_image_y, m_history);
+    // Lay the other blocks after thread 0's; a block's row offsets are shifted by what comes
+    // before it.
     const int blocks = team_used;
     std::vector<std::size_t> base(static_cast<std::size_t>(blocks) + 1, 0);
-    for (int t = 0; t < blocks; ++t)
+    base[1] = m_neighbors.size();
+    for (int t = 1; t < blocks; ++t)
       base[t + 1] = base[t] + m_chunks[t].neighbors.size();
     const std::size_t total = base[blocks];
     if (total > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
       throw StateError("bedload: the neighbor list holds " + std::to_string(total) +
                        " pairs, more than the 32-bit entry index allows");
     }
-    if (blocks == 1) {
-      Chunk& only = m_chunks[0];
-      m_neighbors.swap(only.neighbors);
-      m_image_x.swap(only.image_x);
-      m_image_y.swap(only.image_y);
-      m_history.swap(only.history);
-      if (m_history.capacity() > total + total / 8 + 64) {  // the list shrank, or grew a lot
-        m_neighbors.shrink_to_fit();
-        m_image_x.shrink_to_fit();
-        m_image_y.shrink_to_fit();
-        m_history.shrink_to_fit();
-      }
-    } else {
-      detail::resize_exact(m_neighbors, total);
-      detail::resize_exact(m_image_x, total);
-      detail::resize_exact(m_image_y, total);
-      detail::resize_exact(m_history, total);
-      BEDLOAD_OMP(parallel for num_threads(blocks) schedule(static, 1))
-      for (int t = 0; t < blocks; ++t) {
-        const Chunk& c = m_chunks[t];
+    if (blocks > 1) {
+      detail::resize_with_room(m_neighbors, total);
+      detail::resize_with_room(m_image_x, total);
+      detail::resize_with_room(m_image_y, total);
+      detail::resize_with_room(m_history, total);
+      BEDLOAD_OMP(parallel for num_threads(blocks - 1) schedule(static, 1))
+      for (int t = 1; t < blocks; ++t) {
+        Chunk& c = m_chunks[t];
         const auto shift = static_cast<std::int32_t>(base[t]);
         for (std::size_t i = parallel::block_begin(n, t, blocks);
              i < parallel::block_begin(n, t + 1, blocks); ++i)
@@ -450,22 +449,21 @@ class NeighborList {
         std::copy(c.image_x.begin(), c.image_x.end(), m_image_x.begin() + at);
         std::copy(c.image_y.begin(), c.image_y.end(), m_image_y.begin() + at);
         std::copy(c.history.begin(), c.history.end(), m_history.begin() + at);
+        c.trim();
       }
     }
+    for (std::size_t t = static_cast<std::size_t>(blocks); t < m_chunks.size(); ++t)
+      m_chunks[t].trim();  // a thread no longer used
+    // The list and the previous list's buffers (the next build's) are trimmed only when they
+    // hold much more than the list needs, so that two lists' worth of memory (and, with
+    // threads, the other threads' shares of a third) stays allocated between builds.
+    trim(m_neighbors, total);
+    trim(m_image_x, total);
+    trim(m_image_y, total);
+    trim(m_history, total);
+    trim(m_old_neighbors, total);
+    trim(m_old_history, total);
     build_transpose(n);
-    // The previous list and the threads' buffers are not needed until the next build; giving
-    // them back keeps one copy of the list (and its history) in memory, not three. (Keeping
-    // them saved a parallel build its page faults, about 3% of the two-thread step on the
-    // settled 1e4 bed, for 370 bytes per grain: docs/performance.md.)
-    release(m_old_offsets);
-    release(m_old_neighbors);
-    release(m_old_history);
-    for (Chunk& c : m_chunks) {
-      release(c.neighbors);
-      release(c.image_x);
-      release(c.image_y);
-      release(c.history);
-    }
     ++m_builds;
   }
 
@@ -559,6 +557,22 @@ class NeighborList {
       image_y.reserve(pairs);
       history.reserve(pairs);
     }
+    // Exchange the buffers with the list's own arrays (thread 0 lists into those).
+    void swap(std::vector<std::int32_t>& n, std::vector<std::int8_t>& ix,
+              std::vector<std::int8_t>& iy, std::vector<History>& h) noexcept {
+      neighbors.swap(n);
+      image_x.swap(ix);
+      image_y.swap(iy);
+      history.swap(h);
+    }
+    // Give back what the buffers hold beyond what they held this build, if much more.
+    void trim() {
+      const std::size_t used = neighbors.size();
+      NeighborList::trim(neighbors, used);
+      NeighborList::trim(image_x, used);
+      NeighborList::trim(image_y, used);
+      NeighborList::trim(history, used);
+    }
   };
 
   History carried_history(std::int32_t i, std::int32_t j) const {
@@ -569,9 +583,15 @@ class NeighborList {
     return History{};
   }
 
+  // Give back what a kept buffer holds beyond \p used elements when that is more than a
+  // quarter of them (the list shrank, or a first build grew the buffer by doubling). A build
+  // reserves 1/16 more than the last list, so a list of steady length is never trimmed.
   template <class T>
-  static void release(std::vector<T>& v) noexcept {
-    std::vector<T>().swap(v);
+  static void trim(std::vector<T>& v, std::size_t used) {
+    if (v.capacity() > used + used / 4 + 1024) {
+      if (v.size() > used) v.resize(used);
+      v.shrink_to_fit();
+    }
   }
 
   // Counting sort of the entries by partner.
