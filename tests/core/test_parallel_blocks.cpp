@@ -114,3 +114,31 @@ TEST_CASE("the load balancer moves the cuts until the threads' times are equal")
     REQUIRE(balance.cut(4) == 1.0);
   }
 }
+
+TEST_CASE("the faster of two ways is timed in alternation, then kept until the next trial") {
+  using parallel::FasterOfTwo;
+  FasterOfTwo choice;
+  // A trial runs the first way, the second, the first, …; here the second takes half the time.
+  for (std::size_t k = 0; k < FasterOfTwo::trial(); ++k) {
+    const bool second = choice.use_second();
+    REQUIRE(second == (k % 2 == 1));
+    choice.record(second ? 1.0 : 2.0);
+  }
+  // The second is kept for the rest of the period; times outside a trial change nothing.
+  for (std::size_t k = FasterOfTwo::trial(); k < FasterOfTwo::period(); ++k) {
+    REQUIRE(choice.use_second());
+    choice.record(100.0);
+  }
+  // The next trial finds the first way faster, and keeps it.
+  for (std::size_t k = 0; k < FasterOfTwo::trial(); ++k) {
+    const bool second = choice.use_second();
+    REQUIRE(second == (k % 2 == 1));
+    choice.record(second ? 3.0 : 1.0);
+  }
+  REQUIRE_FALSE(choice.use_second());
+  // A tie keeps the first way.
+  FasterOfTwo tie;
+  for (std::size_t k = 0; k < FasterOfTwo::trial(); ++k)
+    tie.record(1.0);
+  REQUIRE_FALSE(tie.use_second());
+}

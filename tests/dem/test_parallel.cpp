@@ -42,7 +42,9 @@ static_assert(ContactLaw<PairByPairLaw> && !BatchedContactLaw<PairByPairLaw>);
 static_assert(BatchedContactLaw<Law>);
 
 template <class L = Law>
-dem::System<L> make_gas(std::size_t sort_interval, std::uint64_t seed = 3) {
+dem::System<L> make_gas(
+    std::size_t sort_interval, std::uint64_t seed = 3,
+    dem::SystemParameters::Prefetch prefetch = dem::SystemParameters::Prefetch::automatic) {
   bedload_test::GasParameters g;
   g.seed = seed;
   g.count = 5000;  // above parallel::min_parallel_items, so that the loops do split
@@ -56,6 +58,7 @@ dem::System<L> make_gas(std::size_t sort_interval, std::uint64_t seed = 3) {
   lp.normal_stiffness = 5e4;
   dem::SystemParameters sp;
   sp.sort_interval = sort_interval;
+  sp.prefetch = prefetch;
   return dem::System<L>(bedload_test::random_gas(g), dem::Domain(g.length, g.length, 0.3),
                         L{Law(lp)}, sp);
 }
@@ -204,6 +207,25 @@ TEST_CASE("every SIMD width this CPU runs gives the bits of one pair at a time")
     REQUIRE(results[k] == results[0]);
   }
   if (simd::supported_width() < 4) WARN("this CPU runs " << simd::supported_width() << " lanes");
+}
+
+TEST_CASE("software prefetch in the contact pass changes no bit, at one and two threads") {
+  using Prefetch = dem::SystemParameters::Prefetch;
+  for (int threads : {1, 2}) {
+    ThreadCount use(threads);
+    std::vector<std::vector<double>> results;
+    for (Prefetch mode : {Prefetch::never, Prefetch::always, Prefetch::automatic}) {
+      // Automatic runs both ways in its first parallel::FasterOfTwo::trial() passes.
+      auto gas = make_gas(5, 3, mode);
+      for (int s = 0; s < 600; ++s)
+        gas.step();
+      REQUIRE(gas.neighbor_list().build_count() > 5);  // rebuilds and sorts were exercised
+      results.push_back(state_by_id(gas.particles()));
+    }
+    INFO(threads << " threads");
+    REQUIRE(results[1] == results[0]);
+    REQUIRE(results[2] == results[0]);
+  }
 }
 
 TEST_CASE("limit_width refuses a width that is not 1, 2, 4 or 8") {

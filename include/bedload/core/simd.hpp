@@ -307,6 +307,20 @@ inline void limit_width(std::size_t max_width) {
   detail::width_limit().store(max_width, std::memory_order_relaxed);
 }
 
+/// \brief Ask the CPU to bring the cache line holding \p address into the cache, for a read
+/// (\p Write false) or a write; a hint only, which never faults and changes no result.
+/// Always inlined: GCC takes a call to a function made of prefetches alone for one without
+/// effects, and drops it.
+#if defined(__GNUC__) || defined(__clang__)
+template <bool Write = false>
+[[gnu::always_inline]] inline void prefetch(const void* address) noexcept {
+  __builtin_prefetch(address, Write ? 1 : 0, 3);
+}
+#else
+template <bool Write = false>
+inline void prefetch(const void*) noexcept {}
+#endif
+
 }  // namespace bedload::simd
 
 BEDLOAD_SIMD_KERNELS_END

@@ -42,6 +42,15 @@ struct SystemParameters {
   /// never), so that grains close in space are close in memory. Grains then change index;
   /// ParticleStore::id stays with each grain. Worth it for large or mixing systems.
   std::size_t sort_interval = 0;
+  /// \brief Software prefetch in the contact pass: each list entry asks for the partner data
+  /// and the history of the entry 64 places ahead. A gain where the grains' data does not
+  /// fit in the caches (1.3–1.5 times the rate on settled beds of 1e5 and 1e6 grains on the
+  /// machine of docs/performance.md), a loss where it does (0.9 times on 1e4 grains).
+  /// `automatic` (the default) times the pass both ways every 2000 steps and keeps the faster
+  /// (parallel::FasterOfTwo). The results are the same bits in every mode.
+  enum class Prefetch : std::uint8_t { automatic, always, never };
+  /// \brief See Prefetch.
+  Prefetch prefetch = Prefetch::automatic;
 };
 
 /// \brief Adds no force: the default external-force callable of System::step().
@@ -85,6 +94,12 @@ class System {
     require_in_range("local_damping", parameters.local_damping, 0.0, 1.0, Bounds::right_open);
     require_non_negative("max_initial_overlap", parameters.max_initial_overlap);
     require_non_negative("time_step", parameters.time_step);
+    if (parameters.prefetch != SystemParameters::Prefetch::automatic &&
+        parameters.prefetch != SystemParameters::Prefetch::always &&
+        parameters.prefetch != SystemParameters::Prefetch::never) {
+      throw_parameter_error("prefetch", static_cast<int>(parameters.prefetch),
+                            "automatic (0), always (1) or never (2)");
+    }
     if (m_particles.size() == 0) throw_parameter_error("particle_count", 0, ">= 1");
     if (m_particles.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
       throw_parameter_error("particle_count", m_particles.size(), "<= 2^31 - 1");
@@ -615,7 +630,8 @@ class System {
   // \p P is the pack of the geometry and law lanes (double: one pair at a time); every width
   // gives the same bits. block_forces_dispatched() picks it for this CPU.
   template <class P, class Visitor>
-  std::size_t block_forces(std::size_t first_row, std::size_t last_row, Visitor& visit) noexcept {
+  std::size_t block_forces(std::size_t first_row, std::size_t last_row, Visitor& visit,
+                           bool prefetch) noexcept {
     ParticleStore& p = m_particles;
     const double* x = p.position.x.data();
     const double* y = p.position.y.data();
@@ -644,6 +660,14 @@ class System {
     std::uint8_t* was_touching = m_was_touching.data();
     const double lx = m_domain.length_x();
     const double ly = m_domain.length_y();
+    PartnerSum* const partner_sum = m_partner_sum.data();
+    const RowSpan* const partner_rows = m_partner_rows.data();
+    const bool whole = first_row == 0 && last_row == m_particles.size();
+    // Software prefetch (SystemParameters::prefetch): what the pair of entry e will read and
+    // write is asked for while the entry `ahead` places before it is looked at, the partner's
+    // data and partner sum (on a large bed the partners one row of cells ahead were last
+    // touched a whole step ago) and the entry's history.
+    constexpr std::size_t ahead = 64;
 
     for (std::size_t i = first_row; i < last_row; ++i) {
       fx[i] = fy[i] = fz[i] = 0.0;
@@ -662,6 +686,27 @@ class System {
       const std::size_t e1 = std::min(entries_end, e0 + PairBatch::chunk);
       // 1. Distances of every entry, one at a time (see BEDLOAD_SCALAR_LOOP).
       const std::size_t m = e1 - e0;
+      if (prefetch) {
+        // Written out here, not in a lambda: GCC takes a function made of prefetches alone
+        // for one without effects and drops the calls to it.
+        for (std::size_t e = e0 + ahead; e < std::min(e1 + ahead, entries_end); ++e) {
+          const auto j = static_cast<std::size_t>(neighbors[e]);
+          simd::prefetch(x + j);
+          simd::prefetch(y + j);
+          simd::prefetch(z + j);
+          simd::prefetch(vx + j);
+          simd::prefetch(vy + j);
+          simd::prefetch(vz + j);
+          simd::prefetch(wx + j);
+          simd::prefetch(wy + j);
+          simd::prefetch(wz + j);
+          simd::prefetch(r + j);
+          simd::prefetch(im + j);
+          simd::prefetch<true>(partner_sum + j);
+          if (!whole) simd::prefetch(partner_rows + j);
+          simd::prefetch<true>(history + e);
+        }
+      }
       for (std::size_t q = 0; q < m; ++q) {
         const std::size_t e = e0 + q;
         const std::int32_t i = rows[e];
@@ -831,39 +876,43 @@ class System {
   // AVX-512F (everything they call is inlined into them), entered only on a CPU that has it.
   template <class Visitor>
   std::size_t block_forces_dispatched(std::size_t width, std::size_t first_row,
-                                      std::size_t last_row, Visitor& visit) noexcept {
+                                      std::size_t last_row, Visitor& visit,
+                                      bool prefetch) noexcept {
 #if BEDLOAD_SIMD_PACKS
     if constexpr (simd::width >= 8) {
-      if (width >= 8) return block_forces<simd::Pack8>(first_row, last_row, visit);
+      if (width >= 8) return block_forces<simd::Pack8>(first_row, last_row, visit, prefetch);
     }
     if constexpr (simd::width >= 4) {
-      if (width >= 4) return block_forces<simd::Pack4>(first_row, last_row, visit);
+      if (width >= 4) return block_forces<simd::Pack4>(first_row, last_row, visit, prefetch);
     }
 #if BEDLOAD_SIMD_DISPATCH
     if constexpr (simd::width < 8) {
-      if (width >= 8) return block_forces_avx512(first_row, last_row, visit);
+      if (width >= 8) return block_forces_avx512(first_row, last_row, visit, prefetch);
     }
     if constexpr (simd::width < 4) {
-      if (width >= 4) return block_forces_avx(first_row, last_row, visit);
+      if (width >= 4) return block_forces_avx(first_row, last_row, visit, prefetch);
     }
 #endif
-    if (width >= 2) return block_forces<simd::Pack2>(first_row, last_row, visit);
+    if (width >= 2) return block_forces<simd::Pack2>(first_row, last_row, visit, prefetch);
 #endif
     (void)width;
-    return block_forces<double>(first_row, last_row, visit);
+    return block_forces<double>(first_row, last_row, visit, prefetch);
   }
 
 #if BEDLOAD_SIMD_DISPATCH
   template <class Visitor>
-  [[gnu::target("avx512f"), gnu::flatten]] std::size_t block_forces_avx512(
-      std::size_t first_row, std::size_t last_row, Visitor& visit) noexcept {
-    return block_forces<simd::Pack8>(first_row, last_row, visit);
+  [[gnu::target("avx512f"), gnu::flatten]] std::size_t block_forces_avx512(std::size_t first_row,
+                                                                           std::size_t last_row,
+                                                                           Visitor& visit,
+                                                                           bool prefetch) noexcept {
+    return block_forces<simd::Pack8>(first_row, last_row, visit, prefetch);
   }
   template <class Visitor>
   [[gnu::target("avx"), gnu::flatten]] std::size_t block_forces_avx(std::size_t first_row,
                                                                     std::size_t last_row,
-                                                                    Visitor& visit) noexcept {
-    return block_forces<simd::Pack4>(first_row, last_row, visit);
+                                                                    Visitor& visit,
+                                                                    bool prefetch) noexcept {
+    return block_forces<simd::Pack4>(first_row, last_row, visit, prefetch);
   }
 #endif
 
@@ -959,6 +1008,11 @@ class System {
       std::size_t* pass_begin = m_pass_begin.data();
       std::size_t* pass_end = m_pass_end.data();
       int pass_team = 1;
+      const auto mode = m_parameters.prefetch;
+      const bool prefetch =
+          mode == SystemParameters::Prefetch::always ||
+          (mode == SystemParameters::Prefetch::automatic && m_prefetch_choice.use_second());
+      const auto pass_start = std::chrono::steady_clock::now();
       BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items)) {
         const auto start = std::chrono::steady_clock::now();
         const int t = parallel::thread_index();
@@ -966,15 +1020,18 @@ class System {
         pass_begin[t] = block.first;
         pass_end[t] = block.second;
         if (t == 0) pass_team = parallel::team_size();
-        contacts += block_forces_dispatched(width, block.first, block.second, visit);
+        contacts += block_forces_dispatched(width, block.first, block.second, visit, prefetch);
         balance.record(t, parallel::team_size(), parallel::seconds_since(start));
       }
+      if (mode == SystemParameters::Prefetch::automatic)
+        m_prefetch_choice.record(parallel::seconds_since(pass_start));
       m_pass_team = pass_team;
     } else {
       m_pass_begin.assign(1, 0);
       m_pass_end.assign(1, n);
       m_pass_team = 1;
-      contacts = block_forces_dispatched(width, 0, n, visit);
+      contacts = block_forces_dispatched(
+          width, 0, n, visit, m_parameters.prefetch == SystemParameters::Prefetch::always);
     }
     gather_partner_forces();
     m_contacts = contacts;
@@ -1011,6 +1068,7 @@ class System {
   std::vector<PairForce> m_pair;             // each entry's share for its partner, in partner order
   std::vector<std::int32_t> m_slot;          // where entry e's share is stored in m_pair
   parallel::LoadBalancer m_contact_balance;  // the threads' shares of the contact pass
+  parallel::FasterOfTwo m_prefetch_choice;   // with or without prefetch (Prefetch::automatic)
   std::vector<std::size_t> m_cuts;           // and their grain blocks, see grain_block()
   std::vector<std::uint8_t> m_was_touching;
   std::vector<PartnerSum> m_partner_sum;  // per grain, see PartnerSum
