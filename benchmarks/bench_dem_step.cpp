@@ -4,7 +4,8 @@
 //    10 x 10 (1.1e6 grains), to show that the cost per particle-step stays flat;
 //  - on a dilute, rapid, chute-like flow of 3.2e4 grains (few contacts, frequent rebuilds),
 //    with and without the spatial sort.
-// The second argument of each run is the thread count.
+// The second argument of each run is the thread count; the third, on the settled beds, the
+// software prefetch of the contact pass (0 automatic, the default; 1 always; 2 never).
 #include <benchmark/benchmark.h>
 
 #include <bedload/core/parallel.hpp>
@@ -39,6 +40,7 @@ void dem_step_settled_bed(benchmark::State& state) {
   auto store = bedload_bench::tiled(bedload_bench::settled_bed(30, 10.0), tile, tiles);
   dem::SystemParameters sp;
   sp.sort_interval = 20;
+  sp.prefetch = static_cast<dem::SystemParameters::Prefetch>(state.range(2));
   dem::System<Law> sys(std::move(store), dem::Domain(tiles * tile, tiles * tile, 0.1),
                        bedload_bench::paper_law(10.0), sp);
   for (int s = 0; s < 20; ++s)
@@ -86,13 +88,18 @@ void dem_step_chute_flow(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(dem_step_settled_bed)
-    ->ArgNames({"tiles", "threads"})
-    ->Args({1, 1})
-    ->Args({1, 2})
-    ->Args({3, 1})
-    ->Args({3, 2})
-    ->Args({10, 1})
-    ->Args({10, 2})
+    ->ArgNames({"tiles", "threads", "prefetch"})
+    ->Args({1, 1, 0})
+    ->Args({1, 2, 0})
+    ->Args({3, 1, 0})
+    ->Args({3, 2, 0})
+    ->Args({10, 1, 0})
+    ->Args({10, 2, 0})
+    // The software prefetch of the contact pass forced on (1) and off (2); 0 is automatic.
+    ->Args({1, 1, 1})
+    ->Args({1, 1, 2})
+    ->Args({3, 1, 1})
+    ->Args({3, 1, 2})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0)
     ->UseRealTime();
