@@ -437,8 +437,12 @@ class NeighborList {
       detail::resize_with_room(m_image_x, total);
       detail::resize_with_room(m_image_y, total);
       detail::resize_with_room(m_history, total);
-      BEDLOAD_OMP(parallel for num_threads(blocks - 1) schedule(static, 1))
-      for (int t = 1; t < blocks; ++t) {
+      // Block t is copied by thread t (static schedule, one block each), which listed it:
+      // it reads its own buffer from its own cache (read from the other core, laying the
+      // second block of the settled 1e4 bed took 0.5 ms more per build).
+      BEDLOAD_OMP(parallel for num_threads(blocks) schedule(static, 1))
+      for (int t = 0; t < blocks; ++t) {
+        if (t == 0) continue;  // thread 0 listed into the arrays themselves
         Chunk& c = m_chunks[t];
         const auto shift = static_cast<std::int32_t>(base[t]);
         for (std::size_t i = parallel::block_begin(n, t, blocks);
