@@ -8,6 +8,7 @@
 #include <bedload/core/parallel.hpp>
 #include <bedload/dem/domain.hpp>
 #include <bedload/dem/particle_store.hpp>
+#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -341,18 +342,22 @@ class NeighborList {
     m_chunks[0].swap(m_neighbors, m_image_x, m_image_y, m_history);
     m_offsets.resize(n + 1);
     m_offsets[0] = 0;
-    const double* r = p.radius.data();
-    const std::uint8_t* fixed = p.fixed.data();
-    const std::int64_t* id = p.id.data();
     int team_used = 1;
+    // The blocks of rows follow the threads' times in the builds before (the cost of a row
+    // varies across a flow, and so does the speed of a core on a shared host).
+    m_row_balance.prepare(threads);
+    m_row_begin.assign(static_cast<std::size_t>(threads) + 1, n);
+    std::size_t* const row_begin = m_row_begin.data();
     BEDLOAD_OMP(parallel num_threads(threads)) {
+      const auto start = std::chrono::steady_clock::now();
       const int t = parallel::thread_index();
       const int team = parallel::team_size();
       if (t == 0) team_used = team;
       Chunk& out = m_chunks[t];
       out.clear();
-      const std::size_t begin = parallel::block_begin(n, t, team);
-      const std::size_t end = parallel::block_begin(n, t + 1, team);
+      const std::size_t begin = row_block_begin(n, t, team);
+      const std::size_t end = row_block_begin(n, t + 1, team);
+      row_begin[t] = begin;
       // Room for this block's share of the last list (thread 0: the whole list, which its
       // buffers become) and a margin, so the buffers rarely grow by doubling (which would
       // leave up to twice the memory the list needs).
@@ -361,64 +366,10 @@ class NeighborList {
         const std::size_t share = t == 0 ? last : last * (end - begin) / n;
         out.reserve(share + share / 16 + 64);
       }
-      for (std::size_t i = begin; i < end; ++i) {
-        const int c = m_cell_of[i];
-        const int cx = c % ncx;
-        const int cy = (c / ncx) % ncy;
-        const int cz = c / (ncx * ncy);
-        // The members [m_begin, m_end) of the cell list, seen through the periodic image
-        // (shift_x, shift_y).
-        auto scan = [&](std::int32_t m_begin, std::int32_t m_end, int shift_x, int shift_y) {
-          for (std::int32_t m = m_begin; m < m_end; ++m) {
-            const std::int32_t j = m_cell_members[m];
-            if (id[j] <= id[i] || (fixed[i] && fixed[j])) continue;
-            const double dx = x[j] + shift_x * lx - x[i];
-            const double dy = y[j] + shift_y * ly - y[i];
-            const double dz = z[j] - z[i];
-            const double reach = r[i] + r[j] + m_skin;
-            if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
-            out.neighbors.push_back(j);
-            out.image_x.push_back(static_cast<std::int8_t>(shift_x));
-            out.image_y.push_back(static_cast<std::int8_t>(shift_y));
-            History h{};
-            if (have_old) {
-              h = sorted ? carried_history(m_permutation[i], m_permutation[j])
-                         : carried_history(static_cast<std::int32_t>(i), j);
-            }
-            out.history.push_back(h);
-          }
-        };
-        // Away from the x edges the three cells cx − 1, cx, cx + 1 of a row are consecutive
-        // cells, so their members are one run of the cell list: one loop instead of three
-        // short ones (whose ends, after one or two grains each, are hard to predict). The
-        // candidates come in the same order either way, so the list is the same.
-        const bool inner_x = cx >= 1 && cx + 1 < ncx;
-        for (int oz = -1; oz <= 1; ++oz) {
-          const int kz = cz + oz;
-          if (kz < 0 || kz >= ncz) continue;
-          for (int oy = -1; oy <= 1; ++oy) {
-            int ky = cy + oy;
-            int shift_y = 0;
-            if (ky < 0) ky += ncy, shift_y = -1;
-            if (ky >= ncy) ky -= ncy, shift_y = 1;
-            const std::size_t row = (static_cast<std::size_t>(kz) * ncy + ky) * ncx;
-            if (inner_x) {
-              scan(m_cell_start[row + cx - 1], m_cell_start[row + cx + 2], 0, shift_y);
-              continue;
-            }
-            for (int ox = -1; ox <= 1; ++ox) {
-              int kx = cx + ox;
-              int shift_x = 0;
-              if (kx < 0) kx += ncx, shift_x = -1;
-              if (kx >= ncx) kx -= ncx, shift_x = 1;
-              const std::size_t k = row + kx;
-              scan(m_cell_start[k], m_cell_start[k + 1], shift_x, shift_y);
-            }
-          }
-        }
-        m_offsets[i + 1] = static_cast<std::int32_t>(out.neighbors.size());
-      }
+      list_rows(p, Grid{ncx, ncy, ncz, lx, ly}, begin, end, have_old, sorted, out);
+      m_row_balance.record(t, team, parallel::seconds_since(start));
     }
+    m_row_balance.update();
     m_chunks[0].swap(m_neighbors, m_image_x, m_image_y, m_history);
     // Lay the other blocks after thread 0's; a block's row offsets are shifted by what comes
     // before it.
@@ -445,8 +396,7 @@ class NeighborList {
         if (t == 0) continue;  // thread 0 listed into the arrays themselves
         Chunk& c = m_chunks[t];
         const auto shift = static_cast<std::int32_t>(base[t]);
-        for (std::size_t i = parallel::block_begin(n, t, blocks);
-             i < parallel::block_begin(n, t + 1, blocks); ++i)
+        for (std::size_t i = m_row_begin[t]; i < m_row_begin[t + 1]; ++i)
           m_offsets[i + 1] += shift;
         const std::size_t at = base[t];
         std::copy(c.neighbors.begin(), c.neighbors.end(), m_neighbors.begin() + at);
@@ -527,7 +477,8 @@ class NeighborList {
     std::size_t chunk_bytes = 0;
     for (const Chunk& c : m_chunks) {
       chunk_bytes += c.neighbors.capacity() * sizeof(std::int32_t) + c.image_x.capacity() +
-                     c.image_y.capacity() + c.history.capacity() * sizeof(History);
+                     c.image_y.capacity() + c.history.capacity() * sizeof(History) +
+                     c.found.capacity() * sizeof(std::int32_t) + c.found_run.capacity();
     }
     return (m_offsets.capacity() + m_old_offsets.capacity() + m_neighbors.capacity() +
             m_old_neighbors.capacity() + m_cell_of.capacity() + m_cell_start.capacity() +
@@ -549,6 +500,9 @@ class NeighborList {
     std::vector<std::int8_t> image_x;
     std::vector<std::int8_t> image_y;
     std::vector<History> history;
+    // Scratch of list_rows(): one grain's candidates that passed, and the run each came from.
+    std::vector<std::int32_t> found;
+    std::vector<std::uint8_t> found_run;
     void clear() noexcept {
       neighbors.clear();
       image_x.clear();
@@ -578,6 +532,144 @@ class NeighborList {
       NeighborList::trim(history, used);
     }
   };
+
+  // The cell grid of a build: cells per axis and the box's periodic lengths.
+  struct Grid {
+    int nx;
+    int ny;
+    int nz;
+    double lx;
+    double ly;
+  };
+
+  // List rows [begin, end) into \p out and write their ends into m_offsets (relative to the
+  // start of \p out): for each grain, the members of the 27 cells around its own (seen through
+  // the periodic images) that have a larger id, are not both fixed and lie within r_i + r_j +
+  // skin, in cell-list order. Everything the loop reads is held in local pointers: through the
+  // captured references of a lambda, GCC reloaded each of them after every append (a push_back
+  // might have changed them), and the chute flow of docs/performance.md spent half its step in
+  // this loop.
+  void list_rows(const ParticleStore& p, const Grid& grid, std::size_t begin, std::size_t end,
+                 bool have_old, bool sorted, Chunk& out) {
+    const double* const x = p.position.x.data();
+    const double* const y = p.position.y.data();
+    const double* const z = p.position.z.data();
+    const double* const r = p.radius.data();
+    const std::uint8_t* const fixed = p.fixed.data();
+    const std::int64_t* const id = p.id.data();
+    const std::int32_t* const cell_of = m_cell_of.data();
+    const std::int32_t* const cell_start = m_cell_start.data();
+    const std::int32_t* const members = m_cell_members.data();
+    const std::int32_t* const old_index = sorted ? m_permutation.data() : nullptr;
+    std::int32_t* const offsets = m_offsets.data();
+    const double skin = m_skin;
+    const int ncx = grid.nx;
+    const int ncy = grid.ny;
+    const int ncz = grid.nz;
+    // A run of the cell list, the members of one cell or of consecutive cells, and the image
+    // it is seen through.
+    struct Run {
+      std::int32_t first;
+      std::int32_t last;
+      int shift_x;
+      int shift_y;
+    };
+    Run runs[27];
+    for (std::size_t i = begin; i < end; ++i) {
+      const int c = cell_of[i];
+      const int cx = c % ncx;
+      const int cy = (c / ncx) % ncy;
+      const int cz = c / (ncx * ncy);
+      // Away from the x edges the three cells cx − 1, cx, cx + 1 of a row are consecutive
+      // cells, so their members are one run of the cell list (the candidates come in the same
+      // order either way, so the list is the same).
+      const bool inner_x = cx >= 1 && cx + 1 < ncx;
+      int count = 0;
+      for (int oz = -1; oz <= 1; ++oz) {
+        const int kz = cz + oz;
+        if (kz < 0 || kz >= ncz) continue;
+        for (int oy = -1; oy <= 1; ++oy) {
+          int ky = cy + oy;
+          int shift_y = 0;
+          if (ky < 0) ky += ncy, shift_y = -1;
+          if (ky >= ncy) ky -= ncy, shift_y = 1;
+          const std::size_t row = (static_cast<std::size_t>(kz) * ncy + ky) * ncx;
+          if (inner_x) {
+            runs[count++] = Run{cell_start[row + cx - 1], cell_start[row + cx + 2], 0, shift_y};
+            continue;
+          }
+          for (int ox = -1; ox <= 1; ++ox) {
+            int kx = cx + ox;
+            int shift_x = 0;
+            if (kx < 0) kx += ncx, shift_x = -1;
+            if (kx >= ncx) kx -= ncx, shift_x = 1;
+            const std::size_t k = row + kx;
+            runs[count++] = Run{cell_start[k], cell_start[k + 1], shift_x, shift_y};
+          }
+        }
+      }
+      const double xi = x[i];
+      const double yi = y[i];
+      const double zi = z[i];
+      const double ri = r[i];
+      const std::int64_t idi = id[i];
+      const bool fixed_i = fixed[i] != 0;
+      std::size_t candidates = 0;
+      for (int k = 0; k < count; ++k)
+        candidates += static_cast<std::size_t>(runs[k].last - runs[k].first);
+      if (out.found.size() < candidates) {
+        out.found.resize(candidates);
+        out.found_run.resize(candidates);
+      }
+      std::int32_t* const found = out.found.data();
+      std::uint8_t* const found_run = out.found_run.data();
+      // Every candidate is tested and written to the next free slot, which is kept only if it
+      // passes (no branch: the id test fails for half the candidates, in no pattern a branch
+      // predictor learns).
+      std::size_t hits = 0;
+      for (int k = 0; k < count; ++k) {
+        const Run run = runs[k];
+        const double offset_x = run.shift_x * grid.lx;
+        const double offset_y = run.shift_y * grid.ly;
+        for (std::int32_t m = run.first; m < run.last; ++m) {
+          const std::int32_t j = members[m];
+          const double dx = x[j] + offset_x - xi;
+          const double dy = y[j] + offset_y - yi;
+          const double dz = z[j] - zi;
+          const double reach = ri + r[j] + skin;
+          const bool keep = (id[j] > idi) & !(fixed_i & (fixed[j] != 0)) &
+                            !(dx * dx + dy * dy + dz * dz >= reach * reach);
+          found[hits] = j;
+          found_run[hits] = static_cast<std::uint8_t>(k);
+          hits += keep ? 1 : 0;
+        }
+      }
+      for (std::size_t q = 0; q < hits; ++q) {
+        const std::int32_t j = found[q];
+        const Run& run = runs[found_run[q]];
+        out.neighbors.push_back(j);
+        out.image_x.push_back(static_cast<std::int8_t>(run.shift_x));
+        out.image_y.push_back(static_cast<std::int8_t>(run.shift_y));
+        History h{};
+        if (have_old) {
+          h = old_index ? carried_history(old_index[i], old_index[j])
+                        : carried_history(static_cast<std::int32_t>(i), j);
+        }
+        out.history.push_back(h);
+      }
+      offsets[i + 1] = static_cast<std::int32_t>(out.neighbors.size());
+    }
+  }
+
+  // First row of block \p block of the rows listed by a team of \p team threads: the
+  // balancer's share of the grains when it is kept for this team, equal blocks otherwise.
+  [[nodiscard]] std::size_t row_block_begin(std::size_t n, int block, int team) const noexcept {
+    if (team != m_row_balance.team() || team <= 1) return parallel::block_begin(n, block, team);
+    if (block <= 0) return 0;
+    if (block >= team) return n;
+    const auto row = static_cast<std::size_t>(m_row_balance.cut(block) * static_cast<double>(n));
+    return std::min(row, n);
+  }
 
   History carried_history(std::int32_t i, std::int32_t j) const {
     // Pairs are oriented by id, so the old row of the pair is the old index of i.
@@ -642,6 +734,8 @@ class NeighborList {
   std::vector<double> m_reference_y;
   std::vector<double> m_reference_z;
   std::vector<Chunk> m_chunks;
+  parallel::LoadBalancer m_row_balance;  // the threads' shares of the rows of a build
+  std::vector<std::size_t> m_row_begin;  // the first row of each thread's block in the last build
 };
 
 }  // namespace bedload::dem
