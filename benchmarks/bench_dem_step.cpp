@@ -6,7 +6,15 @@
 //    with and without the spatial sort.
 // The second argument of each run is the thread count; the third, on the settled beds, the
 // software prefetch of the contact pass (0 automatic, the default; 1 always; 2 never).
+//
+// The *_thread_scaling runs measure the parallel efficiency: one System is stepped in alternate
+// chunks at one thread and at `threads` threads, so that both rates are taken on the same
+// grains, in the same state of the flow and in the same minutes of the host (on a shared
+// machine a core's speed drifts by 20% from one minute to the next, and a chute flow evolves
+// while it is timed: rates from two separate runs compare different flows on different hosts).
 #include <benchmark/benchmark.h>
+
+#include <chrono>
 
 #include <bedload/core/parallel.hpp>
 #include <bedload/core/random.hpp>
@@ -32,17 +40,64 @@ void report(benchmark::State& state, const System& sys, std::size_t builds_befor
   state.counters["bytes_per_grain"] = static_cast<double>(sys.bytes()) / n;
 }
 
-void dem_step_settled_bed(benchmark::State& state) {
+// One benchmark iteration is a chunk of `chunk` timed steps at one thread and one at `threads`
+// threads, each after `settle` untimed steps at its own thread count (the balance of the
+// threads' blocks moves to the new team, and each core's cache fills with its block); which
+// of the two goes first alternates. Reports both rates (particle-steps per second) and the
+// efficiency, rate(threads) / (threads × rate(1)).
+template <class System>
+void thread_scaling(benchmark::State& state, System& sys, int threads, int chunk) {
+  using clock = std::chrono::steady_clock;
+  constexpr int settle = 20;
+  double seconds[2] = {0.0, 0.0};
+  std::size_t round = 0;
+  const std::size_t builds = sys.neighbor_list().build_count();
+  for (auto _ : state) {
+    for (std::size_t turn = 0; turn < 2; ++turn) {
+      const std::size_t k = (round + turn) % 2;  // 0: one thread, 1: `threads`
+      bedload::parallel::set_thread_count(k == 0 ? 1 : threads);
+      for (int s = 0; s < settle; ++s)
+        sys.step();
+      const auto start = clock::now();
+      for (int s = 0; s < chunk; ++s)
+        sys.step();
+      benchmark::ClobberMemory();
+      seconds[k] += std::chrono::duration<double>(clock::now() - start).count();
+    }
+    ++round;
+  }
+  const double n = static_cast<double>(sys.particles().size());
+  const double timed = n * static_cast<double>(chunk) * static_cast<double>(round);
+  state.SetItemsProcessed(
+      static_cast<int64_t>(state.iterations() * 2 * (chunk + settle) * sys.particles().size()));
+  state.counters["grains"] = n;
+  state.counters["threads"] = threads;
+  state.counters["rate_1_thread"] = timed / seconds[0];
+  state.counters["rate_threads"] = timed / seconds[1];
+  state.counters["efficiency"] = seconds[0] / (threads * seconds[1]);
+  state.counters["rebuilds_per_1000_steps"] =
+      1000.0 * static_cast<double>(sys.neighbor_list().build_count() - builds) /
+      static_cast<double>(state.iterations() * 2 * (chunk + settle));
+}
+
+template <class System = bedload::dem::System<Law>>
+System settled_bed_system(std::size_t tiles, bedload::dem::SystemParameters::Prefetch prefetch) {
   using namespace bedload;
-  const auto tiles = static_cast<std::size_t>(state.range(0));
-  parallel::set_thread_count(static_cast<int>(state.range(1)));
   const double tile = 30 * bedload_bench::diameter;
   auto store = bedload_bench::tiled(bedload_bench::settled_bed(30, 10.0), tile, tiles);
   dem::SystemParameters sp;
   sp.sort_interval = 20;
-  sp.prefetch = static_cast<dem::SystemParameters::Prefetch>(state.range(2));
-  dem::System<Law> sys(std::move(store), dem::Domain(tiles * tile, tiles * tile, 0.1),
-                       bedload_bench::paper_law(10.0), sp);
+  sp.prefetch = prefetch;
+  return System(std::move(store), dem::Domain(tiles * tile, tiles * tile, 0.1),
+                bedload_bench::paper_law(10.0), sp);
+}
+
+void dem_step_settled_bed(benchmark::State& state) {
+  using namespace bedload;
+  const auto tiles = static_cast<std::size_t>(state.range(0));
+  parallel::set_thread_count(static_cast<int>(state.range(1)));
+  auto sys =
+      settled_bed_system(tiles, static_cast<dem::SystemParameters::Prefetch>(state.range(2)));
   for (int s = 0; s < 20; ++s)
     sys.step();  // warm the list and the caches
   const std::size_t builds = sys.neighbor_list().build_count();
@@ -53,11 +108,20 @@ void dem_step_settled_bed(benchmark::State& state) {
   report(state, sys, builds);
 }
 
+void dem_step_settled_bed_thread_scaling(benchmark::State& state) {
+  using namespace bedload;
+  const auto tiles = static_cast<std::size_t>(state.range(0));
+  parallel::set_thread_count(static_cast<int>(state.range(1)));
+  auto sys = settled_bed_system(tiles, dem::SystemParameters::Prefetch::automatic);
+  for (int s = 0; s < 20; ++s)
+    sys.step();
+  thread_scaling(state, sys, static_cast<int>(state.range(1)), static_cast<int>(state.range(2)));
+}
+
 // 3.2e4 mobile grains released with random velocities of up to 0.5 m/s per component from a
 // loose lattice (solid fraction 0.21) over the rough bed of a 50 d x 50 d box tilted to 0.5 rad.
-void dem_step_chute_flow(benchmark::State& state) {
+bedload::dem::System<Law> chute_flow_system(std::size_t sort_interval) {
   using namespace bedload;
-  parallel::set_thread_count(static_cast<int>(state.range(1)));
   dem::BedParameters bp;
   bp.length_x = bp.length_y = 50 * bedload_bench::diameter;
   bp.layers = 11.0;
@@ -72,9 +136,15 @@ void dem_step_chute_flow(benchmark::State& state) {
     }
   }
   dem::SystemParameters sp;
-  sp.sort_interval = static_cast<std::size_t>(state.range(0));
-  dem::System<Law> sys(std::move(store), dem::Domain(bp.length_x, bp.length_y, 0.5),
-                       bedload_bench::paper_law(10.0), sp);
+  sp.sort_interval = sort_interval;
+  return dem::System<Law>(std::move(store), dem::Domain(bp.length_x, bp.length_y, 0.5),
+                          bedload_bench::paper_law(10.0), sp);
+}
+
+void dem_step_chute_flow(benchmark::State& state) {
+  using namespace bedload;
+  parallel::set_thread_count(static_cast<int>(state.range(1)));
+  auto sys = chute_flow_system(static_cast<std::size_t>(state.range(0)));
   for (int s = 0; s < 200; ++s)
     sys.step();
   const std::size_t builds = sys.neighbor_list().build_count();
@@ -83,6 +153,15 @@ void dem_step_chute_flow(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
   report(state, sys, builds);
+}
+
+void dem_step_chute_flow_thread_scaling(benchmark::State& state) {
+  using namespace bedload;
+  parallel::set_thread_count(static_cast<int>(state.range(1)));
+  auto sys = chute_flow_system(static_cast<std::size_t>(state.range(0)));
+  for (int s = 0; s < 200; ++s)
+    sys.step();
+  thread_scaling(state, sys, static_cast<int>(state.range(1)), static_cast<int>(state.range(2)));
 }
 
 }  // namespace
@@ -110,4 +189,18 @@ BENCHMARK(dem_step_chute_flow)
     ->Args({20, 2})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0)
+    ->UseRealTime();
+// Parallel efficiency: one System, alternate chunks at one thread and at `threads`.
+BENCHMARK(dem_step_settled_bed_thread_scaling)
+    ->ArgNames({"tiles", "threads", "chunk"})
+    ->Args({1, 2, 100})
+    ->Args({3, 2, 20})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(6.0)
+    ->UseRealTime();
+BENCHMARK(dem_step_chute_flow_thread_scaling)
+    ->ArgNames({"sort_interval", "threads", "chunk"})
+    ->Args({20, 2, 100})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(6.0)
     ->UseRealTime();
