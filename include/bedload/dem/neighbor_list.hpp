@@ -509,11 +509,19 @@ class NeighborList {
       image_y.clear();
       history.clear();
     }
+    // Room for \p pairs; a buffer that must grow gets an eighth more, so that a list whose
+    // length wanders by a little from build to build does not reallocate at every other
+    // build (a new buffer is new pages, and each first touch of a page is a page fault: on
+    // the settled 1e4 bed at two threads, 0.5 ms per build, as long as the rows of a thread).
     void reserve(std::size_t pairs) {
-      neighbors.reserve(pairs);
-      image_x.reserve(pairs);
-      image_y.reserve(pairs);
-      history.reserve(pairs);
+      grow(neighbors, pairs);
+      grow(image_x, pairs);
+      grow(image_y, pairs);
+      grow(history, pairs);
+    }
+    template <class T>
+    static void grow(std::vector<T>& v, std::size_t pairs) {
+      if (v.capacity() < pairs) v.reserve(pairs + pairs / 8);
     }
     // Exchange the buffers with the list's own arrays (thread 0 lists into those).
     void swap(std::vector<std::int32_t>& n, std::vector<std::int8_t>& ix,
