@@ -15,6 +15,8 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <memory>
+#include <vector>
 
 #include <bedload/core/parallel.hpp>
 #include <bedload/core/random.hpp>
@@ -118,6 +120,47 @@ void dem_step_settled_bed_thread_scaling(benchmark::State& state) {
   thread_scaling(state, sys, static_cast<int>(state.range(1)), static_cast<int>(state.range(2)));
 }
 
+// `copies` independent Systems, each stepped on its own thread by one parallel region of
+// `copies` threads (each System's own loops run on one thread): what the cores give with no
+// data shared between them, the throughput a parallel run of one System is measured against
+// on a machine whose cores are not equally fast (see docs/performance.md, "Two threads against
+// two independent runs"). Reports the summed particle-steps per second.
+template <class Make>
+void independent_copies(benchmark::State& state, const Make& make, int copies, int warm) {
+  using namespace bedload;
+  parallel::set_thread_count(1);
+  using System = decltype(make());
+  std::vector<std::unique_ptr<System>> systems;
+  for (int c = 0; c < copies; ++c) {
+    systems.push_back(std::make_unique<System>(make()));
+    for (int s = 0; s < warm; ++s)
+      systems.back()->step();
+  }
+  constexpr int chunk = 50;
+  for (auto _ : state) {
+    BEDLOAD_OMP(parallel num_threads(copies)) {
+      System& sys = *systems[static_cast<std::size_t>(parallel::thread_index())];
+      for (int s = 0; s < chunk; ++s)
+        sys.step();
+    }
+    benchmark::ClobberMemory();
+  }
+  const std::size_t n = systems.front()->particles().size();
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * chunk * copies * n));
+  state.counters["grains"] = static_cast<double>(n);
+  state.counters["copies"] = copies;
+}
+
+void dem_step_settled_bed_copies(benchmark::State& state) {
+  const auto tiles = static_cast<std::size_t>(state.range(0));
+  independent_copies(
+      state,
+      [tiles] {
+        return settled_bed_system(tiles, bedload::dem::SystemParameters::Prefetch::automatic);
+      },
+      static_cast<int>(state.range(1)), 20);
+}
+
 // 3.2e4 mobile grains released with random velocities of up to 0.5 m/s per component from a
 // loose lattice (solid fraction 0.21) over the rough bed of a 50 d x 50 d box tilted to 0.5 rad.
 bedload::dem::System<Law> chute_flow_system(std::size_t sort_interval) {
@@ -155,6 +198,13 @@ void dem_step_chute_flow(benchmark::State& state) {
   report(state, sys, builds);
 }
 
+void dem_step_chute_flow_copies(benchmark::State& state) {
+  const auto sort_interval = static_cast<std::size_t>(state.range(0));
+  independent_copies(
+      state, [sort_interval] { return chute_flow_system(sort_interval); },
+      static_cast<int>(state.range(1)), 200);
+}
+
 void dem_step_chute_flow_thread_scaling(benchmark::State& state) {
   using namespace bedload;
   parallel::set_thread_count(static_cast<int>(state.range(1)));
@@ -182,13 +232,16 @@ BENCHMARK(dem_step_settled_bed)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0)
     ->UseRealTime();
+// The chute flow changes as it runs (the grains land and the flow thickens), so its rows run
+// a fixed number of steps, 3000 after the 200 of the set-up: every row times the same stretch
+// of the same flow, whatever the thread count.
 BENCHMARK(dem_step_chute_flow)
     ->ArgNames({"sort_interval", "threads"})
     ->Args({0, 1})
     ->Args({20, 1})
     ->Args({20, 2})
     ->Unit(benchmark::kMillisecond)
-    ->MinTime(2.0)
+    ->Iterations(3000)
     ->UseRealTime();
 // Parallel efficiency: one System, alternate chunks at one thread and at `threads`.
 BENCHMARK(dem_step_settled_bed_thread_scaling)
@@ -203,4 +256,17 @@ BENCHMARK(dem_step_chute_flow_thread_scaling)
     ->Args({20, 2, 100})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(6.0)
+    ->UseRealTime();
+// The machine's throughput with nothing shared: independent copies, one per thread.
+BENCHMARK(dem_step_settled_bed_copies)
+    ->ArgNames({"tiles", "copies"})
+    ->Args({1, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime();
+BENCHMARK(dem_step_chute_flow_copies)
+    ->ArgNames({"sort_interval", "copies"})
+    ->Args({20, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(60)  // 3000 steps of each copy, the stretch of flow the chute rows time
     ->UseRealTime();
