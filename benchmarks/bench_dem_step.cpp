@@ -12,6 +12,8 @@
 // grains, in the same state of the flow and in the same minutes of the host (on a shared
 // machine a core's speed drifts by 20% from one minute to the next, and a chute flow evolves
 // while it is timed: rates from two separate runs compare different flows on different hosts).
+// The *_copies runs step `copies` independent Systems at once, one per thread: the throughput
+// of the cores with nothing shared, the most a parallel run of one System could give.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -47,10 +49,15 @@ void report(benchmark::State& state, const System& sys, std::size_t builds_befor
 // threads' blocks moves to the new team, and each core's cache fills with its block); which
 // of the two goes first alternates. Reports both rates (particle-steps per second) and the
 // efficiency, rate(threads) / (threads × rate(1)).
-template <class System>
-void thread_scaling(benchmark::State& state, System& sys, int threads, int chunk) {
+// The System is made by \p make() and warmed by \p warm steps at `threads` threads.
+template <class Make>
+void thread_scaling(benchmark::State& state, const Make& make, int warm, int threads, int chunk) {
   using clock = std::chrono::steady_clock;
   constexpr int settle = 20;
+  bedload::parallel::set_thread_count(threads);
+  auto sys = make();
+  for (int s = 0; s < warm; ++s)
+    sys.step();
   double seconds[2] = {0.0, 0.0};
   std::size_t round = 0;
   const std::size_t builds = sys.neighbor_list().build_count();
@@ -111,20 +118,21 @@ void dem_step_settled_bed(benchmark::State& state) {
 }
 
 void dem_step_settled_bed_thread_scaling(benchmark::State& state) {
-  using namespace bedload;
   const auto tiles = static_cast<std::size_t>(state.range(0));
-  parallel::set_thread_count(static_cast<int>(state.range(1)));
-  auto sys = settled_bed_system(tiles, dem::SystemParameters::Prefetch::automatic);
-  for (int s = 0; s < 20; ++s)
-    sys.step();
-  thread_scaling(state, sys, static_cast<int>(state.range(1)), static_cast<int>(state.range(2)));
+  thread_scaling(
+      state,
+      [tiles] {
+        return settled_bed_system(tiles, bedload::dem::SystemParameters::Prefetch::automatic);
+      },
+      20, static_cast<int>(state.range(1)), static_cast<int>(state.range(2)));
 }
 
-// `copies` independent Systems, each stepped on its own thread by one parallel region of
-// `copies` threads (each System's own loops run on one thread): what the cores give with no
-// data shared between them, the throughput a parallel run of one System is measured against
-// on a machine whose cores are not equally fast (see docs/performance.md, "Two threads against
-// two independent runs"). Reports the summed particle-steps per second.
+// `copies` independent Systems, each made by \p make(), warmed by \p warm steps and stepped on
+// its own thread by one parallel region of `copies` threads (each System's own loops run on one
+// thread): what the cores give with no data shared between them, the throughput a parallel run
+// of one System is measured against on a machine whose cores are not equally fast (see
+// docs/performance.md, "The list build, and how two threads are measured"). Reports the summed
+// particle-steps per second.
 template <class Make>
 void independent_copies(benchmark::State& state, const Make& make, int copies, int warm) {
   using namespace bedload;
@@ -206,12 +214,10 @@ void dem_step_chute_flow_copies(benchmark::State& state) {
 }
 
 void dem_step_chute_flow_thread_scaling(benchmark::State& state) {
-  using namespace bedload;
-  parallel::set_thread_count(static_cast<int>(state.range(1)));
-  auto sys = chute_flow_system(static_cast<std::size_t>(state.range(0)));
-  for (int s = 0; s < 200; ++s)
-    sys.step();
-  thread_scaling(state, sys, static_cast<int>(state.range(1)), static_cast<int>(state.range(2)));
+  const auto sort_interval = static_cast<std::size_t>(state.range(0));
+  thread_scaling(
+      state, [sort_interval] { return chute_flow_system(sort_interval); }, 200,
+      static_cast<int>(state.range(1)), static_cast<int>(state.range(2)));
 }
 
 }  // namespace

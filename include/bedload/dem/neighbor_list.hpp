@@ -346,8 +346,6 @@ class NeighborList {
     // The blocks of rows follow the threads' times in the builds before (the cost of a row
     // varies across a flow, and so does the speed of a core on a shared host).
     m_row_balance.prepare(threads);
-    m_row_begin.assign(static_cast<std::size_t>(threads) + 1, n);
-    std::size_t* const row_begin = m_row_begin.data();
     BEDLOAD_OMP(parallel num_threads(threads)) {
       const auto start = std::chrono::steady_clock::now();
       const int t = parallel::thread_index();
@@ -357,7 +355,6 @@ class NeighborList {
       out.clear();
       const std::size_t begin = row_block_begin(n, t, team);
       const std::size_t end = row_block_begin(n, t + 1, team);
-      row_begin[t] = begin;
       // Room for this block's share of the last list (thread 0: the whole list, which its
       // buffers become) and a margin, so the buffers rarely grow by doubling (which would
       // leave up to twice the memory the list needs).
@@ -369,7 +366,6 @@ class NeighborList {
       list_rows(p, Grid{ncx, ncy, ncz, lx, ly}, begin, end, have_old, sorted, out);
       m_row_balance.record(t, team, parallel::seconds_since(start));
     }
-    m_row_balance.update();
     m_chunks[0].swap(m_neighbors, m_image_x, m_image_y, m_history);
     // Lay the other blocks after thread 0's; a block's row offsets are shifted by what comes
     // before it.
@@ -396,7 +392,8 @@ class NeighborList {
         if (t == 0) continue;  // thread 0 listed into the arrays themselves
         Chunk& c = m_chunks[t];
         const auto shift = static_cast<std::int32_t>(base[t]);
-        for (std::size_t i = m_row_begin[t]; i < m_row_begin[t + 1]; ++i)
+        const std::size_t last_row = row_block_begin(n, t + 1, blocks);
+        for (std::size_t i = row_block_begin(n, t, blocks); i < last_row; ++i)
           m_offsets[i + 1] += shift;
         const std::size_t at = base[t];
         std::copy(c.neighbors.begin(), c.neighbors.end(), m_neighbors.begin() + at);
@@ -406,6 +403,8 @@ class NeighborList {
         c.trim();
       }
     }
+    // The shares move only now, after the blocks were laid out by the cuts they were listed by.
+    m_row_balance.update();
     for (std::size_t t = static_cast<std::size_t>(blocks); t < m_chunks.size(); ++t)
       m_chunks[t].trim();  // a thread no longer used
     // The list and the previous list's buffers (the next build's) are trimmed only when they
@@ -743,7 +742,6 @@ class NeighborList {
   std::vector<double> m_reference_z;
   std::vector<Chunk> m_chunks;
   parallel::LoadBalancer m_row_balance;  // the threads' shares of the rows of a build
-  std::vector<std::size_t> m_row_begin;  // the first row of each thread's block in the last build
 };
 
 }  // namespace bedload::dem
