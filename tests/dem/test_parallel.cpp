@@ -44,7 +44,8 @@ static_assert(BatchedContactLaw<Law>);
 template <class L = Law>
 dem::System<L> make_gas(
     std::size_t sort_interval, std::uint64_t seed = 3,
-    dem::SystemParameters::Prefetch prefetch = dem::SystemParameters::Prefetch::automatic) {
+    dem::SystemParameters::Prefetch prefetch = dem::SystemParameters::Prefetch::automatic,
+    double local_damping = 0.0) {
   bedload_test::GasParameters g;
   g.seed = seed;
   g.count = 5000;  // above parallel::min_parallel_items, so that the loops do split
@@ -59,6 +60,7 @@ dem::System<L> make_gas(
   dem::SystemParameters sp;
   sp.sort_interval = sort_interval;
   sp.prefetch = prefetch;
+  sp.local_damping = local_damping;
   return dem::System<L>(bedload_test::random_gas(g), dem::Domain(g.length, g.length, 0.3),
                         L{Law(lp)}, sp);
 }
@@ -145,6 +147,31 @@ TEST_CASE("the DEM step gives the same bits for one, two and three threads") {
   REQUIRE(results[1] == results[0]);
   REQUIRE(results[2] == results[0]);
   if (!parallel::enabled()) WARN("built without OpenMP: one thread only was really used");
+}
+
+TEST_CASE("the end of a step gives the same bits with and without an external force callable") {
+  // Without an external force the gather, the local damping and the closing half kick run in one
+  // parallel region; with a callable (here one that adds nothing) they run one after the other,
+  // around it. Both must give the same bits, at one, two and three threads, damped or not.
+  const auto nothing = [](dem::ParticleStore&) {};
+  for (double damping : {0.0, 0.3}) {
+    std::vector<std::vector<double>> results;
+    for (int threads : {1, 2, 3}) {
+      ThreadCount use(threads);
+      auto fused = make_gas(5, 3, dem::SystemParameters::Prefetch::automatic, damping);
+      auto apart = make_gas(5, 3, dem::SystemParameters::Prefetch::automatic, damping);
+      for (int s = 0; s < 1200; ++s) {
+        fused.step();
+        apart.step(nothing);
+      }
+      CAPTURE(damping, threads);
+      REQUIRE(fused.neighbor_list().build_count() > 10);
+      results.push_back(state_by_id(fused.particles()));
+      REQUIRE(state_by_id(apart.particles()) == results.back());
+    }
+    REQUIRE(results[1] == results[0]);
+    REQUIRE(results[2] == results[0]);
+  }
 }
 
 TEST_CASE("the batched contact law (SIMD lanes) gives the bits of the pair-by-pair one") {

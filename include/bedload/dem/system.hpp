@@ -143,11 +143,10 @@ class System {
   /// touching pair, with the branch vector from i to the image of j and the force on i.
   template <class External = NoExternalForce, class Visitor = NoContactVisitor>
   void step(External&& external = {}, Visitor&& visit = {}) {
-    if (!m_forces_valid) compute_forces(external, visit);
+    if (!m_forces_valid) compute_forces(external, visit, false);
     const bool moved = kick_and_drift();
     if (moved || !m_list.built_for(m_particles.size())) rebuild_list();
-    compute_forces(external, visit);
-    kick();
+    if (!compute_forces(external, visit, true)) kick();
     // The blocks move once a step, after the last loop that used them (a pass with a visitor,
     // not timed, leaves them as they are).
     m_contact_balance.update();
@@ -415,15 +414,14 @@ class System {
         pair[k] = PairForce{};
         slot[by_partner[k]] = static_cast<std::int32_t>(k);
       }
-      // The span of each grain and of the rows naming it as partner (the entries in partner
-      // order are in row order).
+      // The span of the rows naming each grain as partner (the entries in partner order are
+      // in row order).
       for (std::size_t j = begin; j < end; ++j) {
         const std::int32_t k0 = partner_offsets[j];
         const std::int32_t k1 = partner_offsets[j + 1];
         const auto self = static_cast<std::int32_t>(j);
-        partner_rows[j] = k0 < k1 ? RowSpan{std::min(self, rows[by_partner[k0]]),
-                                            std::max(self, rows[by_partner[k1 - 1]])}
-                                  : RowSpan{self, self};
+        partner_rows[j] =
+            k0 < k1 ? RowSpan{rows[by_partner[k0]], rows[by_partner[k1 - 1]]} : RowSpan{self, self};
         partner_sum[j] = PartnerSum{};
       }
     }
@@ -543,16 +541,18 @@ class System {
     double force[3];
     double torque_j[3];
   };
-  // What the rows add up for a partner that lies, with all the rows naming it, in one thread's
-  // block of the contact pass: −Σ force and Σ torque_j, in entry order, as
-  // gather_partner_forces() would sum the shares. In a parallel pass the thread of that block
-  // both writes it and, in the gather, reads it, so it does not move between cores. Zero
-  // between force passes (the gather clears it).
+  // What the rows of the block holding the first row that names a partner add up for it:
+  // −Σ force and Σ torque_j, in entry order, as gather_partner_forces() would sum the shares.
+  // The rows of later blocks (a parallel pass whose cut falls among the partner's rows) store
+  // their shares instead, and the gather continues this sum with them, in the same order.
+  // So only one record per partner, not one per share, crosses between cores where the first
+  // block is not the partner's own. Zero between force passes (the gather clears it).
   struct PartnerSum {
     double force[3];
     double torque[3];
   };
-  // The lowest and highest index among a grain and the rows whose entries name it as partner.
+  // The lowest and highest row whose entries name a grain as partner (the grain itself when no
+  // row does).
   struct RowSpan {
     std::int32_t first;
     std::int32_t last;
@@ -809,9 +809,9 @@ class System {
   }
 
   // The geometry of each pair of \p b (in SIMD lanes), the law, then the sums into the rows'
-  // grains and the partners' shares, in batch order (which is entry order). A partner that lies,
-  // with all the rows naming it, in this block, [first_row, last_row), gets its share added to
-  // its PartnerSum at once; any other partner's share is stored for the gather.
+  // grains and the partners' shares, in batch order (which is entry order). A partner whose first
+  // naming row lies in this block, [first_row, last_row), gets its share added to its PartnerSum
+  // at once; any other partner's share is stored for the gather.
   // Returns the contacts (pairs with a positive normal force).
   template <class P, class Visitor>
   BEDLOAD_INLINE std::size_t evaluate_batch(PairBatch& b, History* history, PairForce* pair,
@@ -850,8 +850,7 @@ class System {
       tz[i] += c.torque_i_z[k];
       const auto j = static_cast<std::size_t>(b.partner[k]);
       // (A block of all the grains, one thread's, sums every partner without looking.)
-      if (whole || (static_cast<std::size_t>(partner_rows[j].first) >= first_row &&
-                    static_cast<std::size_t>(partner_rows[j].last) < last_row)) {
+      if (whole || static_cast<std::size_t>(partner_rows[j].first) >= first_row) {
         PartnerSum& q = partner_sum[j];
         q.force[0] -= c.force_x[k];
         q.force[1] -= c.force_y[k];
@@ -917,13 +916,32 @@ class System {
 #endif
 
   // Each grain adds what its partners' rows gave it, summed in entry order, and its weight:
-  // the PartnerSum that one block of the contact pass made, or else the shares stored for it
-  // (its rows lay in more than one block), summed here in the same order, so that both ways
-  // give the same bits.
-  void gather_partner_forces() noexcept {
+  // the PartnerSum that the block of its first naming row made, continued with the shares that
+  // the rows of later blocks stored, so that the sum has the same terms in the same order, and
+  // the same bits, for any blocks.
+  //
+  // With \p then_kick (the end of a step with no external force), each thread damps
+  // (local_damping) and kicks its block in the same parallel region: one fork and join less per
+  // step, and the same operations on each grain.
+  void gather_partner_forces(bool then_kick) noexcept {
+    const auto n = static_cast<std::ptrdiff_t>(m_particles.size());
+    const bool damp = m_parameters.local_damping > 0.0;
+    BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
+      const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
+      gather_rows(begin, end);
+      if (then_kick) {
+        if (damp) damp_rows(begin, end);
+        kick_rows(begin, end);
+      }
+    }
+  }
+
+  // The gather of gather_partner_forces() for grains [begin, end).
+  void gather_rows(std::size_t begin, std::size_t end) noexcept {
     ParticleStore& p = m_particles;
-    const auto n = static_cast<std::ptrdiff_t>(p.size());
     const std::int32_t* offsets = m_list.partner_offsets().data();
+    const std::int32_t* by_partner = m_list.partner_entries().data();
+    const std::int32_t* rows = m_list.rows().data();
     const PairForce* pair = m_pair.data();
     PartnerSum* partner_sum = m_partner_sum.data();
     const RowSpan* partner_rows = m_partner_rows.data();
@@ -939,29 +957,26 @@ class System {
     double* tx = p.torque.x.data();
     double* ty = p.torque.y.data();
     double* tz = p.torque.z.data();
-    BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
-      const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
-      for (std::size_t j = begin; j < end; ++j) {
-        bool summed = pass_team == 1;
-        if (!summed) {
-          const auto first = static_cast<std::size_t>(partner_rows[j].first);
-          const auto last = static_cast<std::size_t>(partner_rows[j].last);
-          for (int b = 0; b < pass_team; ++b)
-            summed |= pass_begin[b] <= first && last < pass_end[b];
-        }
-        double f[3] = {0.0, 0.0, 0.0};
-        double t[3] = {0.0, 0.0, 0.0};
-        if (summed) {
-          PartnerSum& q = partner_sum[j];
-          f[0] = q.force[0];
-          f[1] = q.force[1];
-          f[2] = q.force[2];
-          t[0] = q.torque[0];
-          t[1] = q.torque[1];
-          t[2] = q.torque[2];
-          q = PartnerSum{};
-        } else {
-          for (std::int32_t k = offsets[j]; k < offsets[j + 1]; ++k) {
+    for (std::size_t j = begin; j < end; ++j) {
+      PartnerSum& sum = partner_sum[j];
+      double f[3] = {sum.force[0], sum.force[1], sum.force[2]};
+      double t[3] = {sum.torque[0], sum.torque[1], sum.torque[2]};
+      sum = PartnerSum{};
+      const std::int32_t k0 = offsets[j];
+      const std::int32_t k1 = offsets[j + 1];
+      if (pass_team > 1 && k0 < k1) {
+        // The block of the first row naming j summed its shares; the rows of later blocks
+        // stored theirs, the last entries of j in partner order (which is row order).
+        const auto first = static_cast<std::size_t>(partner_rows[j].first);
+        const auto last = static_cast<std::size_t>(partner_rows[j].last);
+        std::size_t summed_end = 0;  // the end of that block
+        for (int b = 0; b < pass_team; ++b)
+          if (pass_begin[b] <= first && first < pass_end[b]) summed_end = pass_end[b];
+        if (last >= summed_end) {
+          std::int32_t k = k1;
+          while (k > k0 && static_cast<std::size_t>(rows[by_partner[k - 1]]) >= summed_end)
+            --k;
+          for (; k < k1; ++k) {
             const PairForce& q = pair[k];  // the shares are stored in partner order
             f[0] -= q.force[0];
             f[1] -= q.force[1];
@@ -971,24 +986,28 @@ class System {
             t[2] += q.torque_j[2];
           }
         }
-        const double weight = fixed[j] ? 0.0 : m[j];
-        fx[j] += f[0] + weight * g.x();
-        fy[j] += f[1] + weight * g.y();
-        fz[j] += f[2] + weight * g.z();
-        tx[j] += t[0];
-        ty[j] += t[1];
-        tz[j] += t[2];
       }
+      const double weight = fixed[j] ? 0.0 : m[j];
+      fx[j] += f[0] + weight * g.x();
+      fy[j] += f[1] + weight * g.y();
+      fz[j] += f[2] + weight * g.z();
+      tx[j] += t[0];
+      ty[j] += t[1];
+      tz[j] += t[2];
     }
   }
 
   // Contacts without write conflicts: blocks of rows in parallel (each writes only its own
-  // grains, their partner sums and its own entries), then the gather of the partner sums or,
-  // for the partners whose rows straddle a cut, of the shares stored over the transpose. Every sum
+  // grains, the partner sums of the partners whose first naming row it holds, and its own
+  // entries' shares for the others), then the gather of the partner sums and, for the partners
+  // whose rows straddle a cut, of the shares stored over the transpose. Every sum
   // runs in an order fixed by the indices, so the forces are bit-identical for any thread count. A
   // visitor (not thread-safe in general) makes the row pass serial, with the same arithmetic.
+  //
+  // With \p then_kick and no external force, the closing half kick of the step is given in
+  // the gather's tiles (gather_partner_forces()); returns whether it was.
   template <class External, class Visitor>
-  void compute_forces(External& external, Visitor& visit) {
+  bool compute_forces(External& external, Visitor& visit, bool then_kick) {
     ParticleStore& p = m_particles;
     const std::size_t n = p.size();
     std::size_t contacts = 0;
@@ -1033,30 +1052,40 @@ class System {
       contacts = block_forces_dispatched(
           width, 0, n, visit, m_parameters.prefetch == SystemParameters::Prefetch::always);
     }
-    gather_partner_forces();
+    const bool kicked = then_kick && std::is_same_v<std::remove_cvref_t<External>, NoExternalForce>;
+    gather_partner_forces(kicked);
     m_contacts = contacts;
-    external(p);
-    if (m_parameters.local_damping > 0.0) apply_local_damping();
+    if (!kicked) {
+      external(p);
+      if (m_parameters.local_damping > 0.0) apply_local_damping();
+    }
     m_forces_valid = true;
+    return kicked;
   }
 
   void apply_local_damping() noexcept {
+    const auto n = static_cast<std::ptrdiff_t>(m_particles.size());
+    BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
+      const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
+      damp_rows(begin, end);
+    }
+  }
+
+  // Local damping of grains [begin, end): each force and torque component loses λ|F| against
+  // the matching velocity component.
+  void damp_rows(std::size_t begin, std::size_t end) noexcept {
     ParticleStore& p = m_particles;
     const double lambda = m_parameters.local_damping;
     auto damp = [lambda](double& f, double v) {
       f -= lambda * std::abs(f) * (v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0));
     };
-    const auto n = static_cast<std::ptrdiff_t>(p.size());
-    BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
-      const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
-      for (std::size_t i = begin; i < end; ++i) {
-        damp(p.force.x[i], p.velocity.x[i]);
-        damp(p.force.y[i], p.velocity.y[i]);
-        damp(p.force.z[i], p.velocity.z[i]);
-        damp(p.torque.x[i], p.angular_velocity.x[i]);
-        damp(p.torque.y[i], p.angular_velocity.y[i]);
-        damp(p.torque.z[i], p.angular_velocity.z[i]);
-      }
+    for (std::size_t i = begin; i < end; ++i) {
+      damp(p.force.x[i], p.velocity.x[i]);
+      damp(p.force.y[i], p.velocity.y[i]);
+      damp(p.force.z[i], p.velocity.z[i]);
+      damp(p.torque.x[i], p.angular_velocity.x[i]);
+      damp(p.torque.y[i], p.angular_velocity.y[i]);
+      damp(p.torque.z[i], p.angular_velocity.z[i]);
     }
   }
 
