@@ -928,7 +928,7 @@ class System {
     const bool damp = m_parameters.local_damping > 0.0;
     BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
       const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
-      gather_rows(begin, end);
+      gather_rows(begin, end, parallel::thread_index());
       if (then_kick) {
         if (damp) damp_rows(begin, end);
         kick_rows(begin, end);
@@ -936,8 +936,8 @@ class System {
     }
   }
 
-  // The gather of gather_partner_forces() for grains [begin, end).
-  void gather_rows(std::size_t begin, std::size_t end) noexcept {
+  // The gather of gather_partner_forces() for grains [begin, end), by thread \p t of the team.
+  void gather_rows(std::size_t begin, std::size_t end, int t) noexcept {
     ParticleStore& p = m_particles;
     const std::int32_t* offsets = m_list.partner_offsets().data();
     const std::int32_t* by_partner = m_list.partner_entries().data();
@@ -948,6 +948,10 @@ class System {
     const std::size_t* pass_begin = m_pass_begin.data();
     const std::size_t* pass_end = m_pass_end.data();
     const int pass_team = m_pass_team;
+    // The block this thread had in the contact pass (its grains are, as a rule, the ones it
+    // gathers): a grain named only by rows in it has all its sum in its PartnerSum.
+    const std::size_t own_begin = t < pass_team ? pass_begin[t] : 0;
+    const std::size_t own_end = t < pass_team ? pass_end[t] : 0;
     const Vec3 g = m_domain.gravity();
     const double* m = p.mass.data();
     const std::uint8_t* fixed = p.fixed.data();
@@ -964,11 +968,12 @@ class System {
       sum = PartnerSum{};
       const std::int32_t k0 = offsets[j];
       const std::int32_t k1 = offsets[j + 1];
-      if (pass_team > 1 && k0 < k1) {
+      const auto first = static_cast<std::size_t>(partner_rows[j].first);
+      const auto last = static_cast<std::size_t>(partner_rows[j].last);
+      // (At one thread, or for a grain named only by rows of this thread's block, that is all.)
+      if (pass_team > 1 && k0 < k1 && (first < own_begin || last >= own_end)) {
         // The block of the first row naming j summed its shares; the rows of later blocks
         // stored theirs, the last entries of j in partner order (which is row order).
-        const auto first = static_cast<std::size_t>(partner_rows[j].first);
-        const auto last = static_cast<std::size_t>(partner_rows[j].last);
         std::size_t summed_end = 0;  // the end of that block
         for (int b = 0; b < pass_team; ++b)
           if (pass_begin[b] <= first && first < pass_end[b]) summed_end = pass_end[b];
