@@ -8,17 +8,24 @@
 // software prefetch of the contact pass (0 automatic, the default; 1 always; 2 never).
 //
 // The *_thread_scaling runs measure the parallel efficiency: one System is stepped in alternate
-// chunks at one thread and at `threads` threads, so that both rates are taken on the same
-// grains, in the same state of the flow and in the same minutes of the host (on a shared
-// machine a core's speed drifts by 20% from one minute to the next, and a chute flow evolves
-// while it is timed: rates from two separate runs compare different flows on different hosts).
+// chunks at one thread (pinned to each CPU in turn) and at `threads` threads, so that the rates
+// are taken on the same grains, in the same state of the flow and in the same minutes of the
+// host (on a shared machine a core's speed drifts by 20% from one minute to the next, and a
+// chute flow evolves while it is timed: rates from two separate runs compare different flows on
+// different hosts).
 // The *_copies runs step `copies` independent Systems at once, one per thread: the throughput
 // of the cores with nothing shared, the most a parallel run of one System could give.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
+#include <string>
 #include <vector>
+
+#if defined(__linux__)
+#include <sched.h>
+#endif
 
 #include <bedload/core/parallel.hpp>
 #include <bedload/core/random.hpp>
@@ -44,27 +51,83 @@ void report(benchmark::State& state, const System& sys, std::size_t builds_befor
   state.counters["bytes_per_grain"] = static_cast<double>(sys.bytes()) / n;
 }
 
-// One benchmark iteration is a chunk of `chunk` timed steps at one thread and one at `threads`
-// threads, each after `settle` untimed steps at its own thread count (the balance of the
-// threads' blocks moves to the new team, and each core's cache fills with its block); which
-// of the two goes first alternates. Reports both rates (particle-steps per second) and the
-// efficiency, rate(threads) / (threads × rate(1)).
-// The System is made by \p make() and warmed by \p warm steps at `threads` threads.
+// The CPUs this process may run on (all of them where that cannot be asked), and pinning of
+// the calling thread to one of them or back to all.
+class CpuPin {
+ public:
+  CpuPin() {
+#if defined(__linux__)
+    if (sched_getaffinity(0, sizeof(m_all), &m_all) == 0) {
+      for (int c = 0; c < CPU_SETSIZE; ++c)
+        if (CPU_ISSET(c, &m_all)) m_cpus.push_back(c);
+    }
+#endif
+  }
+  [[nodiscard]] const std::vector<int>& cpus() const noexcept {
+    return m_cpus;
+  }
+  // Run the calling thread on CPU \p cpu only (false where that is not possible).
+  [[nodiscard]] bool pin(int cpu) const noexcept {
+#if defined(__linux__)
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(cpu, &one);
+    return sched_setaffinity(0, sizeof(one), &one) == 0;
+#else
+    (void)cpu;
+    return false;
+#endif
+  }
+  void release() const noexcept {
+#if defined(__linux__)
+    (void)sched_setaffinity(0, sizeof(m_all), &m_all);
+#endif
+  }
+
+ private:
+#if defined(__linux__)
+  cpu_set_t m_all{};
+#endif
+  std::vector<int> m_cpus;
+};
+
+// One benchmark iteration is a chunk of `chunk` timed steps at `threads` threads and, for each
+// of the first `threads` CPUs the process may use, a chunk at one thread pinned to that CPU,
+// each after `settle` untimed steps in its own setting (the balance of the threads' blocks
+// moves to the new team, and each core's cache fills with its block); the order of the chunks
+// rotates from one iteration to the next. Reports the rates (particle-steps per second) and two
+// efficiencies:
+//  - efficiency: rate(threads) / Σ over those CPUs of rate(one thread on it). What the threads
+//    get out of the cores they run on; on a machine whose cores run at different speeds (this
+//    project's development VM, docs/performance.md) twice one thread on the faster core is more
+//    than the two cores can give at all;
+//  - efficiency_vs_fastest: rate(threads) / (threads × the fastest core's one-thread rate),
+//    the textbook T1 / (p Tp) with T1 taken on the fastest core.
+// Where the CPUs cannot be pinned (or fewer are allowed than `threads`), the one-thread chunks
+// run where the system puts them and both efficiencies compare with their mean rate.
+// The System is made by \p make() and warmed by \p warm steps at `threads` threads (so the
+// team's threads are started before any pinning, with the process's own CPUs).
 template <class Make>
 void thread_scaling(benchmark::State& state, const Make& make, int warm, int threads, int chunk) {
   using clock = std::chrono::steady_clock;
   constexpr int settle = 20;
+  const CpuPin pins;
+  const bool pinned = static_cast<int>(pins.cpus().size()) >= threads && pins.pin(pins.cpus()[0]);
+  pins.release();
+  const auto singles = static_cast<std::size_t>(pinned ? threads : 1);
   bedload::parallel::set_thread_count(threads);
   auto sys = make();
   for (int s = 0; s < warm; ++s)
     sys.step();
-  double seconds[2] = {0.0, 0.0};
+  std::vector<double> seconds(singles + 1, 0.0);  // [c]: one thread on CPU c; [singles]: team
   std::size_t round = 0;
   const std::size_t builds = sys.neighbor_list().build_count();
   for (auto _ : state) {
-    for (std::size_t turn = 0; turn < 2; ++turn) {
-      const std::size_t k = (round + turn) % 2;  // 0: one thread, 1: `threads`
-      bedload::parallel::set_thread_count(k == 0 ? 1 : threads);
+    for (std::size_t turn = 0; turn <= singles; ++turn) {
+      const std::size_t k = (round + turn) % (singles + 1);
+      const bool single = k < singles;
+      bedload::parallel::set_thread_count(single ? 1 : threads);
+      if (single && pinned) (void)pins.pin(pins.cpus()[k]);
       for (int s = 0; s < settle; ++s)
         sys.step();
       const auto start = clock::now();
@@ -72,21 +135,32 @@ void thread_scaling(benchmark::State& state, const Make& make, int warm, int thr
         sys.step();
       benchmark::ClobberMemory();
       seconds[k] += std::chrono::duration<double>(clock::now() - start).count();
+      if (single && pinned) pins.release();
     }
     ++round;
   }
   const double n = static_cast<double>(sys.particles().size());
   const double timed = n * static_cast<double>(chunk) * static_cast<double>(round);
-  state.SetItemsProcessed(
-      static_cast<int64_t>(state.iterations() * 2 * (chunk + settle) * sys.particles().size()));
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * (singles + 1) *
+                                               (chunk + settle) * sys.particles().size()));
+  double cores = 0.0;    // Σ of the one-thread rates over the CPUs
+  double fastest = 0.0;  // the highest one-thread rate
+  for (std::size_t c = 0; c < singles; ++c) {
+    const double rate = timed / seconds[c];
+    if (pinned) state.counters["rate_1_thread_cpu" + std::to_string(pins.cpus()[c])] = rate;
+    cores += rate;
+    fastest = std::max(fastest, rate);
+  }
+  if (!pinned) cores *= threads;
+  const double team = timed / seconds[singles];
   state.counters["grains"] = n;
   state.counters["threads"] = threads;
-  state.counters["rate_1_thread"] = timed / seconds[0];
-  state.counters["rate_threads"] = timed / seconds[1];
-  state.counters["efficiency"] = seconds[0] / (threads * seconds[1]);
+  state.counters["rate_threads"] = team;
+  state.counters["efficiency"] = team / cores;
+  state.counters["efficiency_vs_fastest"] = team / (threads * fastest);
   state.counters["rebuilds_per_1000_steps"] =
       1000.0 * static_cast<double>(sys.neighbor_list().build_count() - builds) /
-      static_cast<double>(state.iterations() * 2 * (chunk + settle));
+      static_cast<double>(state.iterations() * (singles + 1) * (chunk + settle));
 }
 
 template <class System = bedload::dem::System<Law>>
