@@ -13,6 +13,10 @@
 // host (on a shared machine a core's speed drifts by 20% from one minute to the next, and a
 // chute flow evolves while it is timed: rates from two separate runs compare different flows on
 // different hosts).
+// The settled bed's thread-scaling rows also run it tiled 2 x 1: the 1e4 bed's share of grains
+// at the threads' cuts with twice the grains, to tell the cost of the cuts from that of a bed
+// that is partly in cache at one thread (docs/performance.md, "The gather, and two threads
+// measured against each core").
 // The *_copies runs step `copies` independent Systems at once, one per thread: the throughput
 // of the cores with nothing shared, the most a parallel run of one System could give.
 #include <benchmark/benchmark.h>
@@ -163,16 +167,23 @@ void thread_scaling(benchmark::State& state, const Make& make, int warm, int thr
       static_cast<double>(state.iterations() * (singles + 1) * (chunk + settle));
 }
 
+// The settled bed tiled \p tiles_x x \p tiles_y times.
 template <class System = bedload::dem::System<Law>>
-System settled_bed_system(std::size_t tiles, bedload::dem::SystemParameters::Prefetch prefetch) {
+System settled_bed_system(std::size_t tiles_x, std::size_t tiles_y,
+                          bedload::dem::SystemParameters::Prefetch prefetch) {
   using namespace bedload;
   const double tile = 30 * bedload_bench::diameter;
-  auto store = bedload_bench::tiled(bedload_bench::settled_bed(30, 10.0), tile, tiles);
+  auto store = bedload_bench::tiled(bedload_bench::settled_bed(30, 10.0), tile, tiles_x, tiles_y);
   dem::SystemParameters sp;
   sp.sort_interval = 20;
   sp.prefetch = prefetch;
-  return System(std::move(store), dem::Domain(tiles * tile, tiles * tile, 0.1),
+  return System(std::move(store), dem::Domain(tiles_x * tile, tiles_y * tile, 0.1),
                 bedload_bench::paper_law(10.0), sp);
+}
+
+template <class System = bedload::dem::System<Law>>
+System settled_bed_system(std::size_t tiles, bedload::dem::SystemParameters::Prefetch prefetch) {
+  return settled_bed_system<System>(tiles, tiles, prefetch);
 }
 
 void dem_step_settled_bed(benchmark::State& state) {
@@ -192,13 +203,15 @@ void dem_step_settled_bed(benchmark::State& state) {
 }
 
 void dem_step_settled_bed_thread_scaling(benchmark::State& state) {
-  const auto tiles = static_cast<std::size_t>(state.range(0));
+  const auto tiles_x = static_cast<std::size_t>(state.range(0));
+  const auto tiles_y = static_cast<std::size_t>(state.range(1));
   thread_scaling(
       state,
-      [tiles] {
-        return settled_bed_system(tiles, bedload::dem::SystemParameters::Prefetch::automatic);
+      [tiles_x, tiles_y] {
+        return settled_bed_system(tiles_x, tiles_y,
+                                  bedload::dem::SystemParameters::Prefetch::automatic);
       },
-      20, static_cast<int>(state.range(1)), static_cast<int>(state.range(2)));
+      20, static_cast<int>(state.range(2)), static_cast<int>(state.range(3)));
 }
 
 // `copies` independent Systems, each made by \p make(), warmed by \p warm steps and stepped on
@@ -325,9 +338,10 @@ BENCHMARK(dem_step_chute_flow)
     ->UseRealTime();
 // Parallel efficiency: one System, alternate chunks at one thread and at `threads`.
 BENCHMARK(dem_step_settled_bed_thread_scaling)
-    ->ArgNames({"tiles", "threads", "chunk"})
-    ->Args({1, 2, 100})
-    ->Args({3, 2, 20})
+    ->ArgNames({"tiles_x", "tiles_y", "threads", "chunk"})
+    ->Args({1, 1, 2, 100})
+    ->Args({2, 1, 2, 100})  // the 1e4 bed's share of grains at the cuts, twice the grains
+    ->Args({3, 3, 2, 20})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(6.0)
     ->UseRealTime();

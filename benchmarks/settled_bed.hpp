@@ -62,15 +62,15 @@ inline bedload::dem::ParticleStore settled_bed(double cells, double layers) {
   return settled;
 }
 
-// \p tiles x \p tiles copies of a periodic bed of side \p side, side by side: a settled bed of
-// tiles² times the grains (the copies fit seamlessly, since the bed is periodic).
+// \p tiles_x x \p tiles_y copies of a periodic bed of side \p side, side by side: a settled
+// bed of tiles_x tiles_y times the grains (the copies fit seamlessly, since the bed is periodic).
 inline bedload::dem::ParticleStore tiled(const bedload::dem::ParticleStore& bed, double side,
-                                         std::size_t tiles) {
+                                         std::size_t tiles_x, std::size_t tiles_y) {
   using namespace bedload;
   dem::ParticleStore out;
-  out.reserve(bed.size() * tiles * tiles);
-  for (std::size_t ty = 0; ty < tiles; ++ty) {
-    for (std::size_t tx = 0; tx < tiles; ++tx) {
+  out.reserve(bed.size() * tiles_x * tiles_y);
+  for (std::size_t ty = 0; ty < tiles_y; ++ty) {
+    for (std::size_t tx = 0; tx < tiles_x; ++tx) {
       const Vec3 shift(tx * side, ty * side, 0.0);
       for (std::size_t i = 0; i < bed.size(); ++i) {
         const double density = bed.mass[i] / constants::sphere_volume(bed.radius[i]);
@@ -79,6 +79,12 @@ inline bedload::dem::ParticleStore tiled(const bedload::dem::ParticleStore& bed,
     }
   }
   return out;
+}
+
+// \p tiles x \p tiles copies of the bed (tiles² times the grains).
+inline bedload::dem::ParticleStore tiled(const bedload::dem::ParticleStore& bed, double side,
+                                         std::size_t tiles) {
+  return tiled(bed, side, tiles, tiles);
 }
 
 }  // namespace bedload_bench
