@@ -1009,8 +1009,9 @@ class System {
   // runs in an order fixed by the indices, so the forces are bit-identical for any thread count. A
   // visitor (not thread-safe in general) makes the row pass serial, with the same arithmetic.
   //
-  // With \p then_kick and no external force, the closing half kick of the step is given in
-  // the gather's tiles (gather_partner_forces()); returns whether it was.
+  // With \p then_kick and no external force, the damping and the closing half kick of the step
+  // are given in the gather's parallel region (gather_partner_forces()); returns whether they
+  // were.
   template <class External, class Visitor>
   bool compute_forces(External& external, Visitor& visit, bool then_kick) {
     ParticleStore& p = m_particles;
