@@ -968,27 +968,30 @@ class System {
       sum = PartnerSum{};
       const std::int32_t k0 = offsets[j];
       const std::int32_t k1 = offsets[j + 1];
-      const auto first = static_cast<std::size_t>(partner_rows[j].first);
-      const auto last = static_cast<std::size_t>(partner_rows[j].last);
-      // (At one thread, or for a grain named only by rows of this thread's block, that is all.)
-      if (pass_team > 1 && k0 < k1 && (first < own_begin || last >= own_end)) {
-        // The block of the first row naming j summed its shares; the rows of later blocks
-        // stored theirs, the last entries of j in partner order (which is row order).
-        std::size_t summed_end = 0;  // the end of that block
-        for (int b = 0; b < pass_team; ++b)
-          if (pass_begin[b] <= first && first < pass_end[b]) summed_end = pass_end[b];
-        if (last >= summed_end) {
-          std::int32_t k = k1;
-          while (k > k0 && static_cast<std::size_t>(rows[by_partner[k - 1]]) >= summed_end)
-            --k;
-          for (; k < k1; ++k) {
-            const PairForce& q = pair[k];  // the shares are stored in partner order
-            f[0] -= q.force[0];
-            f[1] -= q.force[1];
-            f[2] -= q.force[2];
-            t[0] += q.torque_j[0];
-            t[1] += q.torque_j[1];
-            t[2] += q.torque_j[2];
+      // (At one thread, or for a grain named only by rows of this thread's block, that is all;
+      // one thread does not read the rows' span.)
+      if (pass_team > 1 && k0 < k1) {
+        const auto first = static_cast<std::size_t>(partner_rows[j].first);
+        const auto last = static_cast<std::size_t>(partner_rows[j].last);
+        if (first < own_begin || last >= own_end) {
+          // The block of the first row naming j summed its shares; the rows of later blocks
+          // stored theirs, the last entries of j in partner order (which is row order).
+          std::size_t summed_end = 0;  // the end of that block
+          for (int b = 0; b < pass_team; ++b)
+            if (pass_begin[b] <= first && first < pass_end[b]) summed_end = pass_end[b];
+          if (last >= summed_end) {
+            std::int32_t k = k1;
+            while (k > k0 && static_cast<std::size_t>(rows[by_partner[k - 1]]) >= summed_end)
+              --k;
+            for (; k < k1; ++k) {
+              const PairForce& q = pair[k];  // the shares are stored in partner order
+              f[0] -= q.force[0];
+              f[1] -= q.force[1];
+              f[2] -= q.force[2];
+              t[0] += q.torque_j[0];
+              t[1] += q.torque_j[1];
+              t[2] += q.torque_j[2];
+            }
           }
         }
       }
