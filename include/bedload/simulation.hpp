@@ -469,8 +469,9 @@ class Simulation {
                                  m_config.diameter);
   }
 
-  /// \brief Format version of checkpoints.
-  static constexpr std::uint32_t checkpoint_version = 3;
+  /// \brief Format version of checkpoints. 4 (2026-12-18): each row of the neighbor list names
+  /// partners of smaller index (before, partners of larger id), so older files are refused.
+  static constexpr std::uint32_t checkpoint_version = 4;
 
   /// \brief Write the whole state at a period boundary to \p path (atomically, checksummed);
   /// \p extra, if given, is called with the writer to append the caller's own state.

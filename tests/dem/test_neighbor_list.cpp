@@ -3,10 +3,15 @@
 #include <bedload/core/parallel.hpp>
 #include <bedload/dem/neighbor_list.hpp>
 #include <bedload/dem/system.hpp>
+#include <bedload/io/binary.hpp>
+#include <cstring>
+#include <filesystem>
 #include <limits>
+#include <map>
 #include <set>
 #include <utility>
 
+#include "fuzz/checkpoint_bytes.hpp"
 #include "support/catch.hpp"
 #include "support/random_gas.hpp"
 
@@ -29,12 +34,15 @@ std::set<Pair> brute_force_pairs(const dem::ParticleStore& p, const dem::Domain&
   return pairs;
 }
 
+// The listed pairs as {partner, row}; every row names only partners of smaller index.
 template <class List>
 std::set<Pair> listed_pairs(const List& list) {
   std::set<Pair> pairs;
   for (std::size_t i = 0; i + 1 < list.offsets().size(); ++i) {
     for (auto e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e) {
-      pairs.insert({i, static_cast<std::size_t>(list.neighbors()[e])});
+      const auto j = static_cast<std::size_t>(list.neighbors()[e]);
+      REQUIRE(j < i);
+      pairs.insert({j, i});
     }
   }
   return pairs;
@@ -164,7 +172,7 @@ TEST_CASE("contact history is carried over rebuilds for the pairs that stay list
   for (std::size_t i = 0; i < p.size(); ++i) {
     for (auto e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e) {
       const std::size_t j = list.neighbors()[e];
-      if (before.count({i, j})) {
+      if (before.count({j, i})) {
         REQUIRE(list.history()[e] == tag(i, j));
         ++kept;
       } else {
@@ -225,4 +233,94 @@ TEST_CASE("a parallel build lists the brute-force pairs, and its buffers stay bo
     REQUIRE(bytes[5] > 2 * fresh.bytes());  // so the check above can fail
     parallel::set_thread_count(saved);
   }
+}
+
+TEST_CASE("contact history follows its pair, in the same orientation, across a spatial sort") {
+  bedload_test::GasParameters g;
+  g.count = 300;
+  g.length = 0.04;
+  g.height = 0.08;
+  auto p = bedload_test::random_gas(g);
+  const dem::Domain box(g.length, g.length);
+  dem::NeighborList<std::int64_t> list(0.002, 1);  // sorts at every build
+  list.build(p, box);
+  // Tag each entry with its pair by id, from the smaller id (as the contact law sees it), and
+  // note which grain held the entry.
+  auto tag = [](std::int64_t a, std::int64_t b) { return a * 100000 + b; };
+  std::map<std::pair<std::int64_t, std::int64_t>, std::int64_t> row_before;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (auto e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e) {
+      const auto j = static_cast<std::size_t>(list.neighbors()[e]);
+      const std::int64_t a = std::min(p.id[i], p.id[j]);
+      const std::int64_t b = std::max(p.id[i], p.id[j]);
+      REQUIRE(list.row_first()[e] == (p.id[i] == a ? 1 : 0));
+      list.history()[e] = tag(a, b);
+      row_before[{a, b}] = p.id[i];
+    }
+  }
+  // Shift every grain by about half the box in x (wrapping), so that the sort reorders them.
+  Random rng(9);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    p.position.add(i, Vec3(0.0195 + rng.uniform(-0.0003, 0.0003), 0.0, 0.0));
+  list.build(p, box);
+  REQUIRE(list.sort_count() == 2);
+  REQUIRE_FALSE(list.permutation().empty());
+  std::size_t kept = 0;
+  std::size_t moved_row = 0;  // pairs now held by the other grain
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (auto e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e) {
+      const auto j = static_cast<std::size_t>(list.neighbors()[e]);
+      const std::int64_t a = std::min(p.id[i], p.id[j]);
+      const std::int64_t b = std::max(p.id[i], p.id[j]);
+      REQUIRE(list.row_first()[e] == (p.id[i] == a ? 1 : 0));
+      const auto before = row_before.find({a, b});
+      if (before != row_before.end()) {
+        REQUIRE(list.history()[e] == tag(a, b));
+        ++kept;
+        moved_row += before->second != p.id[i] ? 1 : 0;
+      } else {
+        REQUIRE(list.history()[e] == 0);
+      }
+    }
+  }
+  REQUIRE(kept > 100);
+  REQUIRE(moved_row > 10);  // so the carry-over from the other grain's old row was exercised
+}
+
+TEST_CASE("a saved neighbor list whose row names a partner of larger index is refused") {
+  bedload_test::GasParameters g;
+  g.count = 200;
+  auto p = bedload_test::random_gas(g);
+  const dem::Domain box(g.length, g.length);
+  dem::NeighborList<int> list(0.002);
+  list.build(p, box);
+  const auto file = std::filesystem::temp_directory_path() / "bedload_test_list.bin";
+  io::BinaryWriter w;
+  list.save(w);
+  w.write_file(file, 1);
+  const auto payload = bedload_test::payload_of(bedload_test::read_bytes(file));
+  auto load = [&](const std::vector<unsigned char>& bytes) {
+    bedload_test::write_bytes(file, bedload_test::wrap(bytes, 1));
+    io::BinaryReader r(file, 1);
+    dem::NeighborList<int> restored(0.002);
+    restored.load(r, p);
+    r.finish();
+    return restored.pair_count();
+  };
+  REQUIRE(load(payload) == list.pair_count());
+  // The first entry of the first row that has one: skin, build count, the offsets (a length and
+  // n + 1 values), the length of the neighbors, then the neighbors.
+  std::size_t row = 0;
+  while (list.offsets()[row + 1] == 0)
+    ++row;
+  const std::size_t at = 8 + 8 + 8 + 4 * (p.size() + 1) + 8;
+  std::int32_t partner = 0;
+  std::memcpy(&partner, payload.data() + at, sizeof partner);
+  REQUIRE(partner == list.neighbors()[0]);
+  for (const auto bad : {static_cast<std::int32_t>(row), static_cast<std::int32_t>(p.size() - 1)}) {
+    auto crafted = payload;
+    std::memcpy(crafted.data() + at, &bad, sizeof bad);
+    REQUIRE_THROWS_WITH(load(crafted), bedload_test::contains("inconsistent neighbor list"));
+  }
+  std::filesystem::remove(file);
 }

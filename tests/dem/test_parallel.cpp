@@ -354,12 +354,20 @@ TEST_CASE("the transpose of the neighbor list holds every entry once, under its 
     }
   }
   REQUIRE(std::all_of(seen.begin(), seen.end(), [](int c) { return c == 1; }));
-  // Rows are oriented by id.
+  // Rows name partners of smaller index, and row_first() says which grain has the smaller id
+  // (both orientations occur after the sort).
   const auto& p = sys.particles();
+  std::size_t forward = 0;
   for (std::size_t i = 0; i + 1 < list.offsets().size(); ++i) {
-    for (auto e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e)
-      REQUIRE(p.id[i] < p.id[list.neighbors()[e]]);
+    for (auto e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e) {
+      const auto j = static_cast<std::size_t>(list.neighbors()[e]);
+      REQUIRE(j < i);
+      REQUIRE(list.row_first()[e] == (p.id[i] < p.id[j] ? 1 : 0));
+      forward += list.row_first()[e];
+    }
   }
+  REQUIRE(forward > 0);
+  REQUIRE(forward < list.pair_count());
 }
 
 TEST_CASE("grains with the same id are refused") {

@@ -46,6 +46,70 @@ TEST_CASE("a grain sliding on a fixed grain ends up rolling at 5/7 of its speed"
   REQUIRE(spin == Approx(v).epsilon(0.01));  // rolling: ω r = v
 }
 
+TEST_CASE("a pair's forces do not depend on which of its grains holds the list entry") {
+  // Two grains of different sizes, spinning, collide obliquely and slide on each other under
+  // gravity on a slope. The list keeps the pair in the row of the grain of larger index and
+  // the law sees it from the grain of smaller id; swapping the grains' indices (not their ids)
+  // must change nothing: the same bits without a periodic image, round-off across one.
+  struct Grain {
+    Vec3 position, velocity, spin;
+  };
+  auto run = [](bool swapped, double shift_x) {
+    const double lx = 0.05;
+    const Grain big{Vec3(0.02 + shift_x, 0.02, 0.02), Vec3(0.2, 0.05, -0.1), Vec3(5, -3, 2)};
+    const Grain small{Vec3(0.0251 + shift_x, 0.021, 0.0215), Vec3(-0.1, 0.0, 0.05),
+                      Vec3(0, 40, -10)};
+    dem::ParticleStore p;
+    auto add = [&](const Grain& grain, double r, double density, std::int64_t id) {
+      Vec3 at = grain.position;
+      at.x() = dem::Domain::wrap_coordinate(at.x(), lx);
+      p.add(at, r, density, false, grain.velocity, grain.spin);
+      p.id.back() = id;
+    };
+    if (swapped) {
+      add(small, 0.002, 4000.0, 20);
+      add(big, 0.003, 2500.0, 10);
+    } else {
+      add(big, 0.003, 2500.0, 10);
+      add(small, 0.002, 4000.0, 20);
+    }
+    contact::LinearSpringDashpotParameters lp;
+    lp.normal_stiffness = 5e4;
+    lp.friction = 0.5;
+    dem::SystemParameters sp;
+    sp.steps_per_contact = 50.0;
+    dem::System<Law> sys(std::move(p), dem::Domain(lx, lx, 0.2), Law(lp), sp);
+    std::size_t touching_steps = 0;
+    for (int s = 0; s < 3000; ++s) {
+      sys.step();
+      touching_steps += sys.contact_count();
+    }
+    const auto& q = sys.particles();
+    const std::size_t b = q.id[0] == 10 ? 0 : 1;
+    std::vector<double> state;
+    for (std::size_t i : {b, 1 - b}) {
+      for (const Vec3& v : {q.position[i], q.velocity[i], q.angular_velocity[i]})
+        state.insert(state.end(), {v.x(), v.y(), v.z()});
+    }
+    return std::pair{state, touching_steps};
+  };
+  const auto [plain, touched] = run(false, 0.0);
+  REQUIRE(touched > 30);  // a contact of many steps
+  REQUIRE(run(true, 0.0).first == plain);
+  // The collision turned the small grain's spin (state: position, velocity, spin of the big
+  // grain, then of the small one).
+  REQUIRE(std::abs(plain[16] - 40.0) > 1.0);
+  // Across the periodic boundary in x the branch vector is rounded from either side: the same
+  // to round-off, and the same motion as away from the boundary.
+  const double shift = 0.05 - 0.0225;  // the pair straddles x = 0
+  const auto wrapped = run(false, shift).first;
+  const auto wrapped_swapped = run(true, shift).first;
+  for (std::size_t k = 0; k < plain.size(); ++k) {
+    REQUIRE(wrapped_swapped[k] == Approx(wrapped[k]).margin(1e-12).epsilon(1e-12));
+    if (k % 9 >= 3) REQUIRE(wrapped[k] == Approx(plain[k]).margin(1e-9).epsilon(1e-9));
+  }
+}
+
 TEST_CASE("an elastic frictionless gas conserves energy over 1e5 steps") {
   bedload_test::GasParameters g;
   g.count = 300;

@@ -91,10 +91,16 @@ void counting_sort(std::size_t m, std::size_t keys, const KeyOf& key_of, int thr
 
 namespace bedload::dem {
 
-/// \brief Verlet half list: each pair (i, j) with id_i < id_j that may touch before the next
-/// rebuild is stored once, in row i, with the periodic image of j it refers to and the
-/// contact law's history for that pair; a transpose lists, for each grain, the entries in
-/// which it is the partner, so that forces can be gathered without write conflicts.
+/// \brief Verlet half list: each pair of grains that may touch before the next rebuild is
+/// stored once, in the row of the grain with the larger index i, naming the partner j < i, with
+/// the periodic image of j it refers to and the contact law's history for that pair; a
+/// transpose lists, for each grain, the entries in which it is the partner.
+///
+/// A contact is evaluated from the grain with the smaller id to the other (row_first() says
+/// which of the two that is), so the history keeps its meaning when a spatial sort changes the
+/// indices. Every row naming a grain comes after the grain's own row: a force pass that takes
+/// the rows in order finishes a grain's own row before it adds the partners' shares to it, and
+/// a block of rows owns every sum it adds to (see System).
 ///
 /// Pairs of two fixed grains are never listed: they never interact. A build wraps every
 /// grain back into the box, bins the grains into cells at least one interaction range wide
@@ -140,6 +146,9 @@ class NeighborList {
   [[nodiscard]] const std::vector<std::int8_t>& image_x() const noexcept { return m_image_x; }
   /// \brief Periodic image of j in y for each entry.
   [[nodiscard]] const std::vector<std::int8_t>& image_y() const noexcept { return m_image_y; }
+  /// \brief For each entry, 1 if the row's grain i has the smaller id (the pair is evaluated
+  /// from i to the image of j), 0 if the partner j has (from j to the image of i).
+  [[nodiscard]] const std::vector<std::uint8_t>& row_first() const noexcept { return m_row_first; }
   /// \brief Contact history of each entry.
   [[nodiscard]] std::vector<History>& history() noexcept { return m_history; }
   /// \brief Contact history of each entry.
@@ -207,9 +216,9 @@ class NeighborList {
   /// the grains are first reordered by cell, so that grains close in space are close in memory
   /// (see permutation()). Throws StateError for a non-finite position.
   ///
-  /// A pair is listed in the row of the grain with the smaller id, so it keeps its orientation,
-  /// and its history keeps its meaning, whatever order the grains are in. The rows are built in
-  /// parallel; their content does not depend on the thread count.
+  /// A pair is listed in the row of the grain with the larger index and evaluated from the grain
+  /// with the smaller id, so its history keeps its meaning whatever order the grains are in.
+  /// The rows are built in parallel; their content does not depend on the thread count.
   void build(ParticleStore& p, const Domain& domain) {
     const std::size_t n = p.size();
     const double lx = domain.length_x();
@@ -416,7 +425,7 @@ class NeighborList {
     trim(m_history, total);
     trim(m_old_neighbors, total);
     trim(m_old_history, total);
-    build_transpose(n);
+    build_transpose(n, p.id.data());
     ++m_builds;
   }
 
@@ -434,9 +443,10 @@ class NeighborList {
     w.put(m_reference_y);
     w.put(m_reference_z);
   }
-  /// \brief Restore what save() wrote.
+  /// \brief Restore what save() wrote, for the grains \p p (whose ids orient the pairs). A list
+  /// whose entries do not each name a partner of smaller index than their row is refused.
   template <class Reader>
-  void load(Reader& r) {
+  void load(Reader& r, const ParticleStore& p) {
     double skin = 0.0;
     std::uint64_t builds = 0;
     r.get(skin);
@@ -461,11 +471,14 @@ class NeighborList {
         (n == 0 || (m_offsets.front() == 0 && static_cast<std::size_t>(m_offsets.back()) == pairs));
     for (std::size_t i = 0; valid && i < n; ++i)
       valid = m_offsets[i] <= m_offsets[i + 1];
-    for (std::size_t e = 0; valid && e < pairs; ++e)
-      valid = m_neighbors[e] >= 0 && static_cast<std::size_t>(m_neighbors[e]) < n;
+    valid = valid && p.size() == n;
+    for (std::size_t i = 0; valid && i < n; ++i) {
+      for (std::int32_t e = m_offsets[i]; valid && e < m_offsets[i + 1]; ++e)
+        valid = m_neighbors[e] >= 0 && static_cast<std::size_t>(m_neighbors[e]) < i;
+    }
     if (!valid) throw Error("bedload: checkpoint is malformed (inconsistent neighbor list)");
     m_permutation.clear();
-    build_transpose(n);
+    build_transpose(n, p.id.data());
   }
 
   /// \brief Number of grains the list was built for (its reference positions).
@@ -485,7 +498,7 @@ class NeighborList {
             m_partner_offsets.capacity() + m_partner_entries.capacity() + m_rows.capacity() +
             m_permutation.capacity()) *
                sizeof(std::int32_t) +
-           m_image_x.capacity() + m_image_y.capacity() +
+           m_image_x.capacity() + m_image_y.capacity() + m_row_first.capacity() +
            (m_history.capacity() + m_old_history.capacity()) * sizeof(History) +
            (m_reference_x.capacity() + m_reference_y.capacity() + m_reference_z.capacity()) *
                sizeof(double) +
@@ -551,8 +564,8 @@ class NeighborList {
 
   // List rows [begin, end) into \p out and write their ends into m_offsets (relative to the
   // start of \p out): for each grain, the members of the 27 cells around its own (seen through
-  // the periodic images) that have a larger id, are not both fixed and lie within r_i + r_j +
-  // skin, in cell-list order. Everything the loop reads is held in local pointers: through the
+  // the periodic images) that have a smaller index, are not both fixed and lie within r_i + r_j
+  // + skin, in cell-list order. Everything the loop reads is held in local pointers: through the
   // captured references of a lambda, GCC reloaded each of them after every append (a push_back
   // might have changed them), and the chute flow of docs/performance.md spent half its step in
   // this loop.
@@ -563,7 +576,6 @@ class NeighborList {
     const double* const z = p.position.z.data();
     const double* const r = p.radius.data();
     const std::uint8_t* const fixed = p.fixed.data();
-    const std::int64_t* const id = p.id.data();
     const std::int32_t* const cell_of = m_cell_of.data();
     const std::int32_t* const cell_start = m_cell_start.data();
     const std::int32_t* const members = m_cell_members.data();
@@ -619,7 +631,6 @@ class NeighborList {
       const double yi = y[i];
       const double zi = z[i];
       const double ri = r[i];
-      const std::int64_t idi = id[i];
       const bool fixed_i = fixed[i] != 0;
       std::size_t candidates = 0;
       for (int k = 0; k < count; ++k)
@@ -631,8 +642,8 @@ class NeighborList {
       std::int32_t* const found = out.found.data();
       std::uint8_t* const found_run = out.found_run.data();
       // Every candidate is tested and written to the next free slot, which is kept only if it
-      // passes (no branch: the id test fails for half the candidates, in no pattern a branch
-      // predictor learns).
+      // passes (no branch: the index test fails for half the candidates, in a pattern a branch
+      // predictor does not learn).
       std::size_t hits = 0;
       for (int k = 0; k < count; ++k) {
         const Run run = runs[k];
@@ -644,7 +655,7 @@ class NeighborList {
           const double dy = y[j] + offset_y - yi;
           const double dz = z[j] - zi;
           const double reach = ri + r[j] + skin;
-          const bool keep = (id[j] > idi) & !(fixed_i & (fixed[j] != 0)) &
+          const bool keep = (static_cast<std::size_t>(j) < i) & !(fixed_i & (fixed[j] != 0)) &
                             !(dx * dx + dy * dy + dz * dz >= reach * reach);
           found[hits] = j;
           found_run[hits] = static_cast<std::uint8_t>(k);
@@ -678,10 +689,14 @@ class NeighborList {
     return std::min(row, n);
   }
 
+  // The history of the pair of the grains whose indices in the last list were \p i and \p j: the
+  // pair was in the row of the larger (a sort may have swapped them), and its history is kept
+  // from the grain with the smaller id, so it is carried as it is.
   History carried_history(std::int32_t i, std::int32_t j) const {
-    // Pairs are oriented by id, so the old row of the pair is the old index of i.
-    for (std::int32_t e = m_old_offsets[i]; e < m_old_offsets[i + 1]; ++e) {
-      if (m_old_neighbors[e] == j) return m_old_history[e];
+    const std::int32_t row = std::max(i, j);
+    const std::int32_t partner = std::min(i, j);
+    for (std::int32_t e = m_old_offsets[row]; e < m_old_offsets[row + 1]; ++e) {
+      if (m_old_neighbors[e] == partner) return m_old_history[e];
     }
     return History{};
   }
@@ -697,20 +712,25 @@ class NeighborList {
     }
   }
 
-  // Counting sort of the entries by partner.
-  void build_transpose(std::size_t n) {
+  // Counting sort of the entries by partner, the rows of the entries, and which grain of each
+  // pair has the smaller id (\p id: the grains' ids).
+  void build_transpose(std::size_t n, const std::int64_t* id) {
     const std::size_t pairs = m_neighbors.size();
     const int threads = parallel::threads_for(n + pairs);
     detail::resize_with_room(m_rows, pairs);
+    detail::resize_with_room(m_row_first, pairs);
     std::int32_t* rows = m_rows.data();
+    std::uint8_t* row_first = m_row_first.data();
     const std::int32_t* offsets = m_offsets.data();
+    const std::int32_t* neighbors = m_neighbors.data();
     const auto count = static_cast<std::ptrdiff_t>(n);
     BEDLOAD_OMP(parallel for schedule(static) num_threads(threads))
     for (std::ptrdiff_t i = 0; i < count; ++i) {
-      for (std::int32_t e = offsets[i]; e < offsets[i + 1]; ++e)
+      for (std::int32_t e = offsets[i]; e < offsets[i + 1]; ++e) {
         rows[e] = static_cast<std::int32_t>(i);
+        row_first[e] = id[i] < id[neighbors[e]] ? 1 : 0;
+      }
     }
-    const std::int32_t* neighbors = m_neighbors.data();
     detail::counting_sort(
         pairs, n, [neighbors](std::size_t e) { return neighbors[e]; }, threads, m_partner_offsets,
         m_partner_entries, m_counts);
@@ -725,6 +745,7 @@ class NeighborList {
   std::vector<std::int32_t> m_rows;
   std::vector<std::int8_t> m_image_x;
   std::vector<std::int8_t> m_image_y;
+  std::vector<std::uint8_t> m_row_first;
   std::vector<History> m_history;
   std::vector<std::int32_t> m_partner_offsets;
   std::vector<std::int32_t> m_partner_entries;

@@ -198,8 +198,7 @@ class System {
   [[nodiscard]] std::size_t bytes() const noexcept {
     return m_particles.bytes() + m_list.bytes() + m_pair.capacity() * sizeof(PairForce) +
            m_slot.capacity() * sizeof(std::int32_t) + m_was_touching.capacity() +
-           m_partner_sum.capacity() * sizeof(PartnerSum) +
-           m_partner_rows.capacity() * sizeof(RowSpan);
+           m_last_row.capacity() * sizeof(std::int32_t);
   }
 
   /// \brief Tilt gravity to the slope \p alpha (rad), keeping the box; e.g. to load a settled bed.
@@ -291,7 +290,7 @@ class System {
                     std::to_string(size) + " grains, this run " + std::to_string(grains) + ")");
       }
     }
-    m_list.load(r);
+    m_list.load(r, p);
     if (m_list.reference_count() != grains) {
       throw Error("bedload: checkpoint is malformed (the neighbor list holds " +
                   std::to_string(m_list.reference_count()) + " grains, this run " +
@@ -396,10 +395,8 @@ class System {
     const std::int32_t* partner_offsets = m_list.partner_offsets().data();
     std::uint8_t* was_touching = m_was_touching.data();
     const std::size_t n = m_particles.size();
-    detail::resize_exact(m_partner_sum, n);
-    detail::resize_exact(m_partner_rows, n);
-    PartnerSum* partner_sum = m_partner_sum.data();
-    RowSpan* partner_rows = m_partner_rows.data();
+    detail::resize_exact(m_last_row, n);
+    std::int32_t* last_row = m_last_row.data();
     const std::int32_t* rows = m_list.rows().data();
     // Each thread fills the entries of its own grains (the rows' entries, and the shares for
     // them in partner order), so that it finds them in its own cache in the force pass; the
@@ -414,15 +411,12 @@ class System {
         pair[k] = PairForce{};
         slot[by_partner[k]] = static_cast<std::int32_t>(k);
       }
-      // The span of the rows naming each grain as partner (the entries in partner order are
-      // in row order).
+      // The last row naming each grain as partner (the entries in partner order are in row
+      // order; the grain itself when no row names it).
       for (std::size_t j = begin; j < end; ++j) {
-        const std::int32_t k0 = partner_offsets[j];
         const std::int32_t k1 = partner_offsets[j + 1];
-        const auto self = static_cast<std::int32_t>(j);
-        partner_rows[j] =
-            k0 < k1 ? RowSpan{rows[by_partner[k0]], rows[by_partner[k1 - 1]]} : RowSpan{self, self};
-        partner_sum[j] = PartnerSum{};
+        last_row[j] =
+            partner_offsets[j] < k1 ? rows[by_partner[k1 - 1]] : static_cast<std::int32_t>(j);
       }
     }
   }
@@ -432,7 +426,8 @@ class System {
     std::sort(ids.begin(), ids.end());
     const auto repeated = std::adjacent_find(ids.begin(), ids.end());
     if (repeated != ids.end()) {
-      throw_parameter_error("id", *repeated, "unique per grain (pairs are oriented by id)");
+      throw_parameter_error("id", *repeated,
+                            "unique per grain (pairs are evaluated from the smaller id)");
     }
   }
 
@@ -536,26 +531,11 @@ class System {
     return moved != 0;
   }
 
-  // What a pair hands to its partner j: the force on j is −force.
+  // What a pair hands to its partner j from a row of a later block of the contact pass: the
+  // force and the torque on j, stored for gather_partner_forces().
   struct PairForce {
     double force[3];
-    double torque_j[3];
-  };
-  // What the rows of the block holding the first row that names a partner add up for it:
-  // −Σ force and Σ torque_j, in entry order, as gather_partner_forces() would sum the shares.
-  // The rows of later blocks (a parallel pass whose cut falls among the partner's rows) store
-  // their shares instead, and the gather continues this sum with them, in the same order.
-  // So only one record per partner, not one per share, crosses between cores where the first
-  // block is not the partner's own. Zero between force passes (the gather clears it).
-  struct PartnerSum {
-    double force[3];
     double torque[3];
-  };
-  // The lowest and highest row whose entries name a grain as partner (the grain itself when no
-  // row does).
-  struct RowSpan {
-    std::int32_t first;
-    std::int32_t last;
   };
 
   // Scratch of the contact pass, one per thread: the touching pairs met in a run of rows, with
@@ -567,7 +547,10 @@ class System {
     static constexpr std::size_t chunk = 64;
     contact::ContactGeometryBatch geometry;
     contact::ContactForceBatch result;
-    alignas(64) double dx[capacity];  // branch vector from i to the image of j
+    // Gathered from the row's grain i to its partner j; geometry_lanes() turns each pair to run
+    // from its grain of smaller id, a, to the other, b (see NeighborList::row_first()).
+    alignas(64) double sign[capacity];  // +1 where a is i, −1 where a is j
+    alignas(64) double dx[capacity];    // branch vector from i to the image of j (then a to b)
     alignas(64) double dy[capacity];
     alignas(64) double dz[capacity];
     alignas(64) double d2[capacity];
@@ -579,6 +562,17 @@ class System {
     alignas(64) double arm_y[capacity];
     alignas(64) double arm_z[capacity];
     alignas(64) double inverse_mass_sum[capacity];
+    // The force and torque on the row's grain and the torque on the partner (the force on the
+    // partner is −force_row), from the law's results on a and b.
+    alignas(64) double force_row_x[capacity];
+    alignas(64) double force_row_y[capacity];
+    alignas(64) double force_row_z[capacity];
+    alignas(64) double torque_row_x[capacity];
+    alignas(64) double torque_row_y[capacity];
+    alignas(64) double torque_row_z[capacity];
+    alignas(64) double torque_partner_x[capacity];
+    alignas(64) double torque_partner_y[capacity];
+    alignas(64) double torque_partner_z[capacity];
     std::int32_t row[capacity];
     std::int32_t partner[capacity];
     std::size_t count = 0;
@@ -601,6 +595,7 @@ class System {
         geometry.radius_j[k] = geometry.radius_j[q];
         row[k] = row[q];
         partner[k] = partner[q];
+        sign[k] = sign[q];
         dx[k] = dx[q];
         dy[k] = dy[q];
         dz[k] = dz[q];
@@ -619,9 +614,11 @@ class System {
   };
   static_assert(PairBatch::capacity >= 2 * PairBatch::chunk);
 
-  // The contacts of rows [first_row, last_row): the force and torque on each row's grain are
-  // summed in entry order, and each entry's share for its partner is stored for
-  // gather_partner_forces(). Returns the contacts. The touching pairs are collected into a
+  // The contacts of rows [first_row, last_row): each pair's force and torques are added, in
+  // entry order, to its row's grain and to its partner when the partner is in the block (a
+  // partner has a smaller index than its row, so it is there unless it lies before first_row);
+  // the share of a partner in an earlier block is stored for gather_partner_forces(). Returns
+  // the contacts. The touching pairs are collected into a
   // batch and evaluated together (the geometry and, for a BatchedContactLaw, the law in SIMD
   // lanes); the sums do not depend on where a batch ends, so neither do the forces. An entry
   // that stops touching has its history and stored force cleared once, not at every step it
@@ -654,19 +651,17 @@ class System {
     const std::int32_t* neighbors = m_list.neighbors().data();
     const std::int8_t* image_x = m_list.image_x().data();
     const std::int8_t* image_y = m_list.image_y().data();
+    const std::uint8_t* row_first = m_list.row_first().data();
     History* history = m_list.history().data();
     PairForce* pair = m_pair.data();
     const std::int32_t* slot = m_slot.data();
     std::uint8_t* was_touching = m_was_touching.data();
     const double lx = m_domain.length_x();
     const double ly = m_domain.length_y();
-    PartnerSum* const partner_sum = m_partner_sum.data();
-    const RowSpan* const partner_rows = m_partner_rows.data();
-    const bool whole = first_row == 0 && last_row == m_particles.size();
     // Software prefetch (SystemParameters::prefetch): what the pair of entry e will read and
     // write is asked for while the entry `ahead` places before it is looked at, the partner's
-    // data and partner sum (on a large bed the partners one row of cells ahead were last
-    // touched a whole step ago) and the entry's history.
+    // data and force (a partner's own row came before, but up to a row of cell columns before,
+    // or, across the periodic seam in y, a whole pass before) and the entry's history.
     constexpr std::size_t ahead = 64;
 
     for (std::size_t i = first_row; i < last_row; ++i) {
@@ -702,8 +697,12 @@ class System {
           simd::prefetch(wz + j);
           simd::prefetch(r + j);
           simd::prefetch(im + j);
-          simd::prefetch<true>(partner_sum + j);
-          if (!whole) simd::prefetch(partner_rows + j);
+          simd::prefetch<true>(fx + j);
+          simd::prefetch<true>(fy + j);
+          simd::prefetch<true>(fz + j);
+          simd::prefetch<true>(tx + j);
+          simd::prefetch<true>(ty + j);
+          simd::prefetch<true>(tz + j);
           simd::prefetch<true>(history + e);
         }
       }
@@ -748,6 +747,7 @@ class System {
         b.geometry.entry[k] = static_cast<std::int32_t>(e);
         b.row[k] = static_cast<std::int32_t>(i);
         b.partner[k] = static_cast<std::int32_t>(j);
+        b.sign[k] = static_cast<double>(2 * static_cast<int>(row_first[e]) - 1);
         b.dx[k] = b.chunk_dx[q];
         b.dy[k] = b.chunk_dy[q];
         b.dz[k] = b.chunk_dz[q];
@@ -783,36 +783,75 @@ class System {
 
   // Normal, overlap, relative velocity at the contact point and effective mass of slots
   // [k, k + width of T) of \p b: one pair (T = double) or a pack (T = simd::Pack), same bits.
+  // Each pair is turned from its row's grain i to the grain of smaller id, a (a sign, so no
+  // branch on the orientation, which follows no pattern); the branch vector of b is then from
+  // a to the image of b.
   template <class T>
   BEDLOAD_INLINE static void geometry_lanes(PairBatch& b, std::size_t k) noexcept {
     using simd::select;
+    const T sign = simd::load<T>(b.sign + k);
+    const auto forward = simd::greater(sign, 0.0);  // a is the row's grain
     const T d2 = simd::load<T>(b.d2 + k);
     const T reach = simd::load<T>(b.reach + k);
     const T inverse_distance = 1.0 / simd::sqrt(d2);
     const auto apart = simd::greater(d2, 0.0);  // coincident centres: push along z
-    const T nx = select(apart, simd::load<T>(b.dx + k) * inverse_distance, 0.0);
-    const T ny = select(apart, simd::load<T>(b.dy + k) * inverse_distance, 0.0);
-    const T nz = select(apart, simd::load<T>(b.dz + k) * inverse_distance, 1.0);
+    const T dx = simd::load<T>(b.dx + k) * sign;
+    const T dy = simd::load<T>(b.dy + k) * sign;
+    const T dz = simd::load<T>(b.dz + k) * sign;
+    simd::store(b.dx + k, dx);
+    simd::store(b.dy + k, dy);
+    simd::store(b.dz + k, dz);
+    const T nx = select(apart, dx * inverse_distance, 0.0);
+    const T ny = select(apart, dy * inverse_distance, 0.0);
+    const T nz = select(apart, dz * inverse_distance, 1.0);
     const T ax = simd::load<T>(b.arm_x + k);
     const T ay = simd::load<T>(b.arm_y + k);
     const T az = simd::load<T>(b.arm_z + k);
     contact::ContactGeometryBatch& g = b.geometry;
+    const T ri = simd::load<T>(g.radius_i + k);  // of the row's grain and the partner, so far
+    const T rj = simd::load<T>(g.radius_j + k);
+    simd::store(g.radius_i + k, select(forward, ri, rj));
+    simd::store(g.radius_j + k, select(forward, rj, ri));
     simd::store(g.normal_x + k, nx);
     simd::store(g.normal_y + k, ny);
     simd::store(g.normal_z + k, nz);
     simd::store(g.overlap + k, select(apart, reach - d2 * inverse_distance, reach));
-    // (v_i − v_j) + (ω_i r_i + ω_j r_j) × n
-    simd::store(g.velocity_x + k, simd::load<T>(b.dvx + k) + (ay * nz - az * ny));
-    simd::store(g.velocity_y + k, simd::load<T>(b.dvy + k) + (az * nx - ax * nz));
-    simd::store(g.velocity_z + k, simd::load<T>(b.dvz + k) + (ax * ny - ay * nx));
+    // (v_a − v_b) + (ω_a r_a + ω_b r_b) × n
+    simd::store(g.velocity_x + k, simd::load<T>(b.dvx + k) * sign + (ay * nz - az * ny));
+    simd::store(g.velocity_y + k, simd::load<T>(b.dvy + k) * sign + (az * nx - ax * nz));
+    simd::store(g.velocity_z + k, simd::load<T>(b.dvz + k) * sign + (ax * ny - ay * nx));
     simd::store(g.effective_mass + k, 1.0 / simd::load<T>(b.inverse_mass_sum + k));
   }
 
+  // The law's results for slots [k, k + width of T) of \p b, on a and b, as the force and torque
+  // on the row's grain and the torque on its partner.
+  template <class T>
+  BEDLOAD_INLINE static void row_results_lanes(PairBatch& b, std::size_t k) noexcept {
+    using simd::select;
+    const contact::ContactForceBatch& c = b.result;
+    const T sign = simd::load<T>(b.sign + k);
+    const auto forward = simd::greater(sign, 0.0);
+    simd::store(b.force_row_x + k, simd::load<T>(c.force_x + k) * sign);
+    simd::store(b.force_row_y + k, simd::load<T>(c.force_y + k) * sign);
+    simd::store(b.force_row_z + k, simd::load<T>(c.force_z + k) * sign);
+    const T tix = simd::load<T>(c.torque_i_x + k);
+    const T tiy = simd::load<T>(c.torque_i_y + k);
+    const T tiz = simd::load<T>(c.torque_i_z + k);
+    const T tjx = simd::load<T>(c.torque_j_x + k);
+    const T tjy = simd::load<T>(c.torque_j_y + k);
+    const T tjz = simd::load<T>(c.torque_j_z + k);
+    simd::store(b.torque_row_x + k, select(forward, tix, tjx));
+    simd::store(b.torque_row_y + k, select(forward, tiy, tjy));
+    simd::store(b.torque_row_z + k, select(forward, tiz, tjz));
+    simd::store(b.torque_partner_x + k, select(forward, tjx, tix));
+    simd::store(b.torque_partner_y + k, select(forward, tjy, tiy));
+    simd::store(b.torque_partner_z + k, select(forward, tjz, tiz));
+  }
+
   // The geometry of each pair of \p b (in SIMD lanes), the law, then the sums into the rows'
-  // grains and the partners' shares, in batch order (which is entry order). A partner whose first
-  // naming row lies in this block, [first_row, last_row), gets its share added to its PartnerSum
-  // at once; any other partner's share is stored for the gather.
-  // Returns the contacts (pairs with a positive normal force).
+  // grains and the partners, in batch order (which is entry order). A partner in this block,
+  // [first_row, last_row), gets its share at once; a partner in an earlier block has it stored
+  // for the gather. Returns the contacts (pairs with a positive normal force).
   template <class P, class Visitor>
   BEDLOAD_INLINE std::size_t evaluate_batch(PairBatch& b, History* history, PairForce* pair,
                                             const std::int32_t* slot, double* fx, double* fy,
@@ -821,9 +860,7 @@ class System {
                                             Visitor& visit) noexcept {
     contact::ContactGeometryBatch& g = b.geometry;
     const std::size_t count = b.count;
-    const RowSpan* partner_rows = m_partner_rows.data();
-    PartnerSum* partner_sum = m_partner_sum.data();
-    const bool whole = first_row == 0 && last_row == m_particles.size();
+    (void)last_row;
     constexpr std::size_t w = simd::width_of<P>;
     const std::size_t packed = count - count % w;
     for (std::size_t k = 0; k < packed; k += w)
@@ -839,32 +876,37 @@ class System {
       for (std::size_t k = 0; k < count; ++k)
         c.set(k, m_law.force(g[k], history[g.entry[k]], m_dt));
     }
+    for (std::size_t k = 0; k < packed; k += w)
+      row_results_lanes<P>(b, k);
+    for (std::size_t k = packed; k < count; ++k)
+      row_results_lanes<double>(b, k);
     std::size_t contacts = 0;
     for (std::size_t k = 0; k < count; ++k) {
-      const std::size_t i = static_cast<std::size_t>(b.row[k]);
-      fx[i] += c.force_x[k];
-      fy[i] += c.force_y[k];
-      fz[i] += c.force_z[k];
-      tx[i] += c.torque_i_x[k];
-      ty[i] += c.torque_i_y[k];
-      tz[i] += c.torque_i_z[k];
+      const auto i = static_cast<std::size_t>(b.row[k]);
+      fx[i] += b.force_row_x[k];
+      fy[i] += b.force_row_y[k];
+      fz[i] += b.force_row_z[k];
+      tx[i] += b.torque_row_x[k];
+      ty[i] += b.torque_row_y[k];
+      tz[i] += b.torque_row_z[k];
       const auto j = static_cast<std::size_t>(b.partner[k]);
-      // (A block of all the grains, one thread's, sums every partner without looking.)
-      if (whole || static_cast<std::size_t>(partner_rows[j].first) >= first_row) {
-        PartnerSum& q = partner_sum[j];
-        q.force[0] -= c.force_x[k];
-        q.force[1] -= c.force_y[k];
-        q.force[2] -= c.force_z[k];
-        q.torque[0] += c.torque_j_x[k];
-        q.torque[1] += c.torque_j_y[k];
-        q.torque[2] += c.torque_j_z[k];
+      if (j >= first_row) {
+        fx[j] -= b.force_row_x[k];
+        fy[j] -= b.force_row_y[k];
+        fz[j] -= b.force_row_z[k];
+        tx[j] += b.torque_partner_x[k];
+        ty[j] += b.torque_partner_y[k];
+        tz[j] += b.torque_partner_z[k];
       } else {
-        pair[slot[g.entry[k]]] = PairForce{{c.force_x[k], c.force_y[k], c.force_z[k]},
-                                           {c.torque_j_x[k], c.torque_j_y[k], c.torque_j_z[k]}};
+        pair[slot[g.entry[k]]] =
+            PairForce{{-b.force_row_x[k], -b.force_row_y[k], -b.force_row_z[k]},
+                      {b.torque_partner_x[k], b.torque_partner_y[k], b.torque_partner_z[k]}};
       }
       contacts += c.normal_force[k] > 0.0 ? 1 : 0;
       if constexpr (!std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
-        visit(i, static_cast<std::size_t>(b.partner[k]), Vec3(b.dx[k], b.dy[k], b.dz[k]), c[k]);
+        // As the law saw the pair: from a to the image of b, the force on a.
+        const bool forward = b.sign[k] > 0.0;
+        visit(forward ? i : j, forward ? j : i, Vec3(b.dx[k], b.dy[k], b.dz[k]), c[k]);
       }
     }
     return contacts;
@@ -915,10 +957,10 @@ class System {
   }
 #endif
 
-  // Each grain adds what its partners' rows gave it, summed in entry order, and its weight:
-  // the PartnerSum that the block of its first naming row made, continued with the shares that
-  // the rows of later blocks stored, so that the sum has the same terms in the same order, and
-  // the same bits, for any blocks.
+  // Each grain adds the shares that the rows of later blocks of the contact pass stored for it,
+  // in entry order, then its weight: the rows of its own block added theirs in the pass, in
+  // entry order, after the grain's own row, so the sum has the same terms in the same order,
+  // and the same bits, for any blocks.
   //
   // With \p then_kick (the end of a step with no external force), each thread damps
   // (local_damping) and kicks its block in the same parallel region: one fork and join less per
@@ -939,19 +981,6 @@ class System {
   // The gather of gather_partner_forces() for grains [begin, end), by thread \p t of the team.
   void gather_rows(std::size_t begin, std::size_t end, int t) noexcept {
     ParticleStore& p = m_particles;
-    const std::int32_t* offsets = m_list.partner_offsets().data();
-    const std::int32_t* by_partner = m_list.partner_entries().data();
-    const std::int32_t* rows = m_list.rows().data();
-    const PairForce* pair = m_pair.data();
-    PartnerSum* partner_sum = m_partner_sum.data();
-    const RowSpan* partner_rows = m_partner_rows.data();
-    const std::size_t* pass_begin = m_pass_begin.data();
-    const std::size_t* pass_end = m_pass_end.data();
-    const int pass_team = m_pass_team;
-    // The block this thread had in the contact pass (its grains are, as a rule, the ones it
-    // gathers): a grain named only by rows in it has all its sum in its PartnerSum.
-    const std::size_t own_begin = t < pass_team ? pass_begin[t] : 0;
-    const std::size_t own_end = t < pass_team ? pass_end[t] : 0;
     const Vec3 g = m_domain.gravity();
     const double* m = p.mass.data();
     const std::uint8_t* fixed = p.fixed.data();
@@ -961,54 +990,66 @@ class System {
     double* tx = p.torque.x.data();
     double* ty = p.torque.y.data();
     double* tz = p.torque.z.data();
-    for (std::size_t j = begin; j < end; ++j) {
-      PartnerSum& sum = partner_sum[j];
-      double f[3] = {sum.force[0], sum.force[1], sum.force[2]};
-      double t[3] = {sum.torque[0], sum.torque[1], sum.torque[2]};
-      sum = PartnerSum{};
-      const std::int32_t k0 = offsets[j];
-      const std::int32_t k1 = offsets[j + 1];
-      // (At one thread, or for a grain named only by rows of this thread's block, that is all;
-      // one thread does not read the rows' span.)
-      if (pass_team > 1 && k0 < k1) {
-        const auto first = static_cast<std::size_t>(partner_rows[j].first);
-        const auto last = static_cast<std::size_t>(partner_rows[j].last);
-        if (first < own_begin || last >= own_end) {
-          // The block of the first row naming j summed its shares; the rows of later blocks
-          // stored theirs, the last entries of j in partner order (which is row order).
-          std::size_t summed_end = 0;  // the end of that block
+    const int pass_team = m_pass_team;
+    if (pass_team > 1) {
+      const std::int32_t* offsets = m_list.partner_offsets().data();
+      const std::int32_t* by_partner = m_list.partner_entries().data();
+      const std::int32_t* rows = m_list.rows().data();
+      const std::int32_t* last_row = m_last_row.data();
+      const PairForce* pair = m_pair.data();
+      const std::size_t* pass_begin = m_pass_begin.data();
+      const std::size_t* pass_end = m_pass_end.data();
+      // The block this thread had in the contact pass (its grains are, as a rule, the ones it
+      // gathers): a grain of it named by no row after it has nothing stored.
+      const std::size_t own_begin = t < pass_team ? pass_begin[t] : 0;
+      const std::size_t own_end = t < pass_team ? pass_end[t] : 0;
+      for (std::size_t j = begin; j < end; ++j) {
+        const auto last = static_cast<std::size_t>(last_row[j]);
+        std::size_t block_end = own_end;  // the end of j's block in the contact pass
+        if (j < own_begin || j >= own_end) {
           for (int b = 0; b < pass_team; ++b)
-            if (pass_begin[b] <= first && first < pass_end[b]) summed_end = pass_end[b];
-          if (last >= summed_end) {
-            std::int32_t k = k1;
-            while (k > k0 && static_cast<std::size_t>(rows[by_partner[k - 1]]) >= summed_end)
-              --k;
-            for (; k < k1; ++k) {
-              const PairForce& q = pair[k];  // the shares are stored in partner order
-              f[0] -= q.force[0];
-              f[1] -= q.force[1];
-              f[2] -= q.force[2];
-              t[0] += q.torque_j[0];
-              t[1] += q.torque_j[1];
-              t[2] += q.torque_j[2];
-            }
-          }
+            if (pass_begin[b] <= j && j < pass_end[b]) block_end = pass_end[b];
         }
+        if (last < block_end) continue;
+        // The rows of later blocks stored their shares: the last entries of j in partner order
+        // (which is row order).
+        const std::int32_t k0 = offsets[j];
+        const std::int32_t k1 = offsets[j + 1];
+        std::int32_t k = k1;
+        while (k > k0 && static_cast<std::size_t>(rows[by_partner[k - 1]]) >= block_end)
+          --k;
+        double f[3] = {fx[j], fy[j], fz[j]};
+        double q[3] = {tx[j], ty[j], tz[j]};
+        for (; k < k1; ++k) {
+          const PairForce& share = pair[k];  // the shares are stored in partner order
+          f[0] += share.force[0];
+          f[1] += share.force[1];
+          f[2] += share.force[2];
+          q[0] += share.torque[0];
+          q[1] += share.torque[1];
+          q[2] += share.torque[2];
+        }
+        fx[j] = f[0];
+        fy[j] = f[1];
+        fz[j] = f[2];
+        tx[j] = q[0];
+        ty[j] = q[1];
+        tz[j] = q[2];
       }
+    }
+    BEDLOAD_OMP(simd)
+    for (std::size_t j = begin; j < end; ++j) {
       const double weight = fixed[j] ? 0.0 : m[j];
-      fx[j] += f[0] + weight * g.x();
-      fy[j] += f[1] + weight * g.y();
-      fz[j] += f[2] + weight * g.z();
-      tx[j] += t[0];
-      ty[j] += t[1];
-      tz[j] += t[2];
+      fx[j] += weight * g.x();
+      fy[j] += weight * g.y();
+      fz[j] += weight * g.z();
     }
   }
 
-  // Contacts without write conflicts: blocks of rows in parallel (each writes only its own
-  // grains, the partner sums of the partners whose first naming row it holds, and its own
-  // entries' shares for the others), then the gather of the partner sums and, for the partners
-  // whose rows straddle a cut, of the shares stored over the transpose. Every sum
+  // Contacts without write conflicts: blocks of rows in parallel (each writes only the forces of
+  // its own grains, which are its rows and the partners it adds to, and its own entries' shares
+  // for partners in earlier blocks), then the gather of the shares stored over the transpose,
+  // for the grains that rows of later blocks name, and of the weights. Every sum
   // runs in an order fixed by the indices, so the forces are bit-identical for any thread count. A
   // visitor (not thread-safe in general) makes the row pass serial, with the same arithmetic.
   //
@@ -1109,8 +1150,7 @@ class System {
   parallel::FasterOfTwo m_prefetch_choice;   // with or without prefetch (Prefetch::automatic)
   std::vector<std::size_t> m_cuts;           // and their grain blocks, see grain_block()
   std::vector<std::uint8_t> m_was_touching;
-  std::vector<PartnerSum> m_partner_sum;  // per grain, see PartnerSum
-  std::vector<RowSpan> m_partner_rows;    // per grain: the rows that name it as partner
+  std::vector<std::int32_t> m_last_row;   // per grain: the last row naming it as partner
   std::vector<std::size_t> m_pass_begin;  // the blocks of the last contact pass, per thread,
   std::vector<std::size_t> m_pass_end;    // and how many threads it had
   int m_pass_team = 1;
