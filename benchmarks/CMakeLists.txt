@@ -13,3 +13,8 @@ bedload_add_benchmark(bench_dem_step bench_dem_step.cpp)
 bedload_add_benchmark(bench_fluid bench_fluid.cpp)
 bedload_add_benchmark(bench_averaging bench_averaging.cpp)
 bedload_add_benchmark(bench_coupled bench_coupled.cpp)
+
+# Writes the settled bed for LAMMPS (benchmarks/lammps/run_lammps.sh), to time its granular
+# pair style on the same grains.
+add_executable(lammps_export_bed lammps/export_bed.cpp)
+target_link_libraries(lammps_export_bed PRIVATE bedload_project_options)
