@@ -44,8 +44,10 @@ struct SystemParameters {
   std::size_t sort_interval = 0;
   /// \brief Software prefetch in the contact pass: each list entry asks for the partner data
   /// and the history of the entry 64 places ahead. A gain where the grains' data does not
-  /// fit in the caches (1.3–1.6 times the rate on settled beds of 1e5 and 1e6 grains on the
-  /// machine of docs/performance.md), a small loss where it does (0.92–0.96 times on 1e4).
+  /// fit in the caches, a loss where it does; by how much depends on the machine
+  /// (docs/performance.md: 1.05 times the rate on a settled bed of 1e5 grains and 0.86 times on
+  /// one of 1e4 on an AVX2 host; 1.3–1.6 and 0.92–0.96 times on an AVX-512 host, with a list
+  /// whose partners were ahead of their rows).
   /// `automatic` (the default) times the pass both ways every 2000 steps and keeps the faster
   /// (parallel::FasterOfTwo). The results are the same bits in every mode.
   enum class Prefetch : std::uint8_t { automatic, always, never };
