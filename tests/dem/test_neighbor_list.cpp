@@ -48,6 +48,15 @@ std::set<Pair> listed_pairs(const List& list) {
   return pairs;
 }
 
+// The gas of the history tests: 300 grains at a solid fraction of about 0.27, many pairs.
+bedload_test::GasParameters history_gas() {
+  bedload_test::GasParameters g;
+  g.count = 300;
+  g.length = 0.04;
+  g.height = 0.08;
+  return g;
+}
+
 }  // namespace
 
 TEST_CASE("the neighbor list holds exactly the brute-force pairs, across periodic boundaries") {
@@ -145,10 +154,7 @@ TEST_CASE("no touching pair is missed between rebuilds in a moving gas") {
 }
 
 TEST_CASE("contact history is carried over rebuilds for the pairs that stay listed") {
-  bedload_test::GasParameters g;
-  g.count = 300;
-  g.length = 0.04;
-  g.height = 0.08;
+  const bedload_test::GasParameters g = history_gas();
   auto p = bedload_test::random_gas(g);
   const dem::Domain box(g.length, g.length);
   dem::NeighborList<std::int64_t> list(0.002);
@@ -236,10 +242,7 @@ TEST_CASE("a parallel build lists the brute-force pairs, and its buffers stay bo
 }
 
 TEST_CASE("contact history follows its pair, in the same orientation, across a spatial sort") {
-  bedload_test::GasParameters g;
-  g.count = 300;
-  g.length = 0.04;
-  g.height = 0.08;
+  const bedload_test::GasParameters g = history_gas();
   auto p = bedload_test::random_gas(g);
   const dem::Domain box(g.length, g.length);
   dem::NeighborList<std::int64_t> list(0.002, 1);  // sorts at every build

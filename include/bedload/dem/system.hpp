@@ -770,15 +770,15 @@ class System {
       if (b.count + PairBatch::chunk > PairBatch::capacity) {
         const std::size_t total = b.count;
         b.count = total - total % w;  // whole packs now, the rest with the next chunk's pairs
-        contacts += evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, first_row,
-                                      last_row, visit);
+        contacts +=
+            evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, first_row, visit);
         b.count = total;
         b.keep_tail(total - total % w);
       }
     }
     if (b.count > 0) {
-      contacts += evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, first_row,
-                                    last_row, visit);
+      contacts +=
+          evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, first_row, visit);
     }
     return contacts;
   }
@@ -851,18 +851,17 @@ class System {
   }
 
   // The geometry of each pair of \p b (in SIMD lanes), the law, then the sums into the rows'
-  // grains and the partners, in batch order (which is entry order). A partner in this block,
-  // [first_row, last_row), gets its share at once; a partner in an earlier block has it stored
-  // for the gather. Returns the contacts (pairs with a positive normal force).
+  // grains and the partners, in batch order (which is entry order). A partner in the block
+  // that starts at \p first_row gets its share at once (its index is below its row's, so only
+  // first_row tells); a partner in an earlier block has it stored for the gather. Returns the
+  // contacts (pairs with a positive normal force).
   template <class P, class Visitor>
   BEDLOAD_INLINE std::size_t evaluate_batch(PairBatch& b, History* history, PairForce* pair,
                                             const std::int32_t* slot, double* fx, double* fy,
                                             double* fz, double* tx, double* ty, double* tz,
-                                            std::size_t first_row, std::size_t last_row,
-                                            Visitor& visit) noexcept {
+                                            std::size_t first_row, Visitor& visit) noexcept {
     contact::ContactGeometryBatch& g = b.geometry;
     const std::size_t count = b.count;
-    (void)last_row;
     constexpr std::size_t w = simd::width_of<P>;
     const std::size_t packed = count - count % w;
     for (std::size_t k = 0; k < packed; k += w)
