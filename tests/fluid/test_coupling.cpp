@@ -212,6 +212,88 @@ TEST_CASE("fluid forces from a cell-wise column (hindrance per cell) are those g
   }
 }
 
+namespace {
+struct WidthLimit {
+  explicit WidthLimit(std::size_t w) { simd::limit_width(w); }
+  ~WidthLimit() { simd::limit_width(8); }
+};
+}  // namespace
+
+TEST_CASE("fluid forces in SIMD lanes have the bits of one grain at a time, at every width") {
+  static_assert(PackedDragClosure<drag::DallavalleRichardsonZaki>);
+  static_assert(PackedDragClosure<drag::Stokes>);
+  static_assert(!PackedDragClosure<drag::SchillerNaumann>);  // a power of Re: left scalar
+  const auto column = sheared_column();
+  const dem::Domain domain(0.1, 0.1, 0.1);
+  // Grains of random sizes; 6003 of them, so that the last chunk ends in a partial pack.
+  auto grains = scattered_grains(column);
+  Random rng(11);
+  for (int k = 0; k < 3; ++k)
+    grains.add(Vec3(0.05, 0.05, rng.uniform(0.0, column.height())), 0.003, 2500.0);
+  for (std::size_t i = 0; i < grains.size(); ++i)
+    grains.radius[i] = rng.uniform(0.002, 0.004);
+  const fluid::FluidProperties water{};
+  INFO("compile-time width " << simd::width << ", this CPU " << simd::supported_width());
+  for (double lift : {0.0, 0.2}) {
+    const fluid::FluidForces<drag::DallavalleRichardsonZaki> forces({}, {.lift_coefficient = lift});
+    auto one = grains;
+    std::vector<double> drag_one;
+    {
+      const WidthLimit scalar(1);
+      const ThreadCount single(1);
+      forces.apply(one, domain, column, &drag_one);
+    }
+    // Width 1 against the closure's own drag force and the buoyancy, grain by grain.
+    std::size_t wet = 0;
+    for (std::size_t i = 0; i < one.size(); ++i) {
+      const double z = one.position.z[i], r = one.radius[i];
+      if (z > column.height()) {
+        REQUIRE(one.force[i] == Vec3::Zero());
+        continue;
+      }
+      ++wet;
+      const Vec3 w(column.velocity_at(z) - one.velocity.x[i], -one.velocity.y[i],
+                   -one.velocity.z[i]);
+      const Vec3 drag =
+          drag::drag_force(forces.drag(), w, 2 * r, column.solid_fraction_at(z), water);
+      REQUIRE(drag_one[i] == Approx(drag.x()).epsilon(1e-14).margin(1e-300));
+      const double lift_z = 0.5 * 1000 * lift * constants::pi * r * r *
+                            (std::pow(column.velocity_at(z + r) - one.velocity.x[i], 2) -
+                             std::pow(column.velocity_at(z - r) - one.velocity.x[i], 2));
+      const double buoyancy = -1000 * constants::sphere_volume(r) * domain.gravity().z();
+      const double scale = drag.norm() + buoyancy + std::abs(lift_z);
+      REQUIRE(std::abs(one.force[i].y() - drag.y()) <= 1e-14 * scale);
+      REQUIRE(std::abs(one.force[i].z() - (drag.z() + buoyancy + lift_z)) <= 1e-13 * scale);
+    }
+    REQUIRE(wet > 5000);
+    // Every width, on one and two threads: the same bits.
+    for (std::size_t width : {2, 4, 8}) {
+      for (int threads : {1, 2}) {
+        INFO("lift " << lift << ", width " << width << ", threads " << threads);
+        const WidthLimit limit(width);
+        const ThreadCount use(threads);
+        auto packed = grains;
+        std::vector<double> drag_packed;
+        forces.apply(packed, domain, column, &drag_packed);
+        for (std::size_t i = 0; i < packed.size(); ++i) {
+          REQUIRE(drag_packed[i] == drag_one[i]);
+          REQUIRE(packed.force[i] == one.force[i]);
+        }
+      }
+    }
+  }
+  // The Stokes closure runs in lanes too.
+  const fluid::FluidForces<drag::Stokes> stokes({.exponent = 3.1}, {});
+  auto one = grains, packed = grains;
+  {
+    const WidthLimit scalar(1);
+    stokes.apply(one, domain, column);
+  }
+  stokes.apply(packed, domain, column);
+  for (std::size_t i = 0; i < packed.size(); ++i)
+    REQUIRE(packed.force[i] == one.force[i]);
+}
+
 TEST_CASE("spreading the grains' impulses on several threads hands over every newton-second") {
   const auto column = sheared_column();
   const auto grains = scattered_grains(column);

@@ -12,7 +12,10 @@ namespace bedload::averaging {
 /// z = \p z: the spherical cap of height h = clamp(z − (zc − r), 0, 2r), π h² (3r − h)/3.
 constexpr double sphere_volume_below(double zc, double r, double z) noexcept {
   const double h = std::clamp(z - (zc - r), 0.0, 2.0 * r);
-  return constants::pi * h * h * (3.0 * r - h) / 3.0;
+  // π/3 folds to one constant: a multiplication where a division would cost 3-5 times as
+  // much (the drag spreading evaluates one cap per cell a grain spans, 31 on the paper's grid).
+  constexpr double pi_third = constants::pi / 3.0;
+  return pi_third * h * h * (3.0 * r - h);
 }
 
 /// \brief Volume of the part of a sphere (centre height \p zc, radius \p r) between the planes

@@ -4,6 +4,7 @@
 /// docs/policies.md lists each as a table of valid expressions.
 
 #include <bedload/contact/contact_geometry.hpp>
+#include <bedload/core/simd.hpp>
 #include <concepts>
 #include <cstddef>
 #include <span>
@@ -80,6 +81,24 @@ concept SeparableDragClosure = DragClosure<D> &&
   noexcept->std::convertible_to<double>;
   { drag.drag_coefficient_hindered(re, h) }
   noexcept->std::convertible_to<double>;
+};
+
+/// \brief A SeparableDragClosure whose C_D for a known hindrance can also be evaluated for a
+/// pack of grains at once, in SIMD lanes.
+///
+/// Optional: FluidForces then forms the drag of several grains per instruction (on a
+/// CellwiseField). Required in addition to SeparableDragClosure: `drag_coefficient_hindered`
+/// is a template on the value type, callable with two `simd::Pack`s (the widest pack of the
+/// compile-time target; a kernel dispatched wider calls it on each piece) and returning a
+/// `simd::Pack`, whose every lane is, bit for bit, what the `double` form returns for that
+/// lane's values. Write it with the operators alone (+, −, ×, ÷ are correctly rounded lane by
+/// lane); a closure that needs a branch or a power function of Re (drag::SchillerNaumann) is
+/// left scalar.
+template <class D>
+concept PackedDragClosure = SeparableDragClosure<D> &&
+    requires(const D& drag, simd::Pack re, simd::Pack h) {
+  { drag.drag_coefficient_hindered(re, h) }
+  noexcept->std::same_as<simd::Pack>;
 };
 
 /// \brief A fluid field whose solid fraction is uniform over each of its cells, as

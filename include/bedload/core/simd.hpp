@@ -204,6 +204,10 @@ using Pack = Pack2;
   TARGET inline MASK less(const PACK& a, double b) noexcept {                               \
     return a < b;                                                                           \
   }                                                                                         \
+  /** \brief Lanes where \p a ≤ \p b (none where \p a is a NaN). */                       \
+  TARGET inline MASK less_equal(const PACK& a, double b) noexcept {                         \
+    return a <= b;                                                                          \
+  }                                                                                         \
   /** \brief Lanes where \p a = \p b. */                                                    \
   TARGET inline MASK equal(const PACK& a, double b) noexcept {                              \
     return a == b;                                                                          \
@@ -255,6 +259,10 @@ inline bool greater_equal(double a, double b) noexcept {
 inline bool less(double a, double b) noexcept {
   return a < b;
 }
+/// \brief \p a ≤ \p b.
+inline bool less_equal(double a, double b) noexcept {
+  return a <= b;
+}
 /// \brief \p a = \p b.
 inline bool equal(double a, double b) noexcept {
   return a == b;
@@ -289,22 +297,65 @@ inline std::atomic<std::size_t>& width_limit() noexcept {
   return w < width ? width : w;
 }
 
-/// \brief The pack width the contact kernels run: supported_width(), capped by limit_width().
+/// \brief The pack width the SIMD kernels run (the contact pass, the fluid forces):
+/// supported_width(), capped by limit_width().
 [[nodiscard]] inline std::size_t dispatch_width() noexcept {
   const std::size_t limit = detail::width_limit().load(std::memory_order_relaxed);
   const std::size_t w = supported_width();
   return limit < w ? limit : w;
 }
 
-/// \brief Cap the pack width of the contact kernels, for every System of the process (1: one
-/// pair at a time; 2, 4, 8: at most that many lanes). The results are the same bits at every
-/// width; this is for testing that, and for timing the kernels at each width. Throws
+/// \brief Cap the pack width of the SIMD kernels, for every System and FluidForces of the process
+/// (1: one pair at a time; 2, 4, 8: at most that many lanes). The results are the same bits at
+/// every width; this is for testing that, and for timing the kernels at each width. Throws
 /// ParameterError for another value.
 inline void limit_width(std::size_t max_width) {
   if (max_width != 1 && max_width != 2 && max_width != 4 && max_width != 8) {
     throw_parameter_error("simd_width", static_cast<double>(max_width), "1, 2, 4 or 8");
   }
   detail::width_limit().store(max_width, std::memory_order_relaxed);
+}
+
+namespace detail {
+#if BEDLOAD_SIMD_DISPATCH
+template <class Kernel>
+[[gnu::target("avx512f"), gnu::flatten]] inline void run_pack8(Kernel& kernel) noexcept {
+  kernel.template operator()<Pack8>();
+}
+template <class Kernel>
+[[gnu::target("avx"), gnu::flatten]] inline void run_pack4(Kernel& kernel) noexcept {
+  kernel.template operator()<Pack4>();
+}
+#endif
+}  // namespace detail
+
+/// \brief Run `kernel.template operator()<T>()` (a generic lambda `[&]<class T>() noexcept
+/// {…}`) with T the widest value type of at most \p width doubles that this build runs on this
+/// CPU (pass dispatch_width()): a pack, or a double for \p width 1. With run-time dispatch a
+/// width beyond the target flags runs a copy of the kernel compiled for AVX or AVX-512F, with
+/// everything it calls inlined into it. A kernel's lanes have the bits of its double form, so
+/// the width changes no result.
+template <class Kernel>
+inline void dispatch(std::size_t width, Kernel&& kernel) noexcept {
+#if BEDLOAD_SIMD_PACKS
+  if constexpr (simd::width >= 8) {
+    if (width >= 8) return kernel.template operator()<Pack8>();
+  }
+  if constexpr (simd::width >= 4) {
+    if (width >= 4) return kernel.template operator()<Pack4>();
+  }
+#if BEDLOAD_SIMD_DISPATCH
+  if constexpr (simd::width < 8) {
+    if (width >= 8) return detail::run_pack8(kernel);
+  }
+  if constexpr (simd::width < 4) {
+    if (width >= 4) return detail::run_pack4(kernel);
+  }
+#endif
+  if (width >= 2) return kernel.template operator()<Pack2>();
+#endif
+  (void)width;
+  kernel.template operator()<double>();
 }
 
 /// \brief Ask the CPU to bring the cache line holding \p address into the cache, for a read

@@ -4,7 +4,10 @@
 /// hindrance, C_D = (a + b/Re_p)(1 − φ)^−n.
 
 #include <bedload/core/error.hpp>
+#include <bedload/core/simd.hpp>
 #include <bedload/drag/richardson_zaki.hpp>
+
+BEDLOAD_SIMD_KERNELS_BEGIN
 
 namespace bedload::drag {
 
@@ -35,10 +38,15 @@ struct DallavalleRichardsonZaki {
   [[nodiscard]] double hindrance(double phi) const noexcept {
     return richardson_zaki_hindrance(phi, exponent);
   }
-  /// \brief C_D at particle Reynolds number \p re (> 0) for a hindrance \p h = hindrance(φ).
-  [[nodiscard]] double drag_coefficient_hindered(double re, double h) const noexcept {
+  /// \brief C_D at particle Reynolds number \p re (> 0) for a hindrance \p h = hindrance(φ):
+  /// for one grain (T = double) or, lane by lane with the same bits, for a pack of grains
+  /// (T = simd::Pack…; a PackedDragClosure).
+  template <class T>
+  [[nodiscard]] T drag_coefficient_hindered(T re, T h) const noexcept {
     return (inertial + viscous / re) * h;
   }
 };
 
 }  // namespace bedload::drag
+
+BEDLOAD_SIMD_KERNELS_END

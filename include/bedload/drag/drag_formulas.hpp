@@ -4,8 +4,11 @@
 /// number, the drag force from a drag coefficient, and the momentum-exchange coefficient β.
 
 #include <bedload/core/constants.hpp>
+#include <bedload/core/simd.hpp>
 #include <bedload/core/types.hpp>
 #include <bedload/fluid/fluid_properties.hpp>
+
+BEDLOAD_SIMD_KERNELS_BEGIN
 
 namespace bedload::drag {
 
@@ -19,15 +22,22 @@ constexpr double particle_reynolds(double relative_speed, double diameter, doubl
 inline constexpr double min_reynolds = 1e-12;
 
 namespace detail {
-/// \brief β = ½ ρ_f (π d²/4) C_D |w| for a drag coefficient \p cd of the Reynolds number.
-template <class Coefficient>
-double momentum_exchange_of(const Coefficient& cd, double relative_speed, double diameter,
-                            const fluid::FluidProperties& fluid) noexcept {
+/// \brief \p beta = ½ ρ_f (π d²/4) C_D |w| for the drag coefficient that `cd(re, out)` writes to
+/// `out`: for one grain (T = double) or for a pack of grains, each lane with the bits of the
+/// double form. Packs are passed by reference: a pack wider than the caller's target, passed or
+/// returned by value, changes the calling convention (GCC's -Wpsabi).
+template <class T, class Coefficient>
+[[gnu::always_inline]] inline void momentum_exchange_of(const Coefficient& cd,
+                                                        const T& relative_speed, const T& diameter,
+                                                        const fluid::FluidProperties& fluid,
+                                                        T& beta) noexcept {
   const double nu = fluid.kinematic_viscosity;
-  double re = particle_reynolds(relative_speed, diameter, nu);
-  re = re > min_reynolds ? re : min_reynolds;
+  T re = relative_speed * diameter / nu;  // particle_reynolds()
+  re = simd::select(simd::greater(re, min_reynolds), re, min_reynolds);
+  T coefficient;
+  cd(re, coefficient);
   // |w| = Re ν / d, so β = ½ ρ (π d²/4) (C_D Re) ν / d, finite as Re → 0.
-  return 0.125 * constants::pi * fluid.density * diameter * nu * cd(re) * re;
+  beta = 0.125 * constants::pi * fluid.density * diameter * nu * coefficient * re;
 }
 }  // namespace detail
 
@@ -36,9 +46,11 @@ double momentum_exchange_of(const Coefficient& cd, double relative_speed, double
 template <class Closure>
 double momentum_exchange(const Closure& closure, double relative_speed, double diameter, double phi,
                          const fluid::FluidProperties& fluid) noexcept {
-  return detail::momentum_exchange_of(
-      [&](double re) noexcept { return closure.drag_coefficient(re, phi); }, relative_speed,
-      diameter, fluid);
+  double beta;
+  detail::momentum_exchange_of(
+      [&](double re, double& cd) noexcept { cd = closure.drag_coefficient(re, phi); },
+      relative_speed, diameter, fluid, beta);
+  return beta;
 }
 
 /// \brief β of a SeparableDragClosure whose hindrance h(φ) is already known: the same bits as
@@ -46,9 +58,13 @@ double momentum_exchange(const Closure& closure, double relative_speed, double d
 template <class Closure>
 double momentum_exchange_hindered(const Closure& closure, double relative_speed, double diameter,
                                   double hindrance, const fluid::FluidProperties& fluid) noexcept {
-  return detail::momentum_exchange_of(
-      [&](double re) noexcept { return closure.drag_coefficient_hindered(re, hindrance); },
-      relative_speed, diameter, fluid);
+  double beta;
+  detail::momentum_exchange_of(
+      [&](double re, double& cd) noexcept {
+        cd = closure.drag_coefficient_hindered(re, hindrance);
+      },
+      relative_speed, diameter, fluid, beta);
+  return beta;
 }
 
 /// \brief Drag on a grain of diameter \p diameter moving at \p relative_velocity = u_f − v_p
@@ -84,3 +100,5 @@ double terminal_velocity(const Closure& closure, double diameter, double density
 }
 
 }  // namespace bedload::drag
+
+BEDLOAD_SIMD_KERNELS_END

@@ -9,6 +9,7 @@
 #include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/parallel.hpp>
+#include <bedload/core/simd.hpp>
 #include <bedload/dem/domain.hpp>
 #include <bedload/dem/particle_store.hpp>
 #include <bedload/drag/drag_formulas.hpp>
@@ -19,6 +20,8 @@
 #include <span>
 #include <string>
 #include <vector>
+
+BEDLOAD_SIMD_KERNELS_BEGIN
 
 namespace bedload::fluid {
 
@@ -89,7 +92,9 @@ class FluidForces {
   ///
   /// With a SeparableDragClosure and a CellwiseField (the paper's closure on a Column) the
   /// hindrance h(φ) is evaluated once per cell rather than once per grain: the same bits, at a
-  /// tenth of the power functions on the paper's bed.
+  /// tenth of the power functions on the paper's bed. With a PackedDragClosure as well, the
+  /// forces of simd::dispatch_width() grains are formed per instruction: the same bits again,
+  /// at every width.
   template <class Field>
   void apply(dem::ParticleStore& grains, const dem::Domain& domain, const Field& field,
              std::vector<double>* drag_x = nullptr,
@@ -98,59 +103,166 @@ class FluidForces {
     if (drag_x) drag_x->resize(n);  // every element is written below
     const Vec3 g = domain.gravity();
     const Vec3 buoyancy_direction = m_p.full_buoyancy ? Vec3(-g) : Vec3(0.0, 0.0, -g.z());
-    const double rho = m_p.fluid.density;
-    const double surface = field.height();
-    const auto count = static_cast<std::ptrdiff_t>(n);
-    // The forces on grain i, whose β the caller forms from (z, |w|, d).
-    auto grain = [&](std::size_t i, const auto& beta) {
-      const double z = grains.position.z[i];
-      if (!(z <= surface)) {  // no fluid force above the free surface
-        if (drag_x) (*drag_x)[i] = 0.0;
-        return;
-      }
-      const double r = grains.radius[i];
-      const double d = 2.0 * r;
-      const Vec3 v = grains.velocity[i];
-      const double u = field.velocity_at(z);
-      const Vec3 w(u - v.x(), -v.y(), -v.z());
-      Vec3 f = beta(z, w.norm(), d) * w;
-      if (drag_x) (*drag_x)[i] = f.x();
-      f += rho * constants::sphere_volume(r) * buoyancy_direction;
-      if (m_p.lift_coefficient > 0.0) {
-        const double w_top = field.velocity_at(z + r) - v.x();
-        const double w_bottom = field.velocity_at(z - r) - v.x();
-        f.z() += 0.125 * constants::pi * rho * m_p.lift_coefficient * d * d *
-                 (w_top * w_top - w_bottom * w_bottom);
-      }
-      grains.force.add(i, f);
-    };
+    const Pass pass{
+        .grains = grains,
+        .drag_x = drag_x ? drag_x->data() : nullptr,
+        .surface = field.height(),
+        .buoyancy = {buoyancy_direction.x(), buoyancy_direction.y(), buoyancy_direction.z()}};
+    [[maybe_unused]] const auto count = static_cast<std::ptrdiff_t>(n);  // without OpenMP
     if constexpr (SeparableDragClosure<Drag> && CellwiseField<Field>) {
       const std::span<const double> phi = field.solid_fraction();
       const auto cells = static_cast<std::ptrdiff_t>(phi.size());
       std::vector<double> hindrance(phi.size());
-      double* h = hindrance.data();
-      auto beta = [&](double z, double speed, double d) {
-        return drag::momentum_exchange_hindered(m_drag, speed, d, h[field.cell_of(z)], m_p.fluid);
+      const double* h = hindrance.data();
+      // Per grain, the hindrance of its cell; the closure's C_D for a known hindrance.
+      auto hindrance_at = [&](double z) noexcept { return h[field.cell_of(z)]; };
+      auto coefficient = [this](const auto& re, const auto& hz) noexcept {
+        return m_drag.drag_coefficient_hindered(re, hz);
       };
       BEDLOAD_OMP(parallel if (count >= parallel::min_parallel_items)) {
         BEDLOAD_OMP(for schedule(static))
         for (std::ptrdiff_t c = 0; c < cells; ++c)
-          h[c] = m_drag.hindrance(phi[static_cast<std::size_t>(c)]);
+          hindrance[static_cast<std::size_t>(c)] =
+              m_drag.hindrance(phi[static_cast<std::size_t>(c)]);
         const auto [begin, end] =
             parallel::block_of(blocks, n, parallel::thread_index(), parallel::team_size());
-        for (std::size_t k = begin; k < end; ++k)
-          grain(k, beta);
+        if constexpr (PackedDragClosure<Drag>) {
+          simd::dispatch(simd::dispatch_width(), [&]<class T>() noexcept {
+            block<T>(pass, field, hindrance_at, coefficient, begin, end);
+          });
+        } else {
+          block<double>(pass, field, hindrance_at, coefficient, begin, end);
+        }
       }
     } else {
-      auto beta = [&](double z, double speed, double d) {
-        return drag::momentum_exchange(m_drag, speed, d, field.solid_fraction_at(z), m_p.fluid);
+      // Per grain, the solid fraction at its centre; the closure's C_D of (Re, φ).
+      auto phi_at = [&](double z) noexcept { return field.solid_fraction_at(z); };
+      auto coefficient = [this](double re, double phi) noexcept {
+        return m_drag.drag_coefficient(re, phi);
       };
       BEDLOAD_OMP(parallel if (count >= parallel::min_parallel_items)) {
         const auto [begin, end] =
             parallel::block_of(blocks, n, parallel::thread_index(), parallel::team_size());
-        for (std::size_t k = begin; k < end; ++k)
-          grain(k, beta);
+        block<double>(pass, field, phi_at, coefficient, begin, end);
       }
+    }
+  }
+
+ private:
+  // What every grain's forces need besides its own state.
+  struct Pass {
+    dem::ParticleStore& grains;
+    double* drag_x;      // null: not asked for
+    double surface;      // the field's free surface, m
+    double buoyancy[3];  // the direction of the buoyancy (−g or its bed-normal part)
+  };
+
+  // Grains per chunk of block(): the field is read for a chunk, then its forces are formed.
+  static constexpr std::size_t chunk = 64;
+
+  // The forces on grains [begin, end), a chunk at a time. First, grain by grain, what the field
+  // gives at each centre below the surface: the fluid velocity u, the value s that \p local
+  // returns (the hindrance of the grain's cell, or the solid fraction) and the lift. Then the
+  // drag, buoyancy and lift are formed from them width_of<T> grains at a time (the remainder
+  // one by one), by the same kernel and so with the same bits.
+  template <class T, class Field, class Local, class Coefficient>
+  void block(const Pass& pass, const Field& field, const Local& local, const Coefficient& cd,
+             std::size_t begin, std::size_t end) const noexcept {
+    constexpr std::size_t w = simd::width_of<T>;
+    const double* z = pass.grains.position.z.data();
+    const double* radius = pass.grains.radius.data();
+    const double* vx = pass.grains.velocity.x.data();
+    const bool lift = m_p.lift_coefficient > 0.0;
+    const double rho = m_p.fluid.density;
+    alignas(64) double u[chunk], s[chunk], lift_z[chunk];
+    for (std::size_t first = begin; first < end; first += chunk) {
+      const std::size_t m = std::min(chunk, end - first);
+      for (std::size_t k = 0; k < m; ++k) {
+        const std::size_t i = first + k;
+        const double zi = z[i];
+        if (!(zi <= pass.surface)) {  // no fluid force above the free surface
+          u[k] = s[k] = lift_z[k] = 0.0;
+          continue;
+        }
+        u[k] = field.velocity_at(zi);
+        s[k] = local(zi);
+        if (lift) {
+          // F_L = ½ ρ_f C_L (π d²/4)(w_top² − w_bottom²), w the streamwise relative velocity.
+          const double r = radius[i];
+          const double d = 2.0 * r;
+          const double w_top = field.velocity_at(zi + r) - vx[i];
+          const double w_bottom = field.velocity_at(zi - r) - vx[i];
+          lift_z[k] = 0.125 * constants::pi * rho * m_p.lift_coefficient * d * d *
+                      (w_top * w_top - w_bottom * w_bottom);
+        }
+      }
+      std::size_t k = 0;
+      for (; k + w <= m; k += w)
+        forces<T>(pass, first + k, u + k, s + k, lift ? lift_z + k : nullptr, cd);
+      for (; k < m; ++k)
+        forces<double>(pass, first + k, u + k, s + k, lift ? lift_z + k : nullptr, cd);
+    }
+  }
+
+  // out = cd(a, b) for packs of any width: in one call for a double or a simd::Pack, else on
+  // each simd::Pack of the lanes, so that a closure is only ever handed the packs of the
+  // compile-time target (a wider pack through a function of that target changes its ABI).
+  template <class T, class Coefficient>
+  [[gnu::always_inline]] static void native_pieces(const Coefficient& cd, const T& a, const T& b,
+                                                   T& out) noexcept {
+    if constexpr (simd::width_of<T> <= simd::width_of<simd::Pack>) {
+      out = cd(a, b);
+    } else {
+      constexpr std::size_t n = simd::width_of<T>;
+      constexpr std::size_t p = simd::width_of<simd::Pack>;
+      alignas(64) double lanes_a[n], lanes_b[n], lanes_out[n];
+      simd::store(lanes_a, a);
+      simd::store(lanes_b, b);
+      for (std::size_t k = 0; k < n; k += p) {
+        simd::store(lanes_out + k,
+                    cd(simd::load<simd::Pack>(lanes_a + k), simd::load<simd::Pack>(lanes_b + k)));
+      }
+      out = simd::load<T>(lanes_out);
+    }
+  }
+
+  // The drag β w (Eq. 6), buoyancy and lift on grains [i, i + width_of<T>) (T = double: grain
+  // i), from their fluid velocity u, closure value s and lift (null: none); a grain above the
+  // free surface keeps its force and has drag 0.
+  template <class T, class Coefficient>
+  [[gnu::always_inline]] void forces(const Pass& pass, std::size_t i, const double* u,
+                                     const double* s, const double* lift,
+                                     const Coefficient& cd) const noexcept {
+    using simd::load;
+    dem::ParticleStore& g = pass.grains;
+    const T z = load<T>(g.position.z.data() + i);
+    const auto wet = simd::less_equal(z, pass.surface);
+    const T r = load<T>(g.radius.data() + i);
+    const T d = 2.0 * r;
+    const T wx = load<T>(u) - load<T>(g.velocity.x.data() + i);
+    const T wy = -load<T>(g.velocity.y.data() + i);
+    const T wz = -load<T>(g.velocity.z.data() + i);
+    const T speed = simd::sqrt(wx * wx + wy * wy + wz * wz);
+    const T sk = load<T>(s);
+    T beta;
+    drag::detail::momentum_exchange_of(
+        [&](const T& re, T& coefficient) noexcept { native_pieces(cd, re, sk, coefficient); },
+        speed, d, m_p.fluid, beta);
+    T fx = beta * wx;
+    T fy = beta * wy;
+    T fz = beta * wz;
+    if (pass.drag_x) simd::store(pass.drag_x + i, simd::select(wet, fx, 0.0));
+    // Buoyancy −ρ_f V g (or its bed-normal part), V = 4/3 π r³.
+    const T weight = m_p.fluid.density * (4.0 / 3.0 * constants::pi * r * r * r);
+    fx = fx + weight * pass.buoyancy[0];
+    fy = fy + weight * pass.buoyancy[1];
+    fz = fz + weight * pass.buoyancy[2];
+    if (lift) fz = fz + load<T>(lift);
+    double* force[3] = {g.force.x.data() + i, g.force.y.data() + i, g.force.z.data() + i};
+    const T f[3] = {fx, fy, fz};
+    for (int c = 0; c < 3; ++c) {
+      const T old = load<T>(force[c]);
+      simd::store(force[c], simd::select(wet, old + f[c], old));
     }
   }
 
@@ -281,3 +393,5 @@ class DragAccumulator {
 };
 
 }  // namespace bedload::fluid
+
+BEDLOAD_SIMD_KERNELS_END
