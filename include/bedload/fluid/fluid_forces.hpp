@@ -19,6 +19,7 @@
 #include <limits>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 BEDLOAD_SIMD_KERNELS_BEGIN
@@ -124,8 +125,10 @@ class FluidForces {
         for (std::ptrdiff_t c = 0; c < cells; ++c)
           hindrance[static_cast<std::size_t>(c)] =
               m_drag.hindrance(phi[static_cast<std::size_t>(c)]);
-        const auto [begin, end] =
+        // Plain variables, not a structured binding: clang 14 cannot capture a binding.
+        const std::pair<std::size_t, std::size_t> range =
             parallel::block_of(blocks, n, parallel::thread_index(), parallel::team_size());
+        const std::size_t begin = range.first, end = range.second;
         if constexpr (PackedDragClosure<Drag>) {
           simd::dispatch(simd::dispatch_width(), [&]<class T>() noexcept {
             block<T>(pass, field, hindrance_at, coefficient, begin, end);
