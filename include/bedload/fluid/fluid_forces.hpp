@@ -298,7 +298,7 @@ class DragAccumulator {
   /// cap volume below each cell top is evaluated once and differenced, so the shares telescope
   /// to the whole impulse.
   void add_impulse(double z, double r, double impulse) noexcept {
-    add_impulse_to(m_impulse.data(), z, r, impulse);
+    add_impulse_to<double>(m_impulse.data(), z, r, impulse);
   }
 
   /// \brief Spread every grain's impulse \p impulse[i] (N s) from its current centre, as
@@ -313,13 +313,16 @@ class DragAccumulator {
                            "= number of grains " + std::to_string(n));
     }
     const int threads = parallel::threads_for(n);
+    const std::size_t width = simd::dispatch_width();
     auto spread_block = [&](double* cells, std::size_t begin, std::size_t end) noexcept {
-      for (std::size_t i = begin; i < end; ++i) {
-        if (impulse[i] != 0.0) {
-          add_impulse_to(cells, grains.position.z[i], grains.radius[i], impulse[i]);
-          impulse[i] = 0.0;
+      simd::dispatch(width, [&]<class T>() noexcept {
+        for (std::size_t i = begin; i < end; ++i) {
+          if (impulse[i] != 0.0) {
+            add_impulse_to<T>(cells, grains.position.z[i], grains.radius[i], impulse[i]);
+            impulse[i] = 0.0;
+          }
         }
-      }
+      });
     };
     if (threads == 1) {
       spread_block(m_impulse.data(), 0, n);
@@ -371,22 +374,59 @@ class DragAccumulator {
   void reset() noexcept { std::fill(m_impulse.begin(), m_impulse.end(), 0.0); }
 
  private:
+  // The cap volume below each cell top is evaluated from the same formula for the cell and for
+  // the one below, so the shares telescope to the whole impulse; the cells between the grain's
+  // bottom and top are taken width_of<T> at a time (T = double: one by one), with the same bits.
+  template <class T>
   void add_impulse_to(double* cells, double z, double r, double impulse) const noexcept {
     const std::size_t n = m_impulse.size();
-    const double scale = impulse / constants::sphere_volume(r);
+    const double volume = constants::sphere_volume(r);
+    const double scale = impulse / volume;
     const auto first =
         static_cast<std::size_t>(std::clamp(std::floor((z - r) / m_dz), 0.0, n - 1.0));
     const auto last =
         static_cast<std::size_t>(std::clamp(std::floor((z + r) / m_dz), 0.0, n - 1.0));
-    double below = 0.0;  // the cell tops below the grain hold nothing of it
-    for (std::size_t c = first; c < last; ++c) {
-      const double v = averaging::sphere_volume_below(z, r, static_cast<double>(c + 1) * m_dz);
-      cells[c] += scale * (v - below);
-      below = v;
+    // The cap below the plane at height `top` into `v` (the volume of Jackson's step kernel,
+    // averaging::sphere_volume_below, written here for doubles and packs alike; packs by
+    // reference, see drag::detail::momentum_exchange_of).
+    const double bottom = z - r, diameter = 2.0 * r, three_r = 3.0 * r;
+    constexpr double pi_third = constants::pi / 3.0;
+    auto cap = [&]<class U>(const U& top, U& v) noexcept {
+      U h = top - bottom;
+      h = simd::select(simd::less(h, 0.0), U{} + 0.0, h);
+      h = simd::select(simd::greater(h, diameter), U{} + diameter, h);
+      v = pi_third * h * h * (three_r - h);
+    };
+    constexpr std::size_t w = simd::width_of<T>;
+    T lane{};  // 0, 1, …, w − 1
+    if constexpr (w > 1) {
+      for (std::size_t k = 0; k < w; ++k)
+        lane[k] = static_cast<double>(k);
+    }
+    // Cells first … last − 1: the cap below their top minus the cap below their bottom (none
+    // below the first cell's bottom: all of the grain below it, the part below z = 0 included,
+    // is the first cell's).
+    std::size_t c = first;
+    if constexpr (w > 1) {
+      for (; c + w <= last; c += w) {
+        const T index = lane + static_cast<double>(c);
+        T below, top;
+        cap(T(index * m_dz), below);
+        below = simd::select(simd::equal(index, static_cast<double>(first)), T{} + 0.0, below);
+        cap(T((index + 1.0) * m_dz), top);
+        simd::store(cells + c, simd::load<T>(cells + c) + scale * (top - below));
+      }
+    }
+    double below = 0.0, top;
+    if (c > first) cap(static_cast<double>(c) * m_dz, below);
+    for (; c < last; ++c) {
+      cap(static_cast<double>(c + 1) * m_dz, top);
+      cells[c] += scale * (top - below);
+      below = top;
     }
     // The last cell takes the rest: all of the grain above its bottom, the part above the
     // surface included.
-    cells[last] += scale * (constants::sphere_volume(r) - below);
+    cells[last] += scale * (volume - below);
   }
 
   double m_dz;
