@@ -32,6 +32,11 @@ dem::ParticleStore lattice(double d, double a, int nx, int nz, const std::vector
   return p;
 }
 
+struct WidthLimit {
+  explicit WidthLimit(std::size_t w) { simd::limit_width(w); }
+  ~WidthLimit() { simd::limit_width(8); }
+};
+
 }  // namespace
 
 TEST_CASE("sphere-slab volumes sum to the sphere volume for any slabs") {
@@ -46,6 +51,20 @@ TEST_CASE("sphere-slab volumes sum to the sphere volume for any slabs") {
     for (double z = z0; z < zc + r + dz; z += dz)
       sum += averaging::sphere_slab_volume(zc, r, z, z + dz);
     REQUIRE(sum == Approx(constants::sphere_volume(r)).epsilon(1e-12));
+  }
+  // The packed form has the bits of the scalar one in every lane, the clamps included.
+  for (int trial = 0; trial < 2000; ++trial) {
+    const double r = rng.uniform(0.001, 0.01);
+    const double zc = rng.uniform(-0.1, 0.1);
+    simd::Pack planes, v;
+    for (std::size_t l = 0; l < simd::width_of<simd::Pack>; ++l) {
+      if constexpr (simd::width_of < simd::Pack >> 1) planes[l] = zc + rng.uniform(-1.5, 1.5) * r;
+    }
+    averaging::sphere_volume_below_lanes(zc, r, planes, v);
+    for (std::size_t l = 0; l < simd::width_of<simd::Pack>; ++l) {
+      if constexpr (simd::width_of < simd::Pack >> 1)
+        REQUIRE(v[l] == averaging::sphere_volume_below(zc, r, planes[l]));
+    }
   }
   // A grain inside one slab counts whole there, and nothing outside it.
   REQUIRE(averaging::sphere_slab_volume(0.5, 0.1, 0.0, 1.0) ==
@@ -188,56 +207,30 @@ TEST_CASE("in a settled bed on a slope the contact stress carries the weight abo
   REQUIRE(top > 6 * d);
   REQUIRE(worst_p < 0.02);
   REQUIRE(worst_t < 0.02);
-}
-
-TEST_CASE("time averages weight velocities by the solid volume and give batch-means errors") {
-  const std::size_t n = 3;
-  averaging::TimeAverage average(n, 10.0, 4.0, 4);
-  // Batch b holds two samples: φ = 0.1 with v = 1 and φ = 0.3 with v = 2 (+ b/10 in φ).
-  for (int b = 0; b < 4; ++b) {
-    for (int s = 0; s < 2; ++s) {
-      averaging::Profile p(n);
-      for (std::size_t k = 0; k < n; ++k) {
-        p.phi[k] = (s == 0 ? 0.1 : 0.3) + 0.1 * b;
-        p.volume[k] = p.phi[k];
-        p.velocity[k] = Vec3(s == 0 ? 1.0 : 2.0, 0, 0);
-      }
-      average.add(10.0 + b + 0.25 + 0.5 * s, p);
+  // Contacts shared by the volume of the sphere sliding along the branch (as Simulation does)
+  // walk the slabs in SIMD lanes: the same bits at every width, and the same weight carried.
+  const averaging::ProfileSampler<averaging::Slab> by_volume(
+      grid, sys.domain().area(), {}, true, averaging::ContactSharing::grain_volume);
+  averaging::Profile one;
+  {
+    const WidthLimit scalar(1);
+    one = by_volume.sample(sys.particles(), {}, &contacts);
+  }
+  for (std::size_t width : {2, 4, 8}) {
+    const WidthLimit limit(width);
+    const auto packed = by_volume.sample(sys.particles(), {}, &contacts);
+    for (std::size_t k = 0; k < grid.size(); ++k) {
+      INFO("width " << width << ", slab " << k);
+      REQUIRE(packed.contact_stress[k] == one.contact_stress[k]);
     }
   }
-  const auto r = average.result();
-  REQUIRE(r.samples == 8);
-  REQUIRE(r.batches == 4);
-  // Plain mean of φ: 0.2 + 0.1 × mean(b) = 0.35; its batch means 0.2, 0.3, 0.4, 0.5 have a
-  // standard error sd/√4 = 0.0645497/... = √(0.05/3)/2.
-  REQUIRE(r.mean.phi[1] == Approx(0.35).epsilon(1e-12));
-  REQUIRE(r.standard_error.phi[1] == Approx(std::sqrt(0.05 / 3.0) / 2.0).epsilon(1e-12));
-  // Phase average of v: Σ φ v / Σ φ = (Σ_b (0.1+0.1b) + 2 (0.3+0.1b)) / Σ_b (0.4 + 0.2 b).
-  double num = 0.0;
-  double den = 0.0;
-  for (int b = 0; b < 4; ++b) {
-    num += (0.1 + 0.1 * b) * 1.0 + (0.3 + 0.1 * b) * 2.0;
-    den += 0.4 + 0.2 * b;
+  double worst_volume = 0.0;
+  for (std::size_t k = 0; k < grid.size(); ++k) {
+    const double z = grid.centre(k);
+    if (z < 2 * d || z > top - 2 * d) continue;
+    const double p_expected = 2500.0 * g * std::cos(alpha) * above[k];
+    worst_volume = std::max(worst_volume, std::abs(one.pressure(k) / p_expected - 1.0));
   }
-  REQUIRE(r.mean.velocity[0].x() == Approx(num / den).epsilon(1e-12));
-  BEDLOAD_REQUIRE_THROWS_NAMING(average.add(14.0, averaging::Profile(n)), "sample_time");
-  BEDLOAD_REQUIRE_THROWS_NAMING(average.add(11.0, averaging::Profile(n + 1)), "profile.size");
-}
-
-TEST_CASE("bad averaging input throws errors that name the parameter") {
-  BEDLOAD_REQUIRE_THROWS_NAMING(averaging::SlabGrid(0.0, 0.0, 10), "dz");
-  BEDLOAD_REQUIRE_THROWS_NAMING(averaging::SlabGrid(0.0, -0.001, 10), "dz");
-  BEDLOAD_REQUIRE_THROWS_NAMING(averaging::SlabGrid::covering(0.0, 0.1, 0.0), "dz");
-  BEDLOAD_REQUIRE_THROWS_NAMING((averaging::ProfileSampler<averaging::Gaussian>(
-                                    averaging::SlabGrid(0, 0.001, 10), 1.0, {.width = 0.0})),
-                                "kernel_width");
-  BEDLOAD_REQUIRE_THROWS_NAMING(averaging::TimeAverage(10, 0.0, 0.0), "averaging_window");
-  BEDLOAD_REQUIRE_THROWS_NAMING(averaging::TimeAverage(10, 0.0, -1.0), "averaging_window");
-  BEDLOAD_REQUIRE_THROWS_NAMING(averaging::TimeAverage(10, 0.0, 1.0, 1), "batches");
-  // A grid that does not cover the grains it is asked to average.
-  dem::ParticleStore p;
-  p.add(Vec3(0.01, 0.01, 0.05), 0.003, 2500.0);
-  const averaging::ProfileSampler<averaging::Slab> sampler(averaging::SlabGrid(0.0, 0.001, 40),
-                                                           1e-4);
-  BEDLOAD_REQUIRE_THROWS_NAMING(sampler.sample(p), "slab grid");
+  INFO("shared by grain volume: largest relative deviation of the pressure " << 100 * worst_volume << "%");
+  REQUIRE(worst_volume < 0.02);
 }

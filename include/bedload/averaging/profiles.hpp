@@ -11,12 +11,15 @@
 #include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/parallel.hpp>
+#include <bedload/core/simd.hpp>
 #include <bedload/dem/particle_store.hpp>
 #include <cmath>
 #include <cstddef>
 #include <span>
 #include <string>
 #include <vector>
+
+BEDLOAD_SIMD_KERNELS_BEGIN
 
 namespace bedload::averaging {
 
@@ -219,6 +222,9 @@ class ProfileSampler {
   static constexpr bool has_cumulative_volume = requires(const Kernel& k, double z) {
     k.volume_below(z, z, z);
   };
+  static constexpr bool has_packed_volume = requires(const Kernel& k, double z, simd::Pack p) {
+    k.volume_below_lanes(z, z, p, p);
+  };
   static constexpr bool has_cumulative_segment = requires(const Kernel& k, double z) {
     k.segment_below(z, z, z, z);
   };
@@ -265,9 +271,47 @@ class ProfileSampler {
       0.0506142681451881, 0.1111905172266872, 0.1568533229389436, 0.1813418916891810,
       0.1813418916891810, 0.1568533229389436, 0.1111905172266872, 0.0506142681451881};
 
+  // The slab shares of the sphere of radius \p radius centred at \p zq, times \p scale, added to
+  // share[0 …] for slabs k_first … k_last: each the kernel's volume below the slab's top minus
+  // that below its bottom (its predecessor's top), with width_of<T> slabs at a time when the
+  // kernel can take packs (T = double: one at a time), the same bits either way.
+  template <class T>
+  void walk_node(double zq, double radius, double scale, std::size_t k_first, std::size_t k_last,
+                 double* share) const noexcept {
+    const double dz = m_grid.dz();
+    std::size_t k = k_first;
+    if constexpr (simd::width_of < T >> 1) {
+      constexpr std::size_t w = simd::width_of<T>;
+      T lane{};  // 0, 1, …, w − 1
+      for (std::size_t l = 0; l < w; ++l)
+        lane[l] = static_cast<double>(l);
+      const double z0 = m_grid.bottom();
+      for (; k + w <= k_last + 1; k += w) {
+        const T index = lane + static_cast<double>(k);
+        // The first slab's bottom is lower(k_first); every other's is its predecessor's top.
+        const T lower = z0 + dz * index;
+        const T bottom = simd::select(simd::equal(index, static_cast<double>(k_first)), lower,
+                                      T(z0 + dz * (index - 1.0) + dz));
+        T below, next;
+        m_kernel.volume_below_lanes(zq, radius, bottom, below);
+        m_kernel.volume_below_lanes(zq, radius, T(lower + dz), next);
+        double* s = share + (k - k_first);
+        simd::store(s, simd::load<T>(s) + scale * (next - below));
+      }
+    }
+    double below = m_kernel.volume_below(
+        zq, radius, k == k_first ? m_grid.lower(k_first) : m_grid.lower(k - 1) + dz);
+    for (; k <= k_last; ++k) {
+      const double next = m_kernel.volume_below(zq, radius, m_grid.lower(k) + dz);
+      share[k - k_first] += scale * (next - below);
+      below = next;
+    }
+  }
+
   void add_contact_stress(const ContactRecorder& contacts, std::size_t first, std::size_t last,
                           Profile& out, double slab_volume) const {
     std::vector<double> share_scratch;
+    const std::size_t width = simd::dispatch_width();
     for (std::size_t r = first; r < last; ++r) {
       const ContactRecord& c = contacts.records()[r];
       const double za = c.z1;
@@ -275,7 +319,8 @@ class ProfileSampler {
       const bool by_volume = m_sharing == ContactSharing::grain_volume;
       const double margin =
           by_volume ? m_kernel.reach(c.radius) : m_kernel.reach(c.radius) - c.radius;
-      const Tensor fb = c.force * c.branch.transpose();
+      // f ⊗ b over the slab volume, formed once per contact (not once per slab it reaches).
+      const Tensor fb = c.force * c.branch.transpose() / slab_volume;
       const std::size_t k_lo = m_grid.index(std::min(za, zb) - margin);
       const std::size_t k_hi = m_grid.index(std::max(za, zb) + margin);
       if constexpr (has_cumulative_volume) {
@@ -290,18 +335,19 @@ class ProfileSampler {
             const double zq = za + gauss_nodes[q] * (zb - za);
             const std::size_t k_first = std::max(k_lo, m_grid.index(zq - reach));
             const std::size_t k_last = std::min(k_hi, m_grid.index(zq + reach));
-            double below = m_kernel.volume_below(zq, c.radius, m_grid.lower(k_first));
             const double scale = gauss_weights[q] / v;
-            for (std::size_t k = k_first; k <= k_last; ++k) {
-              const double next =
-                  m_kernel.volume_below(zq, c.radius, m_grid.lower(k) + m_grid.dz());
-              share_scratch[k - k_lo] += scale * (next - below);
-              below = next;
+            double* share = share_scratch.data() + (k_first - k_lo);
+            if constexpr (has_packed_volume) {
+              simd::dispatch(width, [&]<class T>() noexcept {
+                walk_node<T>(zq, c.radius, scale, k_first, k_last, share);
+              });
+            } else {
+              walk_node<double>(zq, c.radius, scale, k_first, k_last, share);
             }
           }
           for (std::size_t k = k_lo; k <= k_hi; ++k) {
             const double share = share_scratch[k - k_lo];
-            if (share != 0.0) out.contact_stress[k] -= share * fb / slab_volume;
+            if (share != 0.0) out.contact_stress[k] -= share * fb;
           }
           continue;
         }
@@ -328,7 +374,7 @@ class ProfileSampler {
         } else {
           share = m_kernel.segment(za, zb, lo, hi, c.radius);
         }
-        if (share != 0.0) out.contact_stress[k] -= share * fb / slab_volume;
+        if (share != 0.0) out.contact_stress[k] -= share * fb;
       }
     }
   }
@@ -343,3 +389,5 @@ class ProfileSampler {
 };
 
 }  // namespace bedload::averaging
+
+BEDLOAD_SIMD_KERNELS_END

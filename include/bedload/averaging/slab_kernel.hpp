@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <bedload/averaging/sphere_slab.hpp>
 
+BEDLOAD_SIMD_KERNELS_BEGIN
+
 namespace bedload::averaging {
 
 /// \brief The step (Jackson) kernel over slabs spanning the periodic area (paper §2.3): a grain
@@ -28,6 +30,14 @@ struct Slab {
     return sphere_volume_below(zc, r, z);
   }
 
+  /// \brief volume_below() for a pack of planes \p z at once (T = double or simd::Pack…), into
+  /// \p v, each lane with the bits of volume_below(zc, r, lane of z): lets ProfileSampler walk
+  /// the slab boundaries in SIMD lanes.
+  template <class T>
+  void volume_below_lanes(double zc, double r, const T& z, T& v) const noexcept {
+    sphere_volume_below_lanes(zc, r, z, v);
+  }
+
   /// \brief Fraction of the branch segment from height \p za to \p zb inside [z_lo, z_hi); a
   /// horizontal branch counts entirely in the slab that holds it. (The grains' radius is not
   /// needed by this kernel.)
@@ -42,3 +52,5 @@ struct Slab {
 };
 
 }  // namespace bedload::averaging
+
+BEDLOAD_SIMD_KERNELS_END

@@ -386,16 +386,9 @@ class DragAccumulator {
         static_cast<std::size_t>(std::clamp(std::floor((z - r) / m_dz), 0.0, n - 1.0));
     const auto last =
         static_cast<std::size_t>(std::clamp(std::floor((z + r) / m_dz), 0.0, n - 1.0));
-    // The cap below the plane at height `top` into `v` (the volume of Jackson's step kernel,
-    // averaging::sphere_volume_below, written here for doubles and packs alike; packs by
-    // reference, see drag::detail::momentum_exchange_of).
-    const double bottom = z - r, diameter = 2.0 * r, three_r = 3.0 * r;
-    constexpr double pi_third = constants::pi / 3.0;
+    // The cap below the plane at height `top` into `v`: the volume of Jackson's step kernel.
     auto cap = [&]<class U>(const U& top, U& v) noexcept {
-      U h = top - bottom;
-      h = simd::select(simd::less(h, 0.0), U{} + 0.0, h);
-      h = simd::select(simd::greater(h, diameter), U{} + diameter, h);
-      v = pi_third * h * h * (three_r - h);
+      averaging::sphere_volume_below_lanes(z, r, top, v);
     };
     constexpr std::size_t w = simd::width_of<T>;
     T lane{};  // 0, 1, …, w − 1
