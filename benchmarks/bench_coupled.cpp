@@ -1,6 +1,7 @@
 // The full coupled step of Simulation<PaperModel>: one coupling period (DEM with fluid forces,
 // averaging for φ, fluid solve), on the quick preset's bed and on the paper's 30 d × 30 d bed,
-// with the shares of the fluid solve and of one averaging pass.
+// with the shares of the fluid solve, of one averaging pass (φ, the grains' velocity and drag)
+// and of one recorded sample (the contact stress as well).
 #include <benchmark/benchmark.h>
 
 #include <bedload/core/parallel.hpp>
@@ -59,12 +60,15 @@ void coupled_period(benchmark::State& state) {
   double fluid_seconds = 0.0;
   double averaging_seconds = 0.0;
   double period_seconds = 0.0;
+  double recorded_seconds = 0.0;
   const double steps_before = sim.particle_steps();
   for (auto _ : state) {
     auto t0 = std::chrono::steady_clock::now();
     sim.advance_period(samples);
     period_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    // The two non-DEM parts of the period, timed alone on copies of the same state.
+    // The non-DEM parts of the period, timed alone on copies of the same state, outside the
+    // benchmark's clock (items_per_second counts the periods alone).
+    state.PauseTiming();
     auto column = sim.column();
     t0 = std::chrono::steady_clock::now();
     column.advance(sim.config().coupling_period, sim.config().fluid_time_step);
@@ -74,6 +78,18 @@ void coupled_period(benchmark::State& state) {
     averaging_seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     benchmark::DoNotOptimize(profile);
+    // One recorded sample (what each of the period's `samples` costs besides its step): the
+    // contacts of a step taken on a copy of the grains, then the profile with the contact
+    // stress.
+    auto grains = sim.grains();
+    averaging::ContactRecorder contacts(grains.particles());
+    grains.step(dem::NoExternalForce{}, contacts);
+    t0 = std::chrono::steady_clock::now();
+    auto recorded = sim.sampler().sample(grains.particles(), sim.grain_drag(), &contacts);
+    recorded_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    benchmark::DoNotOptimize(recorded);
+    state.ResumeTiming();
   }
   state.SetItemsProcessed(static_cast<int64_t>(sim.particle_steps() - steps_before));
   state.counters["grains"] = static_cast<double>(sim.grains().particles().size());
@@ -82,6 +98,9 @@ void coupled_period(benchmark::State& state) {
                                       static_cast<double>(sim.grains().particles().size());
   state.counters["fluid_share"] = fluid_seconds / period_seconds;
   state.counters["averaging_share"] = averaging_seconds / period_seconds;
+  // A recorded sample (contact stress included) against a period without samples: with s
+  // samples per period the averaging costs about averaging_share + s × sample_share of it.
+  state.counters["sample_share"] = recorded_seconds / period_seconds;
   state.counters["transport_rate"] = sim.transport_rate();
   state.counters["shields"] = sim.shields_number();
 }

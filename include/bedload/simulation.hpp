@@ -285,8 +285,10 @@ class Simulation {
     m_samples.clear();
     double collected = 0.0;
     m_grain_impulse.assign(m_dem.particles().size(), 0.0);
+    bool last_recorded = false;  // the period's last step is its last sample
     for (std::size_t s = 1; m_dem.time() + 0.5 * m_dem.time_step() < end; ++s) {
       const bool record = every > 0 && s % every == 0 && m_samples.size() < samples;
+      last_recorded = record;
       const std::size_t sorts = m_dem.neighbor_list().sort_count();
       if (record) {
         m_contacts.clear();
@@ -305,8 +307,15 @@ class Simulation {
     }
     spread_drag();
     m_drag_to_grains += m_drag.total();
-    sample_and_update_phi(false);
-    if (!m_samples.empty()) m_profile.contact_stress = m_samples.back().profile.contact_stress;
+    if (last_recorded) {
+      // The last sample is the state the period ends in (one sample per period, the paper
+      // presets' choice): its profile is the end profile, contact stress included, bit for bit.
+      m_profile = m_samples.back().profile;
+      update_phi();
+    } else {
+      sample_and_update_phi(false);
+      if (!m_samples.empty()) m_profile.contact_stress = m_samples.back().profile.contact_stress;
+    }
     const auto budget =
         m_column.advance(collected, m_config.fluid_time_step, m_drag.sink(collected));
     m_drag_from_fluid += budget.drag_impulse * m_config.length_x * m_config.length_y;
@@ -688,6 +697,11 @@ class Simulation {
   void sample_and_update_phi(bool with_contacts) {
     m_profile =
         m_sampler.sample(m_dem.particles(), m_grain_drag, with_contacts ? &m_contacts : nullptr);
+    update_phi();
+  }
+
+  // The column's solid fraction from m_profile.
+  void update_phi() {
     std::vector<double> phi(m_column.cells());
     for (std::size_t c = 0; c < phi.size(); ++c)
       phi[c] = m_profile.phi[m_first_fluid_slab + c];

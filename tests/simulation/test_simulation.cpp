@@ -78,6 +78,33 @@ TEST_CASE("the coupled run conserves momentum between the phases and puts z = 0 
   REQUIRE(sim.transport_rate() > 0.0);  // the bed moves downstream
 }
 
+TEST_CASE("the profile a period ends with is a fresh pass over its end state, samples or not") {
+  Simulation<PaperModel> sim(small_config());
+  sim.deposit();
+  for (int k = 0; k < 5; ++k)
+    sim.advance_period();
+  // 1 sample: taken at the period's last step, it is reused as the end profile; 2 and 3: the
+  // end state is sampled again (2 on an even step count also ends on a sample).
+  for (std::size_t samples : {0, 1, 2, 3}) {
+    INFO(samples << " samples per period");
+    sim.advance_period(samples);
+    const auto fresh = sim.sampler().sample(sim.grains().particles(), sim.grain_drag());
+    const auto& end = sim.profile();
+    REQUIRE(end.phi == fresh.phi);
+    REQUIRE(end.volume == fresh.volume);
+    REQUIRE(end.velocity == fresh.velocity);
+    REQUIRE(end.drag == fresh.drag);
+    REQUIRE(end.fluctuation == fresh.fluctuation);
+    REQUIRE(end.kinetic_stress == fresh.kinetic_stress);
+    REQUIRE(sim.samples().size() == samples);
+    for (std::size_t c = 0; c < sim.column().cells(); ++c)
+      REQUIRE(sim.column().solid_fraction()[c] == fresh.phi[sim.first_fluid_slab() + c]);
+    if (samples > 0) {
+      REQUIRE(end.contact_stress == sim.samples().back().profile.contact_stress);
+    }
+  }
+}
+
 TEST_CASE("bad simulation parameters are refused before anything is built") {
   auto bad = [](auto change) {
     SimulationConfig c = small_config();
