@@ -231,6 +231,7 @@ TEST_CASE("in a settled bed on a slope the contact stress carries the weight abo
     const double p_expected = 2500.0 * g * std::cos(alpha) * above[k];
     worst_volume = std::max(worst_volume, std::abs(one.pressure(k) / p_expected - 1.0));
   }
-  INFO("shared by grain volume: largest relative deviation of the pressure " << 100 * worst_volume << "%");
+  INFO("shared by grain volume: largest relative deviation of the pressure " << 100 * worst_volume
+                                                                             << "%");
   REQUIRE(worst_volume < 0.02);
 }
