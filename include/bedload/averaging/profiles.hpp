@@ -15,6 +15,7 @@
 #include <bedload/dem/particle_store.hpp>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -185,13 +186,20 @@ class ProfileSampler {
     BEDLOAD_OMP(parallel num_threads(team)) {
       const int t = parallel::thread_index();
       Profile& part = m_partial[t];
+      // A grain's weights are consecutive: its v′ ⊗ v′ and m/(V_p V_slab) are formed once.
+      std::size_t grain = std::numeric_limits<std::size_t>::max();
+      Tensor vv = Tensor::Zero();
+      double kinetic_scale = 0.0;
       for (const auto& [i, k, w] : m_thread_weights[t]) {
-        const double r = grains.radius[i];
-        const Vec3 vp = grains.velocity[i] - mean_velocity_at(out, grains.position.z[i]);
-        const Tensor vv = vp * vp.transpose();
+        if (i != grain) {
+          grain = i;
+          const Vec3 vp = grains.velocity[i] - mean_velocity_at(out, grains.position.z[i]);
+          vv = vp * vp.transpose();
+          kinetic_scale =
+              grains.mass[i] / (constants::sphere_volume(grains.radius[i]) * slab_volume);
+        }
         part.fluctuation[k] += w * vv;
-        part.kinetic_stress[k] -=
-            (w / constants::sphere_volume(r)) * grains.mass[i] * vv / slab_volume;
+        part.kinetic_stress[k] -= (w * kinetic_scale) * vv;
       }
       if (contacts) {
         add_contact_stress(*contacts, parallel::block_begin(records, t, team),
@@ -279,9 +287,9 @@ class ProfileSampler {
   void walk_node(double zq, double radius, double scale, std::size_t k_first, std::size_t k_last,
                  double* share) const noexcept {
     const double dz = m_grid.dz();
+    constexpr std::size_t w = simd::width_of<T>;
     std::size_t k = k_first;
-    if constexpr (simd::width_of < T >> 1) {
-      constexpr std::size_t w = simd::width_of<T>;
+    if constexpr (w > 1) {
       T lane{};  // 0, 1, …, w − 1
       for (std::size_t l = 0; l < w; ++l)
         lane[l] = static_cast<double>(l);

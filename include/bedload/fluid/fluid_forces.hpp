@@ -269,7 +269,6 @@ class FluidForces {
     }
   }
 
- private:
   Drag m_drag;
   FluidForceParameters m_p;
 };
