@@ -141,9 +141,9 @@ class ProfileSampler {
         const double z = grains.position.z[i];
         const double r = grains.radius[i];
         const double reach = m_kernel.reach(r);
-        const double grain_volume = constants::sphere_volume(r);
         const Vec3 v = grains.velocity[i];
-        const double f = drag_x.empty() ? 0.0 : drag_x[i];
+        // The grain's drag per unit of its volume, shared by the volume in each slab.
+        const double f = drag_x.empty() ? 0.0 : drag_x[i] / constants::sphere_volume(r);
         part.centres[m_grid.index(z)] += 1.0;
         const std::size_t k_first = m_grid.index(z - reach);
         double below = cumulative_volume(z, r, m_grid.lower(k_first));
@@ -161,7 +161,7 @@ class ProfileSampler {
           weights.push_back({i, k, w});
           part.volume[k] += w;
           part.velocity[k] += w * v;
-          part.drag[k] += w / grain_volume * f;
+          part.drag[k] += w * f;
         }
       }
     }
