@@ -53,18 +53,18 @@ TEST_CASE("sphere-slab volumes sum to the sphere volume for any slabs") {
     REQUIRE(sum == Approx(constants::sphere_volume(r)).epsilon(1e-12));
   }
   // The packed form has the bits of the scalar one in every lane, the clamps included.
+  constexpr std::size_t lanes = simd::width_of<simd::Pack>;
   for (int trial = 0; trial < 2000; ++trial) {
     const double r = rng.uniform(0.001, 0.01);
     const double zc = rng.uniform(-0.1, 0.1);
-    simd::Pack planes, v;
-    for (std::size_t l = 0; l < simd::width_of<simd::Pack>; ++l) {
-      if constexpr (simd::width_of < simd::Pack >> 1) planes[l] = zc + rng.uniform(-1.5, 1.5) * r;
-    }
-    averaging::sphere_volume_below_lanes(zc, r, planes, v);
-    for (std::size_t l = 0; l < simd::width_of<simd::Pack>; ++l) {
-      if constexpr (simd::width_of < simd::Pack >> 1)
-        REQUIRE(v[l] == averaging::sphere_volume_below(zc, r, planes[l]));
-    }
+    double planes[lanes], volumes[lanes];
+    for (double& plane : planes)
+      plane = zc + rng.uniform(-1.5, 1.5) * r;
+    simd::Pack v;
+    averaging::sphere_volume_below_lanes(zc, r, simd::load<simd::Pack>(planes), v);
+    simd::store(volumes, v);
+    for (std::size_t l = 0; l < lanes; ++l)
+      REQUIRE(volumes[l] == averaging::sphere_volume_below(zc, r, planes[l]));
   }
   // A grain inside one slab counts whole there, and nothing outside it.
   REQUIRE(averaging::sphere_slab_volume(0.5, 0.1, 0.0, 1.0) ==
