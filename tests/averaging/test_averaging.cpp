@@ -12,6 +12,7 @@
 #include <numbers>
 
 #include "support/catch.hpp"
+#include "support/simd_width.hpp"
 
 using namespace bedload;
 
@@ -31,11 +32,6 @@ dem::ParticleStore lattice(double d, double a, int nx, int nz, const std::vector
   }
   return p;
 }
-
-struct WidthLimit {
-  explicit WidthLimit(std::size_t w) { simd::limit_width(w); }
-  ~WidthLimit() { simd::limit_width(8); }
-};
 
 }  // namespace
 
@@ -213,11 +209,11 @@ TEST_CASE("in a settled bed on a slope the contact stress carries the weight abo
       grid, sys.domain().area(), {}, true, averaging::ContactSharing::grain_volume);
   averaging::Profile one;
   {
-    const WidthLimit scalar(1);
+    const bedload_test::WidthLimit scalar(1);
     one = by_volume.sample(sys.particles(), {}, &contacts);
   }
   for (std::size_t width : {2, 4, 8}) {
-    const WidthLimit limit(width);
+    const bedload_test::WidthLimit limit(width);
     const auto packed = by_volume.sample(sys.particles(), {}, &contacts);
     for (std::size_t k = 0; k < grid.size(); ++k) {
       INFO("width " << width << ", slab " << k);

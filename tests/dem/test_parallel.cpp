@@ -16,6 +16,7 @@
 
 #include "support/catch.hpp"
 #include "support/random_gas.hpp"
+#include "support/simd_width.hpp"
 
 using namespace bedload;
 using Law = contact::LinearSpringDashpot;
@@ -198,13 +199,6 @@ TEST_CASE("the batched contact law (SIMD lanes) gives the bits of the pair-by-pa
   REQUIRE(state_by_id(dense.particles()) == state_by_id(dense_one_by_one.particles()));
 }
 
-namespace {
-struct WidthLimit {
-  explicit WidthLimit(std::size_t w) { simd::limit_width(w); }
-  ~WidthLimit() { simd::limit_width(8); }
-};
-}  // namespace
-
 TEST_CASE("every SIMD width this CPU runs gives the bits of one pair at a time") {
   // Width 1 runs the geometry and the law on one double at a time; 2, 4 and 8 on packs
   // (SSE2, AVX, AVX-512F), compiled for the CPU's width at run time where the build is generic.
@@ -215,7 +209,7 @@ TEST_CASE("every SIMD width this CPU runs gives the bits of one pair at a time")
   INFO("compile-time width " << simd::width << ", this CPU " << simd::supported_width());
   std::vector<std::vector<double>> results;
   for (std::size_t w : widths) {
-    WidthLimit limit(w);
+    bedload_test::WidthLimit limit(w);
     REQUIRE(simd::dispatch_width() == w);
     auto gas = make_gas(5);  // contacts starting and ending, rebuilds and sorts
     for (int s = 0; s < 1200; ++s)

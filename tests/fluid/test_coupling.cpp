@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "support/catch.hpp"
+#include "support/simd_width.hpp"
 
 using namespace bedload;
 
@@ -212,13 +213,6 @@ TEST_CASE("fluid forces from a cell-wise column (hindrance per cell) are those g
   }
 }
 
-namespace {
-struct WidthLimit {
-  explicit WidthLimit(std::size_t w) { simd::limit_width(w); }
-  ~WidthLimit() { simd::limit_width(8); }
-};
-}  // namespace
-
 TEST_CASE("fluid forces in SIMD lanes have the bits of one grain at a time, at every width") {
   static_assert(PackedDragClosure<drag::DallavalleRichardsonZaki>);
   static_assert(PackedDragClosure<drag::Stokes>);
@@ -239,7 +233,7 @@ TEST_CASE("fluid forces in SIMD lanes have the bits of one grain at a time, at e
     auto one = grains;
     std::vector<double> drag_one;
     {
-      const WidthLimit scalar(1);
+      const bedload_test::WidthLimit scalar(1);
       const ThreadCount single(1);
       forces.apply(one, domain, column, &drag_one);
     }
@@ -270,7 +264,7 @@ TEST_CASE("fluid forces in SIMD lanes have the bits of one grain at a time, at e
     for (std::size_t width : {2, 4, 8}) {
       for (int threads : {1, 2}) {
         INFO("lift " << lift << ", width " << width << ", threads " << threads);
-        const WidthLimit limit(width);
+        const bedload_test::WidthLimit limit(width);
         const ThreadCount use(threads);
         auto packed = grains;
         std::vector<double> drag_packed;
@@ -286,7 +280,7 @@ TEST_CASE("fluid forces in SIMD lanes have the bits of one grain at a time, at e
   const fluid::FluidForces<drag::Stokes> stokes({.exponent = 3.1}, {});
   auto one = grains, packed = grains;
   {
-    const WidthLimit scalar(1);
+    const bedload_test::WidthLimit scalar(1);
     stokes.apply(one, domain, column);
   }
   stokes.apply(packed, domain, column);
