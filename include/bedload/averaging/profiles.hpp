@@ -18,6 +18,7 @@
 #include <limits>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 BEDLOAD_SIMD_KERNELS_BEGIN
@@ -281,39 +282,22 @@ class ProfileSampler {
 
   // The slab shares of the sphere of radius \p radius centred at \p zq, times \p scale, added to
   // share[0 …] for slabs k_first … k_last: each the kernel's volume below the slab's top minus
-  // that below its bottom (its predecessor's top), with width_of<T> slabs at a time when the
-  // kernel can take packs (T = double: one at a time), the same bits either way.
+  // that below its bottom, with width_of<T> slabs at a time when the kernel can take packs
+  // (T = double: one at a time), the same bits either way.
   template <class T>
   void walk_node(double zq, double radius, double scale, std::size_t k_first, std::size_t k_last,
                  double* share) const noexcept {
-    const double dz = m_grid.dz();
-    constexpr std::size_t w = simd::width_of<T>;
-    std::size_t k = k_first;
-    if constexpr (w > 1) {
-      T lane{};  // 0, 1, …, w − 1
-      for (std::size_t l = 0; l < w; ++l)
-        lane[l] = static_cast<double>(l);
-      const double z0 = m_grid.bottom();
-      for (; k + w <= k_last + 1; k += w) {
-        const T index = lane + static_cast<double>(k);
-        // The first slab's bottom is lower(k_first); every other's is its predecessor's top.
-        const T lower = z0 + dz * index;
-        const T bottom = simd::select(simd::equal(index, static_cast<double>(k_first)), lower,
-                                      T(z0 + dz * (index - 1.0) + dz));
-        T below, next;
-        m_kernel.volume_below_lanes(zq, radius, bottom, below);
-        m_kernel.volume_below_lanes(zq, radius, T(lower + dz), next);
-        double* s = share + (k - k_first);
-        simd::store(s, simd::load<T>(s) + scale * (next - below));
+    auto cap = [&]<class U>(const U& plane, U& v) noexcept {
+      if constexpr (std::is_same_v<U, double>) {
+        v = m_kernel.volume_below(zq, radius, plane);
+      } else {
+        m_kernel.volume_below_lanes(zq, radius, plane, v);
       }
-    }
-    double below = m_kernel.volume_below(
-        zq, radius, k == k_first ? m_grid.lower(k_first) : m_grid.lower(k - 1) + dz);
-    for (; k <= k_last; ++k) {
-      const double next = m_kernel.volume_below(zq, radius, m_grid.lower(k) + dz);
-      share[k - k_first] += scale * (next - below);
-      below = next;
-    }
+    };
+    double first_bottom;
+    cap(m_grid.lower(k_first), first_bottom);
+    add_slab_differences<T>(cap, m_grid.bottom(), m_grid.dz(), k_first, k_last + 1, first_bottom,
+                            scale, share);
   }
 
   void add_contact_stress(const ContactRecorder& contacts, std::size_t first, std::size_t last,

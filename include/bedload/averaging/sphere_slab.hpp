@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <bedload/core/constants.hpp>
 #include <bedload/core/simd.hpp>
+#include <cstddef>
 
 BEDLOAD_SIMD_KERNELS_BEGIN
 
@@ -33,6 +34,46 @@ template <class T>
   h = simd::select(simd::greater(h, 2.0 * r), T{} + 2.0 * r, h);
   constexpr double pi_third = constants::pi / 3.0;
   v = pi_third * h * h * (3.0 * r - h);
+}
+
+/// \brief Add \p scale × (V(top) − V(bottom)) to out[k − first] for the slabs k = first … end − 1
+/// whose lower edges are z0 + dz k, V the cumulative volume that `cap(plane, v)` writes to v
+/// (for one plane, a double, or a pack of planes): the first slab's bottom volume is \p
+/// first_bottom, every other's its predecessor's top. The slabs are taken width_of<T> at a time
+/// (T = double: one by one), with the same bits. Returns V at the last slab's top
+/// (\p first_bottom when there is none). The drag spreading (fluid::DragAccumulator) and the
+/// contact stress of ProfileSampler share one sphere's volume among the slabs this way.
+template <class T, class Cap>
+[[gnu::always_inline]] inline double add_slab_differences(const Cap& cap, double z0, double dz,
+                                                          std::size_t first, std::size_t end,
+                                                          double first_bottom, double scale,
+                                                          double* out) noexcept {
+  constexpr std::size_t w = simd::width_of<T>;
+  std::size_t k = first;
+  if constexpr (w > 1) {
+    T lane{};  // 0, 1, …, w − 1
+    for (std::size_t l = 0; l < w; ++l)
+      lane[l] = static_cast<double>(l);
+    for (; k + w <= end; k += w) {
+      const T index = lane + static_cast<double>(k);
+      T bottom, top;
+      cap(T(z0 + dz * index), bottom);
+      bottom =
+          simd::select(simd::equal(index, static_cast<double>(first)), T{} + first_bottom, bottom);
+      cap(T(z0 + dz * (index + 1.0)), top);
+      double* o = out + (k - first);
+      simd::store(o, simd::load<T>(o) + scale * (top - bottom));
+    }
+  }
+  double below = first_bottom;
+  if (k > first) cap(z0 + dz * static_cast<double>(k), below);
+  for (; k < end; ++k) {
+    double top;
+    cap(z0 + dz * static_cast<double>(k + 1), top);
+    out[k - first] += scale * (top - below);
+    below = top;
+  }
+  return below;
 }
 
 /// \brief Volume of the part of a sphere (centre height \p zc, radius \p r) between the planes

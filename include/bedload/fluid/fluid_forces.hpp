@@ -385,37 +385,14 @@ class DragAccumulator {
         static_cast<std::size_t>(std::clamp(std::floor((z - r) / m_dz), 0.0, n - 1.0));
     const auto last =
         static_cast<std::size_t>(std::clamp(std::floor((z + r) / m_dz), 0.0, n - 1.0));
-    // The cap below the plane at height `top` into `v`: the volume of Jackson's step kernel.
-    auto cap = [&]<class U>(const U& top, U& v) noexcept {
-      averaging::sphere_volume_below_lanes(z, r, top, v);
-    };
-    constexpr std::size_t w = simd::width_of<T>;
-    T lane{};  // 0, 1, …, w − 1
-    if constexpr (w > 1) {
-      for (std::size_t k = 0; k < w; ++k)
-        lane[k] = static_cast<double>(k);
-    }
     // Cells first … last − 1: the cap below their top minus the cap below their bottom (none
     // below the first cell's bottom: all of the grain below it, the part below z = 0 included,
-    // is the first cell's).
-    std::size_t c = first;
-    if constexpr (w > 1) {
-      for (; c + w <= last; c += w) {
-        const T index = lane + static_cast<double>(c);
-        T below, top;
-        cap(T(index * m_dz), below);
-        below = simd::select(simd::equal(index, static_cast<double>(first)), T{} + 0.0, below);
-        cap(T((index + 1.0) * m_dz), top);
-        simd::store(cells + c, simd::load<T>(cells + c) + scale * (top - below));
-      }
-    }
-    double below = 0.0, top;
-    if (c > first) cap(static_cast<double>(c) * m_dz, below);
-    for (; c < last; ++c) {
-      cap(static_cast<double>(c + 1) * m_dz, top);
-      cells[c] += scale * (top - below);
-      below = top;
-    }
+    // is the first cell's). The caps are the volume of Jackson's step kernel.
+    auto cap = [&]<class U>(const U& plane, U& v) noexcept {
+      averaging::sphere_volume_below_lanes(z, r, plane, v);
+    };
+    const double below =
+        averaging::add_slab_differences<T>(cap, 0.0, m_dz, first, last, 0.0, scale, cells + first);
     // The last cell takes the rest: all of the grain above its bottom, the part above the
     // surface included.
     cells[last] += scale * (volume - below);
