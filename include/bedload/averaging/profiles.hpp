@@ -18,7 +18,6 @@
 #include <limits>
 #include <span>
 #include <string>
-#include <type_traits>
 #include <vector>
 
 BEDLOAD_SIMD_KERNELS_BEGIN
@@ -287,17 +286,19 @@ class ProfileSampler {
   template <class T>
   void walk_node(double zq, double radius, double scale, std::size_t k_first, std::size_t k_last,
                  double* share) const noexcept {
-    auto cap = [&]<class U>(const U& plane, U& v) noexcept {
-      if constexpr (std::is_same_v<U, double>) {
-        v = m_kernel.volume_below(zq, radius, plane);
-      } else {
-        m_kernel.volume_below_lanes(zq, radius, plane, v);
-      }
+    auto walk = [&](const auto& cap) noexcept {
+      double first_bottom;
+      cap(m_grid.lower(k_first), first_bottom);
+      add_slab_differences<T>(cap, m_grid.bottom(), m_grid.dz(), k_first, k_last + 1, first_bottom,
+                              scale, share);
     };
-    double first_bottom;
-    cap(m_grid.lower(k_first), first_bottom);
-    add_slab_differences<T>(cap, m_grid.bottom(), m_grid.dz(), k_first, k_last + 1, first_bottom,
-                            scale, share);
+    if constexpr (has_packed_volume) {
+      walk([&]<class U>(const U& plane, U& v) noexcept {
+        m_kernel.volume_below_lanes(zq, radius, plane, v);
+      });
+    } else {
+      walk([&](double plane, double& v) noexcept { v = m_kernel.volume_below(zq, radius, plane); });
+    }
   }
 
   void add_contact_stress(const ContactRecorder& contacts, std::size_t first, std::size_t last,
