@@ -913,50 +913,20 @@ class System {
     return contacts;
   }
 
-  // block_forces() with the widest pack this CPU runs (simd::dispatch_width()). With run-time
-  // dispatch the wider kernels are whole copies of block_forces() compiled for AVX or
-  // AVX-512F (everything they call is inlined into them), entered only on a CPU that has it.
+  // block_forces() with the widest pack this CPU runs (simd::dispatch_width(), through
+  // simd::dispatch): with run-time dispatch the wider kernels are whole copies of block_forces()
+  // compiled for AVX or AVX-512F (everything they call is inlined into them), entered only on a
+  // CPU that has it.
   template <class Visitor>
   std::size_t block_forces_dispatched(std::size_t width, std::size_t first_row,
                                       std::size_t last_row, Visitor& visit,
                                       bool prefetch) noexcept {
-#if BEDLOAD_SIMD_PACKS
-    if constexpr (simd::width >= 8) {
-      if (width >= 8) return block_forces<simd::Pack8>(first_row, last_row, visit, prefetch);
-    }
-    if constexpr (simd::width >= 4) {
-      if (width >= 4) return block_forces<simd::Pack4>(first_row, last_row, visit, prefetch);
-    }
-#if BEDLOAD_SIMD_DISPATCH
-    if constexpr (simd::width < 8) {
-      if (width >= 8) return block_forces_avx512(first_row, last_row, visit, prefetch);
-    }
-    if constexpr (simd::width < 4) {
-      if (width >= 4) return block_forces_avx(first_row, last_row, visit, prefetch);
-    }
-#endif
-    if (width >= 2) return block_forces<simd::Pack2>(first_row, last_row, visit, prefetch);
-#endif
-    (void)width;
-    return block_forces<double>(first_row, last_row, visit, prefetch);
+    std::size_t contacts = 0;
+    simd::dispatch(width, [&]<class P>() noexcept {
+      contacts = block_forces<P>(first_row, last_row, visit, prefetch);
+    });
+    return contacts;
   }
-
-#if BEDLOAD_SIMD_DISPATCH
-  template <class Visitor>
-  [[gnu::target("avx512f"), gnu::flatten]] std::size_t block_forces_avx512(std::size_t first_row,
-                                                                           std::size_t last_row,
-                                                                           Visitor& visit,
-                                                                           bool prefetch) noexcept {
-    return block_forces<simd::Pack8>(first_row, last_row, visit, prefetch);
-  }
-  template <class Visitor>
-  [[gnu::target("avx"), gnu::flatten]] std::size_t block_forces_avx(std::size_t first_row,
-                                                                    std::size_t last_row,
-                                                                    Visitor& visit,
-                                                                    bool prefetch) noexcept {
-    return block_forces<simd::Pack4>(first_row, last_row, visit, prefetch);
-  }
-#endif
 
   // Each grain adds the shares that the rows of later blocks of the contact pass stored for it,
   // in entry order, then its weight: the rows of its own block added theirs in the pass, in
