@@ -12,8 +12,11 @@
 #include <bedload/dem/domain.hpp>
 #include <bedload/dem/neighbor_list.hpp>
 #include <bedload/dem/particle_store.hpp>
+#include <bit>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <span>
 #include <string>
@@ -616,6 +619,21 @@ class System {
   };
   static_assert(PairBatch::capacity >= 2 * PairBatch::chunk);
 
+  // For each set of touching bits of four consecutive entries, the positions of the touching
+  // ones among the four, in order (the slots past their count are don't-cares).
+  static constexpr std::int8_t kept_lanes[16][4] = {
+      {0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0},
+      {1, 2, 0, 0}, {0, 1, 2, 0}, {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0},
+      {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
+
+  // List entry \p e stopped touching: its history and the force stored for its partner are
+  // cleared, once.
+  static void end_contact(std::size_t e, History* history, PairForce* pair,
+                          const std::int32_t* slot) noexcept {
+    history[e] = History{};
+    pair[slot[e]] = PairForce{};
+  }
+
   // The contacts of rows [first_row, last_row): each pair's force and torques are added, in
   // entry order, to its row's grain and to its partner when the partner is in the block (a
   // partner has a smaller index than its row, so it is there unless it lies before first_row);
@@ -723,10 +741,35 @@ class System {
         b.chunk_reach[q] = reach;
         BEDLOAD_SCALAR_LOOP();  // faster than emulated gathers
       }
-      // 2. Keep the touching ones: each entry's index goes to the next free slot, which is
-      // kept only if the pair touches (no branch to mispredict).
+      // 2. Keep the touching ones, four entries at a time: their touching bits index a table
+      // of where each kept entry goes, and all four slots are written (those past the kept
+      // ones are overwritten next), so no branch depends on which entries touch. An entry
+      // that stopped touching has its history and stored force cleared (rare).
       std::size_t count = 0;
-      for (std::size_t q = 0; q < m; ++q) {
+      std::size_t q = 0;
+      for (; q + 4 <= m; q += 4) {
+        const std::size_t e = e0 + q;
+        unsigned bits = 0;
+        std::uint32_t touching = 0;  // one byte per entry, as was_touching holds them
+        for (unsigned l = 0; l < 4; ++l) {
+          const double reach = b.chunk_reach[q + l];
+          const unsigned t = b.chunk_d2[q + l] < reach * reach ? 1u : 0u;
+          bits |= t << l;
+          touching |= static_cast<std::uint32_t>(t) << (8 * l);
+        }
+        for (unsigned l = 0; l < 4; ++l)  // count ≤ q, so the four slots lie inside local
+          b.local[count + l] = static_cast<std::int32_t>(q) + kept_lanes[bits][l];
+        count += static_cast<std::size_t>(std::popcount(bits));
+        std::uint32_t was = 0;
+        std::memcpy(&was, was_touching + e, sizeof was);
+        std::memcpy(was_touching + e, &touching, sizeof touching);
+        if ((was & ~touching) != 0u) {  // rare
+          for (unsigned l = 0; l < 4; ++l) {
+            if (((was & ~touching) >> (8 * l) & 1u) != 0u) end_contact(e + l, history, pair, slot);
+          }
+        }
+      }
+      for (; q < m; ++q) {  // the chunk's last entries, one at a time
         const std::size_t e = e0 + q;
         const unsigned touching = b.chunk_d2[q] < b.chunk_reach[q] * b.chunk_reach[q] ? 1u : 0u;
         b.local[count] = static_cast<std::int32_t>(q);
@@ -734,10 +777,7 @@ class System {
         // Arithmetic, not &&: a branch on `touching` itself would be mispredicted often.
         const unsigned ended = was_touching[e] & (touching ^ 1u);
         was_touching[e] = static_cast<std::uint8_t>(touching);
-        if (ended != 0u) {  // rare
-          history[e] = History{};
-          pair[slot[e]] = PairForce{};
-        }
+        if (ended != 0u) end_contact(e, history, pair, slot);  // rare
       }
       // 3. The geometry's inputs for the touching pairs, after those already in the batch.
       for (std::size_t n = 0; n < count; ++n) {
