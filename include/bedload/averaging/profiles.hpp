@@ -286,20 +286,34 @@ class ProfileSampler {
   template <class T>
   void walk_node(double zq, double radius, double scale, std::size_t k_first, std::size_t k_last,
                  double* share) const noexcept {
-    auto walk = [&](const auto& cap) noexcept {
-      double first_bottom;
+    double first_bottom;
+    if constexpr (has_packed_volume) {
+      const PackedCap cap{m_kernel, zq, radius};
       cap(m_grid.lower(k_first), first_bottom);
       add_slab_differences<T>(cap, m_grid.bottom(), m_grid.dz(), k_first, k_last + 1, first_bottom,
                               scale, share);
-    };
-    if constexpr (has_packed_volume) {
-      walk([&]<class U>(const U& plane, U& v) noexcept {
-        m_kernel.volume_below_lanes(zq, radius, plane, v);
-      });
     } else {
-      walk([&](double plane, double& v) noexcept { v = m_kernel.volume_below(zq, radius, plane); });
+      const auto cap = [&](double plane, double& v) noexcept {
+        v = m_kernel.volume_below(zq, radius, plane);
+      };
+      cap(m_grid.lower(k_first), first_bottom);
+      add_slab_differences<T>(cap, m_grid.bottom(), m_grid.dz(), k_first, k_last + 1, first_bottom,
+                              scale, share);
     }
   }
+
+  // The kernel's volume below planes in lanes, of the sphere of radius r centred at zc.
+  // Always inlined, unlike a lambda: GCC would otherwise keep the packs' selects out of line
+  // in the dispatched copy, a call per slab boundary.
+  struct PackedCap {
+    const Kernel& kernel;
+    double zc;
+    double r;
+    template <class U>
+    BEDLOAD_INLINE void operator()(const U& plane, U& v) const noexcept {
+      kernel.volume_below_lanes(zc, r, plane, v);
+    }
+  };
 
   void add_contact_stress(const ContactRecorder& contacts, std::size_t first, std::size_t last,
                           Profile& out, double slab_volume) const {

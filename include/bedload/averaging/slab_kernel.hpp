@@ -34,7 +34,7 @@ struct Slab {
   /// \p v, each lane with the bits of volume_below(zc, r, lane of z): lets ProfileSampler walk
   /// the slab boundaries in SIMD lanes.
   template <class T>
-  void volume_below_lanes(double zc, double r, const T& z, T& v) const noexcept {
+  BEDLOAD_INLINE void volume_below_lanes(double zc, double r, const T& z, T& v) const noexcept {
     sphere_volume_below_lanes(zc, r, z, v);
   }
 
