@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <bedload/averaging/sphere_slab.hpp>
+#include <bedload/core/types.hpp>
 
 BEDLOAD_SIMD_KERNELS_BEGIN
 
