@@ -381,17 +381,19 @@ class LinearSpringDashpot {
     T ftz = -kt * xiz - ct * vtz;
     const T ft_max = m_p.friction * fn;
     const T ft_len2 = (ftx * ftx + fty * fty) + ftz * ftz;
+    // Sliding lanes: scale the force to the Coulomb limit and truncate the spring to match.
+    // Computed for every pack, then selected: in a moving bed enough lanes slide that a branch
+    // on "any lane slides" is mispredicted often, which cost more than the square root and
+    // division it skips (3.5% of the coupled step). The lanes that do not slide discard it,
+    // and take the root of 1 (|F_t| may be 0 there, and 0/0 would raise FE_INVALID).
     const auto sliding = simd::greater(ft_len2, ft_max * ft_max);
-    if (simd::any(sliding)) {
-      const T scale = ft_max / simd::sqrt(ft_len2);
-      ftx = select(sliding, ftx * scale, ftx);
-      fty = select(sliding, fty * scale, fty);
-      ftz = select(sliding, ftz * scale, ftz);
-      // Truncate the spring at the Coulomb limit.
-      xix = select(sliding, -(ftx + ct * vtx) * m_inverse_kt, xix);
-      xiy = select(sliding, -(fty + ct * vty) * m_inverse_kt, xiy);
-      xiz = select(sliding, -(ftz + ct * vtz) * m_inverse_kt, xiz);
-    }
+    const T scale = ft_max / simd::sqrt(select(sliding, ft_len2, 1.0));
+    ftx = select(sliding, ftx * scale, ftx);
+    fty = select(sliding, fty * scale, fty);
+    ftz = select(sliding, ftz * scale, ftz);
+    xix = select(sliding, -(ftx + ct * vtx) * m_inverse_kt, xix);
+    xiy = select(sliding, -(fty + ct * vty) * m_inverse_kt, xiy);
+    xiz = select(sliding, -(ftz + ct * vtz) * m_inverse_kt, xiz);
 
     const T cx = l.ny * ftz - l.nz * fty;  // n × F_t
     const T cy = l.nz * ftx - l.nx * ftz;
