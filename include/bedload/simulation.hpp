@@ -277,9 +277,10 @@ class Simulation {
   void advance_period_unchecked(std::size_t samples) {
     const double period = m_config.coupling_period;
     const double end = m_dem.time() + period;
-    auto add_fluid = [this](dem::ParticleStore& g) {
-      m_forces.apply(g, m_dem.domain(), m_column, &m_grain_drag, m_dem.grain_blocks());
-    };
+    // The fluid forces, applied by the DEM step block by block in its gather-and-kick region
+    // (dem::BlockExternalForce); the cells' hindrance is evaluated once for the period.
+    typename decltype(m_forces)::template Blocks<fluid::Column<MixingLengthType>> add_fluid(
+        m_forces, m_dem.domain(), m_column, &m_grain_drag);
     const auto steps = static_cast<std::size_t>(std::llround(period / m_dem.time_step()));
     const std::size_t every = samples > 0 ? std::max<std::size_t>(1, steps / samples) : 0;
     m_samples.clear();

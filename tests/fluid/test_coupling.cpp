@@ -329,3 +329,68 @@ TEST_CASE("spreading the grains' impulses on several threads hands over every ne
   BEDLOAD_REQUIRE_THROWS_NAMING(acc.spread(grains, short_list), "impulse.size");
   REQUIRE(short_list == std::vector<double>(10, 1.0));  // nothing was touched
 }
+
+TEST_CASE("the fluid forces taken block by block in the DEM step have the bits of one call") {
+  // Two copies of a falling bed under a sheared column: one steps with FluidForces::apply()
+  // as a plain external force (its own parallel region), the other with FluidForces::Blocks,
+  // which System applies per thread block inside its gather-and-kick region. The grains, the
+  // drag buffers and the contact counts must agree to the bit, on one and two threads, with
+  // and without local damping, and after the column's solid fraction changes (the hindrance
+  // of each cell is then evaluated again).
+  dem::BedParameters bed;
+  bed.layers = 5;            // about 5000 grains: above the one-thread threshold
+  bed.cloud_spacing = 1.01;  // a tight cloud, thrown down so that it collides at once
+  auto grains = dem::build_bed(bed);
+  for (std::size_t i = 0; i < grains.size(); ++i)
+    grains.velocity.z[i] = grains.fixed[i] ? 0.0 : -0.5 - 0.1 * std::sin(1.0 * i);
+  REQUIRE(static_cast<std::ptrdiff_t>(grains.size()) > parallel::min_parallel_items);
+  contact::LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = dem::default_normal_stiffness(bed, 1000.0);
+  auto column = sheared_column();
+  const fluid::FluidForces<drag::DallavalleRichardsonZaki> forces({}, {});
+  for (const int threads : {1, 2}) {
+    for (const double damping : {0.0, 0.2}) {
+      const ThreadCount use(threads);
+      INFO(threads << " threads, local damping " << damping);
+      column = sheared_column();
+      dem::SystemParameters sp;
+      sp.local_damping = damping;
+      const dem::Domain domain(bed.length_x, bed.length_y, 0.1);
+      dem::System<contact::LinearSpringDashpot> a(grains, domain, contact::LinearSpringDashpot(lp),
+                                                  sp);
+      dem::System<contact::LinearSpringDashpot> b(grains, domain, contact::LinearSpringDashpot(lp),
+                                                  sp);
+      std::vector<double> drag_a, drag_b;
+      auto one_call = [&](dem::ParticleStore& p) {
+        forces.apply(p, a.domain(), column, &drag_a, a.grain_blocks());
+      };
+      fluid::FluidForces<drag::DallavalleRichardsonZaki>::Blocks<fluid::Column<fluid::LiSawamoto>>
+          blocks(forces, b.domain(), column, &drag_b);
+      static_assert(dem::BlockExternalForce<decltype(blocks)>);
+      for (int s = 0; s < 60; ++s) {
+        if (s == 30) {  // the bed's solid fraction moves up a little
+          std::vector<double> phi(column.solid_fraction().begin(), column.solid_fraction().end());
+          for (double& value : phi)
+            value = std::min(0.6, 1.1 * value);
+          column.set_solid_fraction(phi);
+        }
+        a.step(one_call);
+        b.step(blocks);
+      }
+      const dem::ParticleStore& pa = a.particles();
+      const dem::ParticleStore& pb = b.particles();
+      REQUIRE(pa.position.z == pb.position.z);
+      REQUIRE(pa.velocity.x == pb.velocity.x);
+      REQUIRE(pa.velocity.z == pb.velocity.z);
+      REQUIRE(pa.angular_velocity.y == pb.angular_velocity.y);
+      REQUIRE(pa.force.x == pb.force.x);
+      REQUIRE(drag_a == drag_b);
+      REQUIRE(a.contact_count() == b.contact_count());
+      REQUIRE(a.contact_count() > 0);
+      double drag_sum = 0.0;
+      for (double f : drag_b)
+        drag_sum += f;
+      REQUIRE(drag_sum > 0.0);  // the fluid drags the grains downstream
+    }
+  }
+}

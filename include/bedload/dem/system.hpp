@@ -64,6 +64,22 @@ struct NoExternalForce {
   void operator()(ParticleStore&) const noexcept {}
 };
 
+/// \brief An external force that System::step() applies one block of grains at a time, inside
+/// the parallel region that also gathers the contact forces and gives the closing half kick
+/// (one region for the three instead of three over the same grains): `prepare(particles)` once
+/// per force evaluation, on one thread, then `apply_block(particles, begin, end)` by each thread
+/// for its grains [begin, end), after their contact forces and weight and before the damping
+/// and the kick. The blocks are disjoint, so apply_block() must write only the data of its own
+/// grains; what a grain receives must not depend on the blocks (then the step's bits do not
+/// either), and it must not throw (it runs inside an OpenMP region). fluid::FluidForces::Blocks
+/// is one. Any other callable is called once as `external(particles)`, between the gather and
+/// the kick.
+template <class F>
+concept BlockExternalForce = requires(F& f, ParticleStore& p, std::size_t first, std::size_t end) {
+  f.prepare(p);
+  f.apply_block(p, first, end);
+};
+
 /// \brief Sees no contact: the default contact visitor of System::step().
 struct NoContactVisitor {
   /// \brief Does nothing.
@@ -973,18 +989,23 @@ class System {
   // entry order, after the grain's own row, so the sum has the same terms in the same order,
   // and the same bits, for any blocks.
   //
-  // With \p then_kick (the end of a step with no external force), each thread damps
-  // (local_damping) and kicks its block in the same parallel region: one fork and join less per
-  // step, and the same operations on each grain.
-  void gather_partner_forces(bool then_kick) noexcept {
+  // With \p finish (no external force, or a BlockExternalForce), each thread then applies the
+  // external force to its block (\p external, null for none), damps it (local_damping) and, with
+  // \p then_kick, kicks it, in the same parallel region: fewer forks and joins per step, and the
+  // same operations on each grain.
+  template <class Block>
+  void gather_partner_forces(bool finish, bool then_kick, Block* external) {
     const auto n = static_cast<std::ptrdiff_t>(m_particles.size());
     const bool damp = m_parameters.local_damping > 0.0;
     BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
       const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
       gather_rows(begin, end, parallel::thread_index());
-      if (then_kick) {
+      if (finish) {
+        if constexpr (!std::is_same_v<Block, NoExternalForce>) {
+          external->apply_block(m_particles, begin, end);
+        }
         if (damp) damp_rows(begin, end);
-        kick_rows(begin, end);
+        if (then_kick) kick_rows(begin, end);
       }
     }
   }
@@ -1064,9 +1085,9 @@ class System {
   // runs in an order fixed by the indices, so the forces are bit-identical for any thread count. A
   // visitor (not thread-safe in general) makes the row pass serial, with the same arithmetic.
   //
-  // With \p then_kick and no external force, the damping and the closing half kick of the step
-  // are given in the gather's parallel region (gather_partner_forces()); returns whether they
-  // were.
+  // With no external force or a BlockExternalForce, the external force, the damping and (with
+  // \p then_kick) the closing half kick of the step are given in the gather's parallel region
+  // (gather_partner_forces()); returns whether the kick was.
   template <class External, class Visitor>
   bool compute_forces(External& external, Visitor& visit, bool then_kick) {
     ParticleStore& p = m_particles;
@@ -1113,15 +1134,22 @@ class System {
       contacts = block_forces_dispatched(
           width, 0, n, visit, m_parameters.prefetch == SystemParameters::Prefetch::always);
     }
-    const bool kicked = then_kick && std::is_same_v<std::remove_cvref_t<External>, NoExternalForce>;
-    gather_partner_forces(kicked);
+    using Plain = std::remove_cvref_t<External>;
+    constexpr bool none = std::is_same_v<Plain, NoExternalForce>;
+    constexpr bool blockwise = BlockExternalForce<Plain>;
+    if constexpr (blockwise) {
+      external.prepare(p);
+      gather_partner_forces(true, then_kick, &external);
+    } else {
+      gather_partner_forces<NoExternalForce>(none, then_kick, nullptr);
+    }
     m_contacts = contacts;
-    if (!kicked) {
+    if constexpr (!none && !blockwise) {
       external(p);
       if (m_parameters.local_damping > 0.0) apply_local_damping();
     }
     m_forces_valid = true;
-    return kicked;
+    return then_kick && (none || blockwise);  // kicked
   }
 
   void apply_local_damping() noexcept {

@@ -102,63 +102,130 @@ class FluidForces {
              std::span<const std::size_t> blocks = {}) const {
     const std::size_t n = grains.size();
     if (drag_x) drag_x->resize(n);  // every element is written below
-    const Vec3 g = domain.gravity();
-    const Vec3 buoyancy_direction = m_p.full_buoyancy ? Vec3(-g) : Vec3(0.0, 0.0, -g.z());
-    const Pass pass{
-        .grains = grains,
-        .drag_x = drag_x ? drag_x->data() : nullptr,
-        .surface = field.height(),
-        .buoyancy = {buoyancy_direction.x(), buoyancy_direction.y(), buoyancy_direction.z()}};
+    const Pass pass = make_pass(grains, domain, field, drag_x);
     [[maybe_unused]] const auto count = static_cast<std::ptrdiff_t>(n);  // without OpenMP
+    std::vector<double> hindrance;
     if constexpr (SeparableDragClosure<Drag> && CellwiseField<Field>) {
-      const std::span<const double> phi = field.solid_fraction();
-      const auto cells = static_cast<std::ptrdiff_t>(phi.size());
-      std::vector<double> hindrance(phi.size());
-      const double* h = hindrance.data();
-      // Per grain, the hindrance of its cell; the closure's C_D for a known hindrance.
-      auto hindrance_at = [&](double z) noexcept { return h[field.cell_of(z)]; };
-      auto coefficient = [this](const auto& re, const auto& hz) noexcept {
-        return m_drag.drag_coefficient_hindered(re, hz);
-      };
-      BEDLOAD_OMP(parallel if (count >= parallel::min_parallel_items)) {
+      hindrance.resize(field.solid_fraction().size());
+    }
+    BEDLOAD_OMP(parallel if (count >= parallel::min_parallel_items)) {
+      if constexpr (SeparableDragClosure<Drag> && CellwiseField<Field>) {
+        const std::span<const double> phi = field.solid_fraction();
+        const auto cells = static_cast<std::ptrdiff_t>(phi.size());
         BEDLOAD_OMP(for schedule(static))
         for (std::ptrdiff_t c = 0; c < cells; ++c)
           hindrance[static_cast<std::size_t>(c)] =
               m_drag.hindrance(phi[static_cast<std::size_t>(c)]);
-        // Plain variables, not a structured binding: clang 14 cannot capture a binding.
-        const std::pair<std::size_t, std::size_t> range =
-            parallel::block_of(blocks, n, parallel::thread_index(), parallel::team_size());
-        const std::size_t begin = range.first, end = range.second;
-        if constexpr (PackedDragClosure<Drag>) {
-          simd::dispatch(simd::dispatch_width(), [&]<class T>() noexcept {
-            block<T>(pass, field, hindrance_at, coefficient, begin, end);
-          });
-        } else {
-          block<double>(pass, field, hindrance_at, coefficient, begin, end);
-        }
       }
-    } else {
-      // Per grain, the solid fraction at its centre; the closure's C_D of (Re, φ).
-      auto phi_at = [&](double z) noexcept { return field.solid_fraction_at(z); };
-      auto coefficient = [this](double re, double phi) noexcept {
-        return m_drag.drag_coefficient(re, phi);
-      };
-      BEDLOAD_OMP(parallel if (count >= parallel::min_parallel_items)) {
-        const auto [begin, end] =
-            parallel::block_of(blocks, n, parallel::thread_index(), parallel::team_size());
-        block<double>(pass, field, phi_at, coefficient, begin, end);
-      }
+      // Plain variables, not a structured binding: clang 14 cannot capture a binding.
+      const std::pair<std::size_t, std::size_t> range =
+          parallel::block_of(blocks, n, parallel::thread_index(), parallel::team_size());
+      apply_range(pass, field, hindrance.data(), range.first, range.second);
     }
   }
 
  private:
   // What every grain's forces need besides its own state.
   struct Pass {
-    dem::ParticleStore& grains;
+    dem::ParticleStore* grains;
     double* drag_x;      // null: not asked for
     double surface;      // the field's free surface, m
     double buoyancy[3];  // the direction of the buoyancy (−g or its bed-normal part)
   };
+
+ public:
+  /// \brief The forces of apply() on \p field as a dem::BlockExternalForce: dem::System::step()
+  /// calls prepare() once per force evaluation and apply_block() for each thread's grains, in
+  /// the region that also gathers the contact forces and kicks, instead of a parallel region of
+  /// its own. Each grain gets the bits that apply() gives it. The hindrance of each cell is
+  /// evaluated again only when the field's solid fraction has changed (once per coupling period
+  /// in a Simulation, instead of at every step). Holds references to the forces, the domain, the
+  /// field and \p drag_x, which must outlive it.
+  template <class Field>
+  class Blocks {
+   public:
+    /// \brief The forces of \p forces from \p field in \p domain; \p drag_x (null: not asked
+    /// for) receives each grain's streamwise drag, as in apply().
+    Blocks(const FluidForces& forces, const dem::Domain& domain, const Field& field,
+           std::vector<double>* drag_x = nullptr) noexcept
+        : m_forces(&forces), m_domain(&domain), m_field(&field), m_drag_x(drag_x) {}
+
+    /// \brief Size the drag buffer for \p grains, read the field's surface and the buoyancy
+    /// direction, and evaluate the cells' hindrance if the solid fraction changed.
+    void prepare(dem::ParticleStore& grains) {
+      if (m_drag_x) m_drag_x->resize(grains.size());
+      m_pass = m_forces->make_pass(grains, *m_domain, *m_field, m_drag_x);
+      if constexpr (SeparableDragClosure<Drag> && CellwiseField<Field>) {
+        const std::span<const double> phi = m_field->solid_fraction();
+        if (!std::equal(phi.begin(), phi.end(), m_phi.begin(), m_phi.end())) {
+          m_phi.assign(phi.begin(), phi.end());
+          m_hindrance.resize(phi.size());
+          for (std::size_t c = 0; c < phi.size(); ++c)
+            m_hindrance[c] = m_forces->m_drag.hindrance(phi[c]);
+        }
+      }
+    }
+
+    /// \brief Add the forces to grains [\p begin, \p end) of \p grains (those prepare() saw).
+    void apply_block(dem::ParticleStore& grains, std::size_t begin,
+                     std::size_t end) const noexcept {
+      Pass pass = m_pass;
+      pass.grains = &grains;
+      m_forces->apply_range(pass, *m_field, m_hindrance.data(), begin, end);
+    }
+
+   private:
+    const FluidForces* m_forces;
+    const dem::Domain* m_domain;
+    const Field* m_field;
+    std::vector<double>* m_drag_x;
+    Pass m_pass{};
+    std::vector<double> m_phi;        // the solid fraction the hindrance was evaluated for
+    std::vector<double> m_hindrance;  // per cell
+  };
+
+ private:
+  template <class Field>
+  Pass make_pass(dem::ParticleStore& grains, const dem::Domain& domain, const Field& field,
+                 std::vector<double>* drag_x) const noexcept {
+    const Vec3 g = domain.gravity();
+    const Vec3 buoyancy_direction = m_p.full_buoyancy ? Vec3(-g) : Vec3(0.0, 0.0, -g.z());
+    return Pass{
+        .grains = &grains,
+        .drag_x = drag_x ? drag_x->data() : nullptr,
+        .surface = field.height(),
+        .buoyancy = {buoyancy_direction.x(), buoyancy_direction.y(), buoyancy_direction.z()}};
+  }
+
+  // The forces on grains [begin, end): with a SeparableDragClosure on a CellwiseField, from
+  // the cells' \p hindrance (and in SIMD lanes for a PackedDragClosure); otherwise from the
+  // solid fraction at each grain (\p hindrance unused).
+  template <class Field>
+  void apply_range(const Pass& pass, const Field& field, const double* hindrance, std::size_t begin,
+                   std::size_t end) const noexcept {
+    if constexpr (SeparableDragClosure<Drag> && CellwiseField<Field>) {
+      // Per grain, the hindrance of its cell; the closure's C_D for a known hindrance.
+      auto hindrance_at = [&](double z) noexcept { return hindrance[field.cell_of(z)]; };
+      auto coefficient = [this](const auto& re, const auto& hz) noexcept {
+        return m_drag.drag_coefficient_hindered(re, hz);
+      };
+      if constexpr (PackedDragClosure<Drag>) {
+        simd::dispatch(simd::dispatch_width(), [&]<class T>() noexcept {
+          block<T>(pass, field, hindrance_at, coefficient, begin, end);
+        });
+      } else {
+        block<double>(pass, field, hindrance_at, coefficient, begin, end);
+      }
+    } else {
+      (void)hindrance;
+      // Per grain, the solid fraction at its centre; the closure's C_D of (Re, φ).
+      auto phi_at = [&](double z) noexcept { return field.solid_fraction_at(z); };
+      auto coefficient = [this](double re, double phi) noexcept {
+        return m_drag.drag_coefficient(re, phi);
+      };
+      block<double>(pass, field, phi_at, coefficient, begin, end);
+    }
+  }
 
   // Grains per chunk of block(): the field is read for a chunk, then its forces are formed.
   static constexpr std::size_t chunk = 64;
@@ -172,9 +239,9 @@ class FluidForces {
   void block(const Pass& pass, const Field& field, const Local& local, const Coefficient& cd,
              std::size_t begin, std::size_t end) const noexcept {
     constexpr std::size_t w = simd::width_of<T>;
-    const double* z = pass.grains.position.z.data();
-    const double* radius = pass.grains.radius.data();
-    const double* vx = pass.grains.velocity.x.data();
+    const double* z = pass.grains->position.z.data();
+    const double* radius = pass.grains->radius.data();
+    const double* vx = pass.grains->velocity.x.data();
     const bool lift = m_p.lift_coefficient > 0.0;
     const double rho = m_p.fluid.density;
     alignas(64) double u[chunk], s[chunk], lift_z[chunk];
@@ -237,7 +304,7 @@ class FluidForces {
                                      const double* s, const double* lift,
                                      const Coefficient& cd) const noexcept {
     using simd::load;
-    dem::ParticleStore& g = pass.grains;
+    dem::ParticleStore& g = *pass.grains;
     const T z = load<T>(g.position.z.data() + i);
     const auto wet = simd::less_equal(z, pass.surface);
     const T r = load<T>(g.radius.data() + i);
