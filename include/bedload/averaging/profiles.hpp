@@ -286,19 +286,16 @@ class ProfileSampler {
   template <class T>
   void walk_node(double zq, double radius, double scale, std::size_t k_first, std::size_t k_last,
                  double* share) const noexcept {
-    double first_bottom;
+    const auto walk = [&](const auto& cap) noexcept {
+      double first_bottom;
+      cap(m_grid.lower(k_first), first_bottom);
+      add_slab_differences<T>(cap, m_grid.bottom(), m_grid.dz(), k_first, k_last + 1, first_bottom,
+                              scale, share);
+    };
     if constexpr (has_packed_volume) {
-      const PackedCap cap{m_kernel, zq, radius};
-      cap(m_grid.lower(k_first), first_bottom);
-      add_slab_differences<T>(cap, m_grid.bottom(), m_grid.dz(), k_first, k_last + 1, first_bottom,
-                              scale, share);
+      walk(PackedCap{m_kernel, zq, radius});
     } else {
-      const auto cap = [&](double plane, double& v) noexcept {
-        v = m_kernel.volume_below(zq, radius, plane);
-      };
-      cap(m_grid.lower(k_first), first_bottom);
-      add_slab_differences<T>(cap, m_grid.bottom(), m_grid.dz(), k_first, k_last + 1, first_bottom,
-                              scale, share);
+      walk([&](double plane, double& v) noexcept { v = m_kernel.volume_below(zq, radius, plane); });
     }
   }
 

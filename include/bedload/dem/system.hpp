@@ -779,9 +779,10 @@ class System {
         std::uint32_t was = 0;
         std::memcpy(&was, was_touching + e, sizeof was);
         std::memcpy(was_touching + e, &touching, sizeof touching);
-        if ((was & ~touching) != 0u) {  // rare
+        const std::uint32_t ended = was & ~touching;  // a set low bit per entry that ended
+        if (ended != 0u) {                            // rare
           for (unsigned l = 0; l < 4; ++l) {
-            if (((was & ~touching) >> (8 * l) & 1u) != 0u) end_contact(e + l, history, pair, slot);
+            if ((ended >> (8 * l) & 1u) != 0u) end_contact(e + l, history, pair, slot);
           }
         }
       }
@@ -994,7 +995,7 @@ class System {
   // \p then_kick, kicks it, in the same parallel region: fewer forks and joins per step, and the
   // same operations on each grain.
   template <class Block>
-  void gather_partner_forces(bool finish, bool then_kick, Block* external) {
+  void gather_partner_forces(bool finish, bool then_kick, Block* external) noexcept {
     const auto n = static_cast<std::ptrdiff_t>(m_particles.size());
     const bool damp = m_parameters.local_damping > 0.0;
     BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
