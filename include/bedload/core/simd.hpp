@@ -220,6 +220,40 @@ using Pack = Pack2;
     return v;                                                                               \
   }
 
+/// \brief A tag naming the narrower pack that piece() returns.
+template <class Narrow>
+struct as {};
+
+/// \brief Lanes [2K, 2K + 2) of a pack of four, as a pack of two (a register shuffle).
+template <std::size_t K>
+[[gnu::target("avx")]] inline Pack2 piece(const Pack4& v, as<Pack2>) noexcept {
+  return __builtin_shufflevector(v, v, 2 * K, 2 * K + 1);
+}
+/// \brief Lanes [2K, 2K + 2) of a pack of eight, as a pack of two.
+template <std::size_t K>
+[[gnu::target("avx512f")]] inline Pack2 piece(const Pack8& v, as<Pack2>) noexcept {
+  return __builtin_shufflevector(v, v, 2 * K, 2 * K + 1);
+}
+/// \brief Lanes [4K, 4K + 4) of a pack of eight, as a pack of four.
+template <std::size_t K>
+[[gnu::target("avx512f")]] inline Pack4 piece(const Pack8& v, as<Pack4>) noexcept {
+  return __builtin_shufflevector(v, v, 4 * K, 4 * K + 1, 4 * K + 2, 4 * K + 3);
+}
+/// \brief Two packs of two as one of four, \p p[0] in the low lanes (the inverse of piece()).
+[[gnu::target("avx")]] inline void join(const Pack2 (&p)[2], Pack4& out) noexcept {
+  out = __builtin_shufflevector(p[0], p[1], 0, 1, 2, 3);
+}
+/// \brief Four packs of two as one of eight.
+[[gnu::target("avx512f")]] inline void join(const Pack2 (&p)[4], Pack8& out) noexcept {
+  const Pack4 low = __builtin_shufflevector(p[0], p[1], 0, 1, 2, 3);
+  const Pack4 high = __builtin_shufflevector(p[2], p[3], 0, 1, 2, 3);
+  out = __builtin_shufflevector(low, high, 0, 1, 2, 3, 4, 5, 6, 7);
+}
+/// \brief Two packs of four as one of eight.
+[[gnu::target("avx512f")]] inline void join(const Pack4 (&p)[2], Pack8& out) noexcept {
+  out = __builtin_shufflevector(p[0], p[1], 0, 1, 2, 3, 4, 5, 6, 7);
+}
+
 BEDLOAD_SIMD_PACK_OPS(Pack2, Mask2, [[gnu::always_inline]])
 BEDLOAD_SIMD_PACK_OPS(Pack4, Mask4, [[gnu::target("avx")]])
 BEDLOAD_SIMD_PACK_OPS(Pack8, Mask8, [[gnu::target("avx512f")]])

@@ -266,9 +266,13 @@ class Column {
 
   /// \brief Velocity at height \p z: 0 below the wall, linear between the wall node (u = 0),
   /// the cell centres and the surface node, the surface value above it, m/s.
-  [[nodiscard]] double velocity_at(double z) const noexcept {
+  [[nodiscard]] double velocity_at(double z) const noexcept { return velocity_at(z, z / m_dz); }
+
+  /// \brief velocity_at(\p z) given \p cells = z / cell_size() (the same bits): a caller that
+  /// locates many heights divides them several per instruction.
+  [[nodiscard]] double velocity_at(double z, double cells) const noexcept {
     if (z <= 0.0) return 0.0;
-    const double s = z / m_dz - 0.5;  // position in units of cells, from the first centre
+    const double s = cells - 0.5;  // position in units of cells, from the first centre
     if (s < 0.0) return m_u[0] * (z / (0.5 * m_dz));
     const auto c = static_cast<std::size_t>(s);
     if (c + 1 >= m_n) {
@@ -286,9 +290,13 @@ class Column {
 
   /// \brief Index of the cell holding height \p z: the bottom cell below z = 0, the top cell
   /// above the surface.
-  [[nodiscard]] std::size_t cell_of(double z) const noexcept {
-    const double s = std::floor(z / m_dz);
-    return static_cast<std::size_t>(std::clamp(s, 0.0, static_cast<double>(m_n - 1)));
+  [[nodiscard]] std::size_t cell_of(double z) const noexcept { return cell_of_cells(z / m_dz); }
+
+  /// \brief cell_of(z) given \p cells = z / cell_size() (the same bits).
+  [[nodiscard]] std::size_t cell_of_cells(double cells) const noexcept {
+    // std::clamp's result, written as a min of a max so that it compiles without branches.
+    const double s = std::min(std::max(std::floor(cells), 0.0), static_cast<double>(m_n - 1));
+    return static_cast<std::size_t>(s);
   }
 
   /// \brief Velocity at the free surface: the quadratic through the last two centres with zero

@@ -205,7 +205,14 @@ class FluidForces {
                    std::size_t end) const noexcept {
     if constexpr (SeparableDragClosure<Drag> && CellwiseField<Field>) {
       // Per grain, the hindrance of its cell; the closure's C_D for a known hindrance.
-      auto hindrance_at = [&](double z) noexcept { return hindrance[field.cell_of(z)]; };
+      auto hindrance_at = [&](double z, double cells) noexcept {
+        if constexpr (divides_in_lanes<Field>) {
+          return hindrance[field.cell_of_cells(cells)];
+        } else {
+          (void)cells;
+          return hindrance[field.cell_of(z)];
+        }
+      };
       auto coefficient = [this](const auto& re, const auto& hz) noexcept {
         return m_drag.drag_coefficient_hindered(re, hz);
       };
@@ -219,7 +226,7 @@ class FluidForces {
     } else {
       (void)hindrance;
       // Per grain, the solid fraction at its centre; the closure's C_D of (Re, φ).
-      auto phi_at = [&](double z) noexcept { return field.solid_fraction_at(z); };
+      auto phi_at = [&](double z, double) noexcept { return field.solid_fraction_at(z); };
       auto coefficient = [this](double re, double phi) noexcept {
         return m_drag.drag_coefficient(re, phi);
       };
@@ -229,6 +236,16 @@ class FluidForces {
 
   // Grains per chunk of block(): the field is read for a chunk, then its forces are formed.
   static constexpr std::size_t chunk = 64;
+
+  // A field that locates a height from z / cell_size() handed to it (fluid::Column): block()
+  // then divides a chunk's heights several per instruction instead of twice per grain, with
+  // the same bits (the division rounds each lane as it rounds one double).
+  template <class F>
+  static constexpr bool divides_in_lanes = requires(const F& f, double z) {
+    { f.cell_size() } -> std::convertible_to<double>;
+    { f.velocity_at(z, z) } -> std::convertible_to<double>;
+    { f.cell_of_cells(z) } -> std::convertible_to<std::size_t>;
+  };
 
   // The forces on grains [begin, end), a chunk at a time. First, grain by grain, what the field
   // gives at each centre below the surface: the fluid velocity u, the value s that \p local
@@ -244,9 +261,17 @@ class FluidForces {
     const double* vx = pass.grains->velocity.x.data();
     const bool lift = m_p.lift_coefficient > 0.0;
     const double rho = m_p.fluid.density;
-    alignas(64) double u[chunk], s[chunk], lift_z[chunk];
+    alignas(64) double u[chunk], s[chunk], lift_z[chunk], cells[chunk];
     for (std::size_t first = begin; first < end; first += chunk) {
       const std::size_t m = std::min(chunk, end - first);
+      if constexpr (divides_in_lanes<Field>) {
+        const double h = field.cell_size();
+        std::size_t k = 0;
+        for (; k + w <= m; k += w)
+          simd::store(cells + k, simd::load<T>(z + first + k) / h);
+        for (; k < m; ++k)
+          cells[k] = z[first + k] / h;
+      }
       for (std::size_t k = 0; k < m; ++k) {
         const std::size_t i = first + k;
         const double zi = z[i];
@@ -254,8 +279,13 @@ class FluidForces {
           u[k] = s[k] = lift_z[k] = 0.0;
           continue;
         }
-        u[k] = field.velocity_at(zi);
-        s[k] = local(zi);
+        if constexpr (divides_in_lanes<Field>) {
+          u[k] = field.velocity_at(zi, cells[k]);
+          s[k] = local(zi, cells[k]);
+        } else {
+          u[k] = field.velocity_at(zi);
+          s[k] = local(zi, 0.0);
+        }
         if (lift) {
           // F_L = ½ ρ_f C_L (π d²/4)(w_top² − w_bottom²), w the streamwise relative velocity.
           const double r = radius[i];
@@ -283,16 +313,20 @@ class FluidForces {
     if constexpr (simd::width_of<T> <= simd::width_of<simd::Pack>) {
       out = cd(a, b);
     } else {
-      constexpr std::size_t n = simd::width_of<T>;
-      constexpr std::size_t p = simd::width_of<simd::Pack>;
-      alignas(64) double lanes_a[n], lanes_b[n], lanes_out[n];
-      simd::store(lanes_a, a);
-      simd::store(lanes_b, b);
-      for (std::size_t k = 0; k < n; k += p) {
-        simd::store(lanes_out + k,
-                    cd(simd::load<simd::Pack>(lanes_a + k), simd::load<simd::Pack>(lanes_b + k)));
+      // The pieces are taken out of the registers and put back with shuffles, not through
+      // memory: a wide store read back as narrow loads (and the converse) stalls the
+      // store-to-load forwarding, on the chain of dependent operations that forms the drag.
+      constexpr std::size_t pieces = simd::width_of<T> / simd::width_of<simd::Pack>;
+      constexpr simd::as<simd::Pack> narrow{};
+      simd::Pack part[pieces];
+      part[0] = cd(simd::piece<0>(a, narrow), simd::piece<0>(b, narrow));
+      part[1] = cd(simd::piece<1>(a, narrow), simd::piece<1>(b, narrow));
+      if constexpr (pieces == 4) {
+        part[2] = cd(simd::piece<2>(a, narrow), simd::piece<2>(b, narrow));
+        part[3] = cd(simd::piece<3>(a, narrow), simd::piece<3>(b, narrow));
       }
-      out = simd::load<T>(lanes_out);
+      static_assert(pieces == 2 || pieces == 4);
+      simd::join(part, out);
     }
   }
 
