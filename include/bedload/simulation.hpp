@@ -267,6 +267,7 @@ class Simulation {
     } catch (const WatchdogError&) {
       throw;
     } catch (const StateError&) {
+      m_dem.finish_kick();  // the state as a whole step leaves it, for the diagnosis
       check_health();
       throw;
     }
@@ -296,6 +297,10 @@ class Simulation {
         const double t = m_dem.time();
         m_dem.step(add_fluid, m_contacts);
         m_samples.push_back({t, m_sampler.sample(m_dem.particles(), m_grain_drag, &m_contacts)});
+      } else if (m_dem.time() + m_dem.time_step() + 0.5 * m_dem.time_step() < end) {
+        // Not the period's last step: its closing half kick is given with the next step's
+        // opening kick (the same bits); until then only positions and forces are read.
+        m_dem.step_deferring_kick(add_fluid);
       } else {
         m_dem.step(add_fluid);
       }

@@ -10,7 +10,9 @@
 #include <bedload/core/parallel.hpp>
 #include <bedload/core/simd.hpp>
 #include <bedload/dem/system.hpp>
+#include <bedload/io/binary.hpp>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <vector>
 
@@ -173,6 +175,81 @@ TEST_CASE("the end of a step gives the same bits with and without an external fo
     REQUIRE(results[1] == results[0]);
     REQUIRE(results[2] == results[0]);
   }
+}
+
+TEST_CASE("a step whose closing kick is deferred to the next step gives the bits of step()") {
+  // step_deferring_kick() leaves the closing half kick to the next step's kick-and-drift pass,
+  // and run() uses it between its steps. Plain steps, deferred steps (ended by a plain step or
+  // by finish_kick()) and run() must give the same bits, with and without damping and an
+  // external force, at one and two threads, over rebuilds and sorts.
+  const auto nothing = [](dem::ParticleStore&) {};
+  for (double damping : {0.0, 0.3}) {
+    for (int threads : {1, 2}) {
+      ThreadCount use(threads);
+      CAPTURE(damping, threads);
+      auto plain = make_gas(5, 3, dem::SystemParameters::Prefetch::automatic, damping);
+      auto deferred = make_gas(5, 3, dem::SystemParameters::Prefetch::automatic, damping);
+      auto pushed = make_gas(5, 3, dem::SystemParameters::Prefetch::automatic, damping);
+      auto batch = make_gas(5, 3, dem::SystemParameters::Prefetch::automatic, damping);
+      for (int s = 0; s < 600; ++s) {
+        plain.step();
+        pushed.step(nothing);
+        if (s % 100 == 42) {
+          deferred.step();  // a synchronised step now and then
+          REQUIRE_FALSE(deferred.kick_pending());
+        } else {
+          deferred.step_deferring_kick();
+          REQUIRE(deferred.kick_pending());
+          // Between steps the positions and forces are already those of step().
+          if (s % 50 == 7) {
+            REQUIRE(deferred.particles().position.x == plain.particles().position.x);
+            REQUIRE(deferred.particles().force.z == plain.particles().force.z);
+          }
+        }
+      }
+      batch.run(300, nothing);
+      batch.run(300, nothing);
+      REQUIRE(deferred.kick_pending());
+      // The velocities lag half a step behind until the kick is given.
+      REQUIRE(deferred.particles().velocity.z != plain.particles().velocity.z);
+      deferred.finish_kick();
+      REQUIRE_FALSE(deferred.kick_pending());
+      deferred.finish_kick();  // nothing left to give
+      REQUIRE(plain.neighbor_list().build_count() > 5);
+      REQUIRE(plain.steps() == 600);
+      REQUIRE(deferred.steps() == 600);
+      REQUIRE(deferred.time() == plain.time());
+      const std::vector<double> expected = state_by_id(plain.particles());
+      REQUIRE(state_by_id(deferred.particles()) == expected);
+      REQUIRE(state_by_id(pushed.particles()) == expected);
+      REQUIRE(state_by_id(batch.particles()) == expected);
+      REQUIRE_FALSE(batch.kick_pending());
+    }
+  }
+}
+
+TEST_CASE("a checkpoint is refused while a closing kick is pending, and allowed after it") {
+  auto sys = make_gas(5);
+  sys.step_deferring_kick();
+  io::BinaryWriter refused;
+  REQUIRE_THROWS_AS(sys.save(refused), StateError);
+  REQUIRE_THROWS_WITH(sys.save(refused), Catch::Contains("finish_kick()"));
+  REQUIRE(sys.kick_pending());  // the refusal changed nothing
+  sys.finish_kick();
+  io::BinaryWriter w;
+  sys.save(w);
+  const auto file = std::filesystem::temp_directory_path() / "bedload_test_deferred_kick.bin";
+  w.write_file(file, 1);
+  auto copy = make_gas(5);
+  copy.step_deferring_kick();  // a pending kick of its own, which the restore drops
+  io::BinaryReader r(file, 1);
+  copy.load(r);
+  r.finish();
+  std::filesystem::remove(file);
+  REQUIRE_FALSE(copy.kick_pending());
+  sys.step();
+  copy.step();
+  REQUIRE(state_by_id(copy.particles()) == state_by_id(sys.particles()));
 }
 
 TEST_CASE("the batched contact law (SIMD lanes) gives the bits of the pair-by-pair one") {

@@ -164,23 +164,43 @@ class System {
   /// touching pair, with the branch vector from i to the image of j and the force on i.
   template <class External = NoExternalForce, class Visitor = NoContactVisitor>
   void step(External&& external = {}, Visitor&& visit = {}) {
-    if (!m_forces_valid) compute_forces(external, visit, false);
-    const bool moved = kick_and_drift();
-    if (moved || !m_list.built_for(m_particles.size())) rebuild_list();
-    if (!compute_forces(external, visit, true)) kick();
-    // The blocks move once a step, after the last loop that used them (a pass with a visitor,
-    // not timed, leaves them as they are).
-    m_contact_balance.update();
-    refresh_cuts();
-    m_time += m_dt;
-    ++m_steps;
+    advance(external, visit, true);
   }
 
-  /// \brief Advance \p count steps.
+  /// \brief step(), leaving the closing half kick to the next step, which gives it in the same
+  /// pass over the grains as its own opening kick and drift: one pass over the velocities and
+  /// forces fewer per step, and the same operations in the same order, so the same bits as
+  /// step(). Until the next step or finish_kick(), the velocities are half a step behind the
+  /// positions (the forces are those of the positions): for a loop that reads only positions
+  /// and forces between steps (Simulation's coupling period; run()). Do not change the grains,
+  /// save a checkpoint or read velocities while a kick is pending (kick_pending()).
+  template <class External = NoExternalForce, class Visitor = NoContactVisitor>
+  void step_deferring_kick(External&& external = {}, Visitor&& visit = {}) {
+    advance(external, visit, false);
+  }
+
+  /// \brief Give the closing half kick that step_deferring_kick() left pending (nothing if none
+  /// is): positions and velocities are then at the same instant, as after step().
+  void finish_kick() noexcept {
+    if (!m_kick_pending) return;
+    kick();
+    m_kick_pending = false;
+  }
+
+  /// \brief Whether a closing half kick is pending (see step_deferring_kick()).
+  [[nodiscard]] bool kick_pending() const noexcept { return m_kick_pending; }
+
+  /// \brief Advance \p count steps: the same bits as \p count calls of step(), each step's
+  /// closing kick given with the next step's opening kick (see step_deferring_kick()).
   template <class External = NoExternalForce>
   void run(std::size_t count, External&& external = {}) {
-    for (std::size_t s = 0; s < count; ++s)
-      step(external);
+    for (std::size_t s = 0; s < count; ++s) {
+      if (s + 1 < count) {
+        step_deferring_kick(external);
+      } else {
+        step(external);
+      }
+    }
   }
 
   /// \brief The grains.
@@ -244,6 +264,11 @@ class System {
   /// checkpoint: a run restored from it continues bit for bit.
   template <class Writer>
   void save(Writer& w) const {
+    if (m_kick_pending) {
+      throw StateError(
+          "bedload: a checkpoint while a closing half kick is pending "
+          "(step_deferring_kick()): call finish_kick() first");
+    }
     const ParticleStore& p = m_particles;
     for (const Vec3Array* a :
          {&p.position, &p.velocity, &p.angular_velocity, &p.force, &p.torque}) {
@@ -294,6 +319,7 @@ class System {
     r.get(m_parameters.local_damping);
     m_steps = static_cast<std::size_t>(steps);
     m_forces_valid = valid != 0;
+    m_kick_pending = false;  // save() refuses a state with a pending kick
     for (const Vec3Array* a :
          {&p.position, &p.velocity, &p.angular_velocity, &p.force, &p.torque}) {
       for (std::size_t size : {a->x.size(), a->y.size(), a->z.size()}) {
@@ -340,6 +366,30 @@ class System {
   }
 
  private:
+  // One step; \p synchronise: with its closing half kick (else left pending).
+  template <class External, class Visitor>
+  void advance(External& external, Visitor& visit, bool synchronise) {
+    if (!m_forces_valid) {
+      finish_kick();  // with the forces it was left with
+      compute_forces(external, visit, false);
+    }
+    const bool moved = kick_and_drift();  // a pending closing kick first, in the same pass
+    m_kick_pending = false;
+    if (moved || !m_list.built_for(m_particles.size())) rebuild_list();
+    if (synchronise) {
+      if (!compute_forces(external, visit, true)) kick();
+    } else {
+      compute_forces(external, visit, false);
+      m_kick_pending = true;
+    }
+    // The blocks move once a step, after the last loop that used them (a pass with a visitor,
+    // not timed, leaves them as they are).
+    m_contact_balance.update();
+    refresh_cuts();
+    m_time += m_dt;
+    ++m_steps;
+  }
+
   static double resolved_skin(const SystemParameters& parameters, const ParticleStore& p) {
     require_non_negative("skin", parameters.skin);
     return parameters.skin > 0.0 ? parameters.skin : 0.2 * std::max(p.max_radius(), 1e-300);
@@ -480,7 +530,9 @@ class System {
 
   // Half kick of grains [begin, end): v += dt/2 F/m, ω += dt/2 T/I. Element-wise, so threads
   // change nothing.
+  template <int Kicks = 1>
   void kick_rows(std::size_t begin, std::size_t end) noexcept {
+    static_assert(Kicks == 1 || Kicks == 2);
     ParticleStore& p = m_particles;
     const double h = 0.5 * m_dt;
     double* vx = p.velocity.x.data();
@@ -497,14 +549,32 @@ class System {
     const double* tz = p.torque.z.data();
     const double* im = p.inverse_mass.data();
     const double* ii = p.inverse_inertia.data();
-    BEDLOAD_OMP(simd)
-    for (std::size_t i = begin; i < end; ++i) {
-      vx[i] += h * fx[i] * im[i];
-      vy[i] += h * fy[i] * im[i];
-      vz[i] += h * fz[i] * im[i];
-      wx[i] += h * tx[i] * ii[i];
-      wy[i] += h * ty[i] * ii[i];
-      wz[i] += h * tz[i] * ii[i];
+    if constexpr (Kicks == 1) {
+      BEDLOAD_OMP(simd)
+      for (std::size_t i = begin; i < end; ++i) {
+        vx[i] += h * fx[i] * im[i];
+        vy[i] += h * fy[i] * im[i];
+        vz[i] += h * fz[i] * im[i];
+        wx[i] += h * tx[i] * ii[i];
+        wy[i] += h * ty[i] * ii[i];
+        wz[i] += h * tz[i] * ii[i];
+      }
+    } else {
+      // A step's closing kick and the next one's opening kick, with the same forces: the same
+      // two additions as two passes of the loop above.
+      auto twice = [h](double& v, double f, double inverse) {
+        const double dv = h * f * inverse;
+        v = (v + dv) + dv;
+      };
+      BEDLOAD_OMP(simd)
+      for (std::size_t i = begin; i < end; ++i) {
+        twice(vx[i], fx[i], im[i]);
+        twice(vy[i], fy[i], im[i]);
+        twice(vz[i], fz[i], im[i]);
+        twice(wx[i], tx[i], ii[i]);
+        twice(wy[i], ty[i], ii[i]);
+        twice(wz[i], tz[i], ii[i]);
+      }
     }
   }
 
@@ -535,17 +605,23 @@ class System {
     }
   }
 
-  // The first half kick and the drift of every grain, one block at a time in one parallel
-  // region, and whether some grain moved far enough to need a new list.
+  // The first half kick (after the last step's closing kick, when that was deferred) and the
+  // drift of every grain, one block at a time in one parallel region, and whether some grain
+  // moved far enough to need a new list.
   [[nodiscard]] bool kick_and_drift() noexcept {
     const std::size_t n = m_particles.size();
     const bool listed = m_list.built_for(n);
+    const bool pending = m_kick_pending;
     int moved = 0;
     BEDLOAD_OMP(parallel reduction(|
                                    : moved) if (static_cast<std::ptrdiff_t>(n) >=
                                                 parallel::min_parallel_items)) {
       const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
-      kick_rows(begin, end);
+      if (pending) {
+        kick_rows<2>(begin, end);
+      } else {
+        kick_rows(begin, end);
+      }
       drift_rows(begin, end);
       if (listed) moved |= m_list.moved_beyond_skin(m_particles, begin, end) ? 1 : 0;
     }
@@ -1201,6 +1277,7 @@ class System {
   double m_lightest_pair_mass = 0.0;
   std::size_t m_contacts = 0;
   bool m_forces_valid = false;
+  bool m_kick_pending = false;  // step_deferring_kick() left the closing half kick
 };
 
 }  // namespace bedload::dem
