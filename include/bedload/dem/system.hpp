@@ -320,6 +320,7 @@ class System {
     m_steps = static_cast<std::size_t>(steps);
     m_forces_valid = valid != 0;
     m_kick_pending = false;  // save() refuses a state with a pending kick
+    m_forces_cleared = false;
     for (const Vec3Array* a :
          {&p.position, &p.velocity, &p.angular_velocity, &p.force, &p.torque}) {
       for (std::size_t size : {a->x.size(), a->y.size(), a->z.size()}) {
@@ -528,9 +529,11 @@ class System {
     }
   }
 
-  // Half kick of grains [begin, end): v += dt/2 F/m, ω += dt/2 T/I. Element-wise, so threads
-  // change nothing.
-  template <int Kicks = 1>
+  // Half kick of grains [begin, end): v += dt/2 F/m, ω += dt/2 T/I (\p Kicks 2: two half
+  // kicks with the same forces). With \p Clear, the forces and torques are set to 0 once read,
+  // for the next contact pass to add to (while their cache lines are at hand, instead of a
+  // pass of its own). Element-wise, so threads change nothing.
+  template <int Kicks = 1, bool Clear = false>
   void kick_rows(std::size_t begin, std::size_t end) noexcept {
     static_assert(Kicks == 1 || Kicks == 2);
     ParticleStore& p = m_particles;
@@ -541,15 +544,15 @@ class System {
     double* wx = p.angular_velocity.x.data();
     double* wy = p.angular_velocity.y.data();
     double* wz = p.angular_velocity.z.data();
-    const double* fx = p.force.x.data();
-    const double* fy = p.force.y.data();
-    const double* fz = p.force.z.data();
-    const double* tx = p.torque.x.data();
-    const double* ty = p.torque.y.data();
-    const double* tz = p.torque.z.data();
+    double* fx = p.force.x.data();
+    double* fy = p.force.y.data();
+    double* fz = p.force.z.data();
+    double* tx = p.torque.x.data();
+    double* ty = p.torque.y.data();
+    double* tz = p.torque.z.data();
     const double* im = p.inverse_mass.data();
     const double* ii = p.inverse_inertia.data();
-    if constexpr (Kicks == 1) {
+    if constexpr (Kicks == 1 && !Clear) {
       BEDLOAD_OMP(simd)
       for (std::size_t i = begin; i < end; ++i) {
         vx[i] += h * fx[i] * im[i];
@@ -560,20 +563,25 @@ class System {
         wz[i] += h * tz[i] * ii[i];
       }
     } else {
-      // A step's closing kick and the next one's opening kick, with the same forces: the same
-      // two additions as two passes of the loop above.
-      auto twice = [h](double& v, double f, double inverse) {
+      // With two kicks, a step's closing kick and the next one's opening kick, with the same
+      // forces: the same two additions as two passes of the loop above.
+      auto kick = [h](double& v, double& f, double inverse) {
         const double dv = h * f * inverse;
-        v = (v + dv) + dv;
+        if constexpr (Kicks == 2) {
+          v = (v + dv) + dv;
+        } else {
+          v += dv;
+        }
+        if constexpr (Clear) f = 0.0;
       };
       BEDLOAD_OMP(simd)
       for (std::size_t i = begin; i < end; ++i) {
-        twice(vx[i], fx[i], im[i]);
-        twice(vy[i], fy[i], im[i]);
-        twice(vz[i], fz[i], im[i]);
-        twice(wx[i], tx[i], ii[i]);
-        twice(wy[i], ty[i], ii[i]);
-        twice(wz[i], tz[i], ii[i]);
+        kick(vx[i], fx[i], im[i]);
+        kick(vy[i], fy[i], im[i]);
+        kick(vz[i], fz[i], im[i]);
+        kick(wx[i], tx[i], ii[i]);
+        kick(wy[i], ty[i], ii[i]);
+        kick(wz[i], tz[i], ii[i]);
       }
     }
   }
@@ -607,7 +615,8 @@ class System {
 
   // The first half kick (after the last step's closing kick, when that was deferred) and the
   // drift of every grain, one block at a time in one parallel region, and whether some grain
-  // moved far enough to need a new list.
+  // moved far enough to need a new list. The forces are left at 0 for the contact pass
+  // (m_forces_cleared), so they are no longer valid.
   [[nodiscard]] bool kick_and_drift() noexcept {
     const std::size_t n = m_particles.size();
     const bool listed = m_list.built_for(n);
@@ -618,13 +627,15 @@ class System {
                                                 parallel::min_parallel_items)) {
       const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
       if (pending) {
-        kick_rows<2>(begin, end);
+        kick_rows<2, true>(begin, end);
       } else {
-        kick_rows(begin, end);
+        kick_rows<1, true>(begin, end);
       }
       drift_rows(begin, end);
       if (listed) moved |= m_list.moved_beyond_skin(m_particles, begin, end) ? 1 : 0;
     }
+    m_forces_valid = false;
+    m_forces_cleared = true;
     return moved != 0;
   }
 
@@ -776,9 +787,11 @@ class System {
     // or, across the periodic seam in y, a whole pass before) and the entry's history.
     constexpr std::size_t ahead = 64;
 
-    for (std::size_t i = first_row; i < last_row; ++i) {
-      fx[i] = fy[i] = fz[i] = 0.0;
-      tx[i] = ty[i] = tz[i] = 0.0;
+    if (!m_forces_cleared) {  // else the kick-and-drift pass left them at 0
+      for (std::size_t i = first_row; i < last_row; ++i) {
+        fx[i] = fy[i] = fz[i] = 0.0;
+        tx[i] = ty[i] = tz[i] = 0.0;
+      }
     }
     // The entries of the rows, a chunk at a time; the touching ones are appended to a batch,
     // evaluated in whole packs of P's width when the next chunk might not fit (the partial
@@ -1211,6 +1224,7 @@ class System {
       contacts = block_forces_dispatched(
           width, 0, n, visit, m_parameters.prefetch == SystemParameters::Prefetch::always);
     }
+    m_forces_cleared = false;  // the pass has added to them
     using Plain = std::remove_cvref_t<External>;
     constexpr bool none = std::is_same_v<Plain, NoExternalForce>;
     constexpr bool blockwise = BlockExternalForce<Plain>;
@@ -1277,7 +1291,8 @@ class System {
   double m_lightest_pair_mass = 0.0;
   std::size_t m_contacts = 0;
   bool m_forces_valid = false;
-  bool m_kick_pending = false;  // step_deferring_kick() left the closing half kick
+  bool m_kick_pending = false;    // step_deferring_kick() left the closing half kick
+  bool m_forces_cleared = false;  // kick_and_drift() set the forces to 0 for the contact pass
 };
 
 }  // namespace bedload::dem
