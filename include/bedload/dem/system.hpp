@@ -552,37 +552,25 @@ class System {
     double* tz = p.torque.z.data();
     const double* im = p.inverse_mass.data();
     const double* ii = p.inverse_inertia.data();
-    if constexpr (Kicks == 1 && !Clear) {
-      BEDLOAD_OMP(simd)
-      for (std::size_t i = begin; i < end; ++i) {
-        vx[i] += h * fx[i] * im[i];
-        vy[i] += h * fy[i] * im[i];
-        vz[i] += h * fz[i] * im[i];
-        wx[i] += h * tx[i] * ii[i];
-        wy[i] += h * ty[i] * ii[i];
-        wz[i] += h * tz[i] * ii[i];
+    // With two kicks, a step's closing kick and the next one's opening kick, with the same
+    // forces: the same two additions as two passes of one kick.
+    auto kick = [h](double& v, double& f, double inverse) {
+      const double dv = h * f * inverse;
+      if constexpr (Kicks == 2) {
+        v = (v + dv) + dv;
+      } else {
+        v += dv;
       }
-    } else {
-      // With two kicks, a step's closing kick and the next one's opening kick, with the same
-      // forces: the same two additions as two passes of the loop above.
-      auto kick = [h](double& v, double& f, double inverse) {
-        const double dv = h * f * inverse;
-        if constexpr (Kicks == 2) {
-          v = (v + dv) + dv;
-        } else {
-          v += dv;
-        }
-        if constexpr (Clear) f = 0.0;
-      };
-      BEDLOAD_OMP(simd)
-      for (std::size_t i = begin; i < end; ++i) {
-        kick(vx[i], fx[i], im[i]);
-        kick(vy[i], fy[i], im[i]);
-        kick(vz[i], fz[i], im[i]);
-        kick(wx[i], tx[i], ii[i]);
-        kick(wy[i], ty[i], ii[i]);
-        kick(wz[i], tz[i], ii[i]);
-      }
+      if constexpr (Clear) f = 0.0;
+    };
+    BEDLOAD_OMP(simd)
+    for (std::size_t i = begin; i < end; ++i) {
+      kick(vx[i], fx[i], im[i]);
+      kick(vy[i], fy[i], im[i]);
+      kick(vz[i], fz[i], im[i]);
+      kick(wx[i], tx[i], ii[i]);
+      kick(wy[i], ty[i], ii[i]);
+      kick(wz[i], tz[i], ii[i]);
     }
   }
 
