@@ -288,7 +288,9 @@ class Simulation {
     double collected = 0.0;
     m_grain_impulse.assign(m_dem.particles().size(), 0.0);
     bool last_recorded = false;  // the period's last step is its last sample
-    for (std::size_t s = 1; m_dem.time() + 0.5 * m_dem.time_step() < end; ++s) {
+    // Whether a step starting at time t belongs to the period.
+    const auto in_period = [&](double t) { return t + 0.5 * m_dem.time_step() < end; };
+    for (std::size_t s = 1; in_period(m_dem.time()); ++s) {
       const bool record = every > 0 && s % every == 0 && m_samples.size() < samples;
       last_recorded = record;
       const std::size_t sorts = m_dem.neighbor_list().sort_count();
@@ -297,7 +299,7 @@ class Simulation {
         const double t = m_dem.time();
         m_dem.step(add_fluid, m_contacts);
         m_samples.push_back({t, m_sampler.sample(m_dem.particles(), m_grain_drag, &m_contacts)});
-      } else if (m_dem.time() + m_dem.time_step() + 0.5 * m_dem.time_step() < end) {
+      } else if (in_period(m_dem.time() + m_dem.time_step())) {
         // Not the period's last step: its closing half kick is given with the next step's
         // opening kick (the same bits); until then only positions and forces are read.
         m_dem.step_deferring_kick(add_fluid);
