@@ -288,45 +288,95 @@ TEST_CASE("fluid forces in SIMD lanes have the bits of one grain at a time, at e
     REQUIRE(packed.force[i] == one.force[i]);
 }
 
-TEST_CASE("spreading the grains' impulses on several threads hands over every newton-second") {
+TEST_CASE("spreading the grains' impulses hands over every newton-second, as grain by grain") {
+  // spread() sums cubic coefficients over runs of faces instead of a cap volume per cell; its
+  // shares equal add_impulse()'s exact ones to round-off. Each grain's shares are formed from
+  // terms at most (run + 2r)³/(4r³) ≤ 54 times its impulse (a run is at most 4r tall), so a
+  // cell is off by a few tens of ulps of the impulses summed into it: 1e-14 of Σ|J| bounds it.
+  // Cases: the paper's grains and cells (a grain spans 30 cells, runs of 32 faces, grains
+  // straddling the bottom and the surface); mixed sizes from 0.05 mm to 3 mm (many grains
+  // inside one cell); and cells larger than the grains (runs of one face).
   const auto column = sheared_column();
-  const auto grains = scattered_grains(column);
-  Random rng(7);
-  std::vector<double> impulse(grains.size());
-  for (std::size_t i = 0; i < impulse.size(); ++i)
-    impulse[i] = i % 7 == 0 ? 0.0 : rng.uniform(-1e-6, 4e-6);
-  double total = 0.0;
-  fluid::DragAccumulator one_by_one(column.cells(), column.cell_size(), 0.01);
-  for (std::size_t i = 0; i < impulse.size(); ++i) {
-    total += impulse[i];
-    if (impulse[i] != 0.0)
-      one_by_one.add_impulse(grains.position.z[i], grains.radius[i], impulse[i]);
-  }
-  for (int threads : {1, 2, 3}) {
-    const ThreadCount use(threads);
-    fluid::DragAccumulator spread(column.cells(), column.cell_size(), 0.01);
-    auto left = impulse;
-    spread.spread(grains, left);
-    for (double value : left)
-      REQUIRE(value == 0.0);  // every impulse was handed over once
-    INFO("threads " << threads);
-    REQUIRE(spread.total() == Approx(total).epsilon(1e-12));
-    double worst = 0.0;
-    for (std::size_t c = 0; c < column.cells(); ++c)
-      worst = std::max(worst, std::abs(spread.impulse()[c] - one_by_one.impulse()[c]));
-    if (threads == 1) {
-      REQUIRE(worst == 0.0);  // one thread: the bits of add_impulse grain by grain
-    } else {
-      REQUIRE(worst <= 1e-14 * std::abs(total));  // several: the same sums to round-off
+  struct Case {
+    const char* name;
+    std::size_t cells;
+    double dz;
+    bool mixed;
+  };
+  for (const Case& k : {Case{"paper cells", column.cells(), column.cell_size(), false},
+                        Case{"mixed sizes", column.cells(), column.cell_size(), true},
+                        Case{"coarse cells", 7, 0.01, false}}) {
+    INFO(k.name);
+    auto grains = scattered_grains(column);
+    Random rng(7);
+    if (k.mixed) {
+      for (double& r : grains.radius)
+        r = rng.uniform(5e-5, 0.003);
     }
-    // Spreading again hands over nothing more.
-    const auto before = spread.impulse();
-    spread.spread(grains, left);
-    REQUIRE(spread.impulse() == before);
+    std::vector<double> impulse(grains.size());
+    for (std::size_t i = 0; i < impulse.size(); ++i)
+      impulse[i] = i % 7 == 0 ? 0.0 : rng.uniform(-1e-6, 4e-6);
+    double total = 0.0;
+    double magnitude = 0.0;
+    fluid::DragAccumulator one_by_one(k.cells, k.dz, 0.01);
+    for (std::size_t i = 0; i < impulse.size(); ++i) {
+      total += impulse[i];
+      magnitude += std::abs(impulse[i]);
+      if (impulse[i] != 0.0)
+        one_by_one.add_impulse(grains.position.z[i], grains.radius[i], impulse[i]);
+    }
+    std::vector<double> first_run;
+    for (int threads : {1, 2, 3}) {
+      const ThreadCount use(threads);
+      INFO("threads " << threads);
+      fluid::DragAccumulator spread(k.cells, k.dz, 0.01);
+      auto left = impulse;
+      spread.spread(grains, left);
+      for (double value : left)
+        REQUIRE(value == 0.0);  // every impulse was handed over once
+      REQUIRE(spread.total() == Approx(total).epsilon(1e-12));
+      double worst = 0.0;
+      for (std::size_t c = 0; c < k.cells; ++c)
+        worst = std::max(worst, std::abs(spread.impulse()[c] - one_by_one.impulse()[c]));
+      INFO("worst " << worst << " of sum |J| " << magnitude);
+      REQUIRE(worst <= 1e-14 * magnitude);
+      // The same thread count gives the same bits.
+      fluid::DragAccumulator again(k.cells, k.dz, 0.01);
+      auto left_again = impulse;
+      again.spread(grains, left_again);
+      REQUIRE(again.impulse() == spread.impulse());
+      // Spreading again hands over nothing more; a second batch adds to the first.
+      const auto before = spread.impulse();
+      spread.spread(grains, left);
+      REQUIRE(spread.impulse() == before);
+      auto twice = impulse;
+      spread.spread(grains, twice);
+      for (std::size_t c = 0; c < k.cells; ++c)
+        REQUIRE(spread.impulse()[c] ==
+                Approx(2 * one_by_one.impulse()[c]).margin(2e-14 * magnitude));
+    }
   }
-  fluid::DragAccumulator acc(column.cells(), column.cell_size(), 0.01);
+  // A small grain in one cell, one across a run boundary, one above the surface.
+  fluid::DragAccumulator acc(100, 0.001, 1.0);
+  dem::ParticleStore few;
+  few.add(Vec3(0.0, 0.0, 0.0105), 0.0002, 2500.0);  // inside cell 10
+  few.add(Vec3(0.0, 0.0, 0.016), 0.003, 2500.0);    // cells 13 … 18, runs of 8 faces
+  few.add(Vec3(0.0, 0.0, 0.5), 0.003, 2500.0);      // above the top: the top cell's
+  std::vector<double> j{1.0, 2.0, 4.0};
+  acc.spread(few, j);
+  fluid::DragAccumulator ref(100, 0.001, 1.0);
+  ref.add_impulse(0.0105, 0.0002, 1.0);
+  ref.add_impulse(0.016, 0.003, 2.0);
+  ref.add_impulse(0.5, 0.003, 4.0);
+  REQUIRE(acc.impulse()[10] == ref.impulse()[10]);  // a small grain: add_impulse()'s shares
+  REQUIRE(acc.impulse()[10] == Approx(1.0).epsilon(1e-15));
+  REQUIRE(acc.impulse()[99] == 4.0);
+  for (std::size_t c = 0; c < 100; ++c)
+    REQUIRE(acc.impulse()[c] == Approx(ref.impulse()[c]).margin(1e-14 * 7.0));
+  // Cell 16 holds the slice from the centre to r/3 above it: G(r/3) − G(0) = 20/27 − 1/2.
+  REQUIRE(acc.impulse()[16] == Approx(2.0 * (20.0 / 27.0 - 0.5)).epsilon(1e-12));
   std::vector<double> short_list(10, 1.0);
-  BEDLOAD_REQUIRE_THROWS_NAMING(acc.spread(grains, short_list), "impulse.size");
+  BEDLOAD_REQUIRE_THROWS_NAMING(acc.spread(few, short_list), "impulse.size");
   REQUIRE(short_list == std::vector<double>(10, 1.0));  // nothing was touched
 }
 

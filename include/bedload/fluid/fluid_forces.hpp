@@ -402,10 +402,21 @@ class DragAccumulator {
   }
 
   /// \brief Spread every grain's impulse \p impulse[i] (N s) from its current centre, as
-  /// add_impulse() does, and set it to 0. The grains are shared among the threads: each sums
-  /// its block into cells of its own, added to the collected impulse in thread order, so the
-  /// bits are the same for a given thread count, and with one thread (or fewer grains than
-  /// parallel::min_parallel_items) they are those of add_impulse() grain by grain.
+  /// add_impulse() does, and set it to 0: the same shares to round-off (each cell within 1e-14
+  /// of the summed magnitudes of the impulses; tested), in a time that does not grow with the
+  /// cells a grain spans.
+  ///
+  /// The fraction of a grain below a plane at height h is a cubic in h between the grain's
+  /// bottom and top (0 below, 1 above). So the impulse below each cell face, summed over the
+  /// grains, is a running sum of each grain's four cubic coefficients (added at the first face
+  /// inside the grain, taken away past the last) evaluated at the face, plus the impulse of the
+  /// grains wholly below it; a cell's share is the difference between its two faces. Each grain
+  /// costs a few additions, not a cap volume per cell it spans (30 at dz = d/30). The cubics
+  /// are written about the bottom of runs of faces one to two diameters of the largest grain
+  /// tall, so that no large heights cancel; a grain less than half a run tall (a small one among
+  /// large ones) spans few cells and has its exact shares added cell by cell. The grains are shared
+  /// among the threads: each sums its block into coefficients of its own, added in thread order, so
+  /// the bits are the same for a given thread count.
   void spread(const dem::ParticleStore& grains, std::span<double> impulse) {
     const std::size_t n = grains.size();
     if (impulse.size() != n) {
@@ -413,34 +424,42 @@ class DragAccumulator {
                            "= number of grains " + std::to_string(n));
     }
     const int threads = parallel::threads_for(n);
+    const std::size_t faces = m_impulse.size() + 1;
+    const std::size_t stride = terms_per_face * faces + m_impulse.size();  // terms, then cells
+    double largest = 0.0;
+    for (double r : grains.radius)
+      largest = std::max(largest, r);
+    const std::size_t run = faces_per_run(largest);
+    m_partial.assign(static_cast<std::size_t>(threads) * stride, 0.0);
     const std::size_t width = simd::dispatch_width();
-    auto spread_block = [&](double* cells, std::size_t begin, std::size_t end) noexcept {
+    auto add_block = [&](double* terms, std::size_t begin, std::size_t end) noexcept {
+      // Compiled for the CPU's widest target (its rounding instructions), one grain at a time.
       simd::dispatch(width, [&]<class T>() noexcept {
         for (std::size_t i = begin; i < end; ++i) {
           if (impulse[i] != 0.0) {
-            add_impulse_to<T>(cells, grains.position.z[i], grains.radius[i], impulse[i]);
+            add_terms(terms, terms + terms_per_face * faces, run, grains.position.z[i],
+                      grains.radius[i], impulse[i]);
             impulse[i] = 0.0;
           }
         }
       });
     };
     if (threads == 1) {
-      spread_block(m_impulse.data(), 0, n);
-      return;
+      add_block(m_partial.data(), 0, n);
+    } else {
+      BEDLOAD_OMP(parallel num_threads(threads)) {
+        const int t = parallel::thread_index();
+        const int team = parallel::team_size();
+        add_block(m_partial.data() + static_cast<std::size_t>(t) * stride,
+                  parallel::block_begin(n, t, team), parallel::block_begin(n, t + 1, team));
+      }
+      for (int t = 1; t < threads; ++t) {
+        const double* part = m_partial.data() + static_cast<std::size_t>(t) * stride;
+        for (std::size_t k = 0; k < stride; ++k)
+          m_partial[k] += part[k];
+      }
     }
-    const std::size_t cells = m_impulse.size();
-    m_partial.assign(static_cast<std::size_t>(threads) * cells, 0.0);
-    BEDLOAD_OMP(parallel num_threads(threads)) {
-      const int t = parallel::thread_index();
-      const int team = parallel::team_size();
-      spread_block(m_partial.data() + static_cast<std::size_t>(t) * cells,
-                   parallel::block_begin(n, t, team), parallel::block_begin(n, t + 1, team));
-    }
-    for (int t = 0; t < threads; ++t) {
-      const double* part = m_partial.data() + static_cast<std::size_t>(t) * cells;
-      for (std::size_t c = 0; c < cells; ++c)
-        m_impulse[c] += part[c];
-    }
+    add_cells(m_partial.data(), m_partial.data() + terms_per_face * faces, run);
   }
 
   /// \brief Add every grain's streamwise drag \p drag_x over \p dt.
@@ -499,10 +518,90 @@ class DragAccumulator {
     cells[last] += scale * (volume - below);
   }
 
+  // spread()'s terms per face: the four coefficients of the running cubic, then the impulse of
+  // the grains whose last face inside lies just below.
+  static constexpr std::size_t terms_per_face = 5;
+
+  // Faces per run of spread(), a power of two (runs start at multiples of it, found with a
+  // mask): a grain of radius \p largest or less lies across two runs at most, and a run is one
+  // to two grain diameters tall (one face if the cells are larger).
+  [[nodiscard]] std::size_t faces_per_run(double largest) const noexcept {
+    const double faces = 2.0 * largest / m_dz;
+    std::size_t run = 1;
+    while (static_cast<double>(run) < faces && run < (std::size_t{1} << 20))
+      run *= 2;
+    return run;
+  }
+
+  // The terms of a grain of radius \p r at \p z with impulse \p impulse: cells first … last of
+  // add_impulse_to(); faces first + 1 … last are inside the grain, where the fraction below a
+  // face at height s above its run's bottom is G(s) = (s + p)² (q − s) / (4r³), with
+  // p = r − ζ and q = 2r + ζ, ζ the centre's height above that bottom. Those terms are up to
+  // (run + 2r)³/(4r³) times the impulse, so a grain less than half a run tall (a small grain
+  // among large ones) has its exact shares added to \p cells instead, as add_impulse() forms
+  // them: it spans few cells.
+  void add_terms(double* terms, double* cells, std::size_t run, double z, double r,
+                 double impulse) const noexcept {
+    if (4.0 * r < static_cast<double>(run) * m_dz) {
+      add_impulse_to<double>(cells, z, r, impulse);
+      return;
+    }
+    const std::size_t n = m_impulse.size();
+    const auto first =
+        static_cast<std::size_t>(std::clamp(std::floor((z - r) / m_dz), 0.0, n - 1.0));
+    const auto last =
+        static_cast<std::size_t>(std::clamp(std::floor((z + r) / m_dz), 0.0, n - 1.0));
+    terms[terms_per_face * (last + 1) + 4] += impulse;  // wholly below the faces past last
+    if (first == last) return;                          // in one cell
+    const double scale = impulse / (4.0 * r * r * r);
+    auto add = [&](std::size_t face, std::size_t run_bottom, double sign) noexcept {
+      const double zeta = z - static_cast<double>(run_bottom) * m_dz;
+      const double p = r - zeta;
+      const double q = 2.0 * r + zeta;
+      const double c = sign * scale;
+      double* t = terms + terms_per_face * face;
+      t[0] += c * (p * p * q);
+      t[1] += c * (2.0 * p * q - p * p);
+      t[2] += c * (q - 2.0 * p);
+      t[3] -= c;
+    };
+    const std::size_t inside_first = first + 1;
+    for (std::size_t bottom = inside_first & ~(run - 1); bottom <= last; bottom += run) {
+      add(std::max(inside_first, bottom), bottom, 1.0);
+      if (last + 1 < bottom + run) add(last + 1, bottom, -1.0);  // else the run ends first
+    }
+  }
+
+  // Each cell's share from spread()'s \p terms: the impulse below its top face minus that
+  // below its bottom face, the cubics summed run by run; plus the small grains' exact shares in
+  // \p cells. No grain is inside the bottom face (z = 0) or the top one, so the shares add up
+  // to the whole impulse.
+  void add_cells(const double* terms, const double* cells, std::size_t run) {
+    const std::size_t n = m_impulse.size();
+    m_below.assign(n + 1, 0.0);
+    for (std::size_t bottom = 0; bottom <= n; bottom += run) {
+      double c0 = 0.0, c1 = 0.0, c2 = 0.0, c3 = 0.0;
+      for (std::size_t f = bottom; f < std::min(bottom + run, n + 1); ++f) {
+        const double* t = terms + terms_per_face * f;
+        c0 += t[0];
+        c1 += t[1];
+        c2 += t[2];
+        c3 += t[3];
+        const double s = static_cast<double>(f - bottom) * m_dz;
+        m_below[f] = c0 + s * (c1 + s * (c2 + s * c3));
+      }
+    }
+    m_below[0] = m_below[n] = 0.0;
+    for (std::size_t c = 0; c < n; ++c)
+      m_impulse[c] +=
+          (terms[terms_per_face * (c + 1) + 4] + (m_below[c + 1] - m_below[c])) + cells[c];
+  }
+
   double m_dz;
   double m_area;
   std::vector<double> m_impulse;
-  std::vector<double> m_partial;  // the threads' cells during spread()
+  std::vector<double> m_partial;  // the threads' terms and cells during spread()
+  std::vector<double> m_below;    // spread(): the grains' impulse below each face, inside them
 };
 
 }  // namespace bedload::fluid
