@@ -16,6 +16,7 @@
 #include <bedload/fluid/fluid_properties.hpp>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <span>
 #include <string>
@@ -425,41 +426,60 @@ class DragAccumulator {
     }
     const int threads = parallel::threads_for(n);
     const std::size_t faces = m_impulse.size() + 1;
-    const std::size_t stride = terms_per_face * faces + m_impulse.size();  // terms, then cells
+    // Per thread: the cubics' terms, 32-byte aligned, then the cells' direct shares.
+    const std::size_t stride = (terms_per_face * faces + m_impulse.size() + 3) / 4 * 4;
     double largest = 0.0;
     for (double r : grains.radius)
       largest = std::max(largest, r);
     const std::size_t run = faces_per_run(largest);
-    m_partial.assign(static_cast<std::size_t>(threads) * stride, 0.0);
+    m_partial.assign(static_cast<std::size_t>(threads) * stride + 3, 0.0);
+    double* const partial =
+        m_partial.data() + (4 - reinterpret_cast<std::uintptr_t>(m_partial.data()) / 8 % 4) % 4;
     const std::size_t width = simd::dispatch_width();
     auto add_block = [&](double* terms, std::size_t begin, std::size_t end) noexcept {
-      // Compiled for the CPU's widest target (its rounding instructions), one grain at a time.
+      // A chunk's divisions in lanes of the CPU's widest target, then grain by grain.
       simd::dispatch(width, [&]<class T>() noexcept {
-        for (std::size_t i = begin; i < end; ++i) {
-          if (impulse[i] != 0.0) {
-            add_terms(terms, terms + terms_per_face * faces, run, grains.position.z[i],
-                      grains.radius[i], impulse[i]);
-            impulse[i] = 0.0;
+        constexpr std::size_t w = simd::width_of<T>;
+        const double* z = grains.position.z.data();
+        const double* r = grains.radius.data();
+        double* j = impulse.data();
+        alignas(64) double bottom[chunk], top[chunk], scale[chunk];
+        for (std::size_t first = begin; first < end; first += chunk) {
+          const std::size_t m = std::min(chunk, end - first);
+          std::size_t k = 0;
+          for (; k + w <= m; k += w)
+            quotients<T>(z + first + k, r + first + k, j + first + k, bottom + k, top + k,
+                         scale + k);
+          for (; k < m; ++k)
+            quotients<double>(z + first + k, r + first + k, j + first + k, bottom + k, top + k,
+                              scale + k);
+          for (k = 0; k < m; ++k) {
+            const std::size_t i = first + k;
+            if (j[i] != 0.0) {
+              add_terms(terms, terms + terms_per_face * faces, run, z[i], r[i], j[i], bottom[k],
+                        top[k], scale[k]);
+              j[i] = 0.0;
+            }
           }
         }
       });
     };
     if (threads == 1) {
-      add_block(m_partial.data(), 0, n);
+      add_block(partial, 0, n);
     } else {
       BEDLOAD_OMP(parallel num_threads(threads)) {
         const int t = parallel::thread_index();
         const int team = parallel::team_size();
-        add_block(m_partial.data() + static_cast<std::size_t>(t) * stride,
-                  parallel::block_begin(n, t, team), parallel::block_begin(n, t + 1, team));
+        add_block(partial + static_cast<std::size_t>(t) * stride, parallel::block_begin(n, t, team),
+                  parallel::block_begin(n, t + 1, team));
       }
       for (int t = 1; t < threads; ++t) {
-        const double* part = m_partial.data() + static_cast<std::size_t>(t) * stride;
+        const double* part = partial + static_cast<std::size_t>(t) * stride;
         for (std::size_t k = 0; k < stride; ++k)
-          m_partial[k] += part[k];
+          partial[k] += part[k];
       }
     }
-    add_cells(m_partial.data(), m_partial.data() + terms_per_face * faces, run);
+    add_cells(partial, partial + terms_per_face * faces, run);
   }
 
   /// \brief Add every grain's streamwise drag \p drag_x over \p dt.
@@ -518,9 +538,11 @@ class DragAccumulator {
     cells[last] += scale * (volume - below);
   }
 
-  // spread()'s terms per face: the four coefficients of the running cubic, then the impulse of
-  // the grains whose last face inside lies just below.
-  static constexpr std::size_t terms_per_face = 5;
+  // spread()'s terms per face: the four coefficients of the running cubic (the grains whose
+  // last face inside lies below a cell's top face hand the cell their whole impulse directly).
+  static constexpr std::size_t terms_per_face = 4;
+  // Grains per chunk of spread(): their quotients are formed in lanes, then their terms.
+  static constexpr std::size_t chunk = 64;
 
   // Faces per run of spread(), a power of two (runs start at multiples of it, found with a
   // mask): a grain of radius \p largest or less lies across two runs at most, and a run is one
@@ -540,20 +562,18 @@ class DragAccumulator {
   // (run + 2r)³/(4r³) times the impulse, so a grain less than half a run tall (a small grain
   // among large ones) has its exact shares added to \p cells instead, as add_impulse() forms
   // them: it spans few cells.
-  void add_terms(double* terms, double* cells, std::size_t run, double z, double r,
-                 double impulse) const noexcept {
+  // (\p bottom, \p top, \p scale: quotients() of the grain.)
+  void add_terms(double* terms, double* cells, std::size_t run, double z, double r, double impulse,
+                 double bottom, double top, double scale) const noexcept {
     if (4.0 * r < static_cast<double>(run) * m_dz) {
       add_impulse_to<double>(cells, z, r, impulse);
       return;
     }
     const std::size_t n = m_impulse.size();
-    const auto first =
-        static_cast<std::size_t>(std::clamp(std::floor((z - r) / m_dz), 0.0, n - 1.0));
-    const auto last =
-        static_cast<std::size_t>(std::clamp(std::floor((z + r) / m_dz), 0.0, n - 1.0));
-    terms[terms_per_face * (last + 1) + 4] += impulse;  // wholly below the faces past last
-    if (first == last) return;                          // in one cell
-    const double scale = impulse / (4.0 * r * r * r);
+    const auto first = static_cast<std::size_t>(std::clamp(std::floor(bottom), 0.0, n - 1.0));
+    const auto last = static_cast<std::size_t>(std::clamp(std::floor(top), 0.0, n - 1.0));
+    cells[last] += impulse;     // the cubic at the faces inside takes away what lies below them
+    if (first == last) return;  // in one cell
     auto add = [&](std::size_t face, std::size_t run_bottom, double sign) noexcept {
       const double zeta = z - static_cast<double>(run_bottom) * m_dz;
       const double p = r - zeta;
@@ -566,16 +586,29 @@ class DragAccumulator {
       t[3] -= c;
     };
     const std::size_t inside_first = first + 1;
-    for (std::size_t bottom = inside_first & ~(run - 1); bottom <= last; bottom += run) {
-      add(std::max(inside_first, bottom), bottom, 1.0);
-      if (last + 1 < bottom + run) add(last + 1, bottom, -1.0);  // else the run ends first
+    for (std::size_t start = inside_first & ~(run - 1); start <= last; start += run) {
+      add(std::max(inside_first, start), start, 1.0);
+      if (last + 1 < start + run) add(last + 1, start, -1.0);  // else the run ends first
     }
   }
 
-  // Each cell's share from spread()'s \p terms: the impulse below its top face minus that
-  // below its bottom face, the cubics summed run by run; plus the small grains' exact shares in
-  // \p cells. No grain is inside the bottom face (z = 0) or the top one, so the shares add up
-  // to the whole impulse.
+  // For grains [0, width of T) of the arrays: (z − r)/dz and (z + r)/dz, the heights of the
+  // grain's bottom and top in cells (as add_impulse_to() forms them), and J/(4r³).
+  template <class T>
+  BEDLOAD_INLINE void quotients(const double* z, const double* r, const double* impulse,
+                                double* bottom, double* top, double* scale) const noexcept {
+    const T zi = simd::load<T>(z);
+    const T ri = simd::load<T>(r);
+    simd::store(bottom, (zi - ri) / m_dz);
+    simd::store(top, (zi + ri) / m_dz);
+    simd::store(scale, simd::load<T>(impulse) / (4.0 * ri * ri * ri));
+  }
+
+  // Each cell's share: what \p cells holds for it (the whole impulse of the grains whose last
+  // cell it is, and the small grains' exact shares), plus the cubics of \p terms, summed run by
+  // run, at its top face minus at its bottom face (which takes the part of a grain ending in
+  // the cell that lies below it). No grain is inside the bottom face (z = 0) or the top one,
+  // so the shares add up to the whole impulse.
   void add_cells(const double* terms, const double* cells, std::size_t run) {
     const std::size_t n = m_impulse.size();
     m_below.assign(n + 1, 0.0);
@@ -593,8 +626,7 @@ class DragAccumulator {
     }
     m_below[0] = m_below[n] = 0.0;
     for (std::size_t c = 0; c < n; ++c)
-      m_impulse[c] +=
-          (terms[terms_per_face * (c + 1) + 4] + (m_below[c + 1] - m_below[c])) + cells[c];
+      m_impulse[c] += cells[c] + (m_below[c + 1] - m_below[c]);
   }
 
   double m_dz;
