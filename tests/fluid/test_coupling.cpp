@@ -325,7 +325,6 @@ TEST_CASE("spreading the grains' impulses hands over every newton-second, as gra
       if (impulse[i] != 0.0)
         one_by_one.add_impulse(grains.position.z[i], grains.radius[i], impulse[i]);
     }
-    std::vector<double> first_run;
     for (int threads : {1, 2, 3}) {
       const ThreadCount use(threads);
       INFO("threads " << threads);

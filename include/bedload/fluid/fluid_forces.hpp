@@ -428,10 +428,7 @@ class DragAccumulator {
     const std::size_t faces = m_impulse.size() + 1;
     // Per thread: the cubics' terms, 32-byte aligned, then the cells' direct shares.
     const std::size_t stride = (terms_per_face * faces + m_impulse.size() + 3) / 4 * 4;
-    double largest = 0.0;
-    for (double r : grains.radius)
-      largest = std::max(largest, r);
-    const std::size_t run = faces_per_run(largest);
+    const std::size_t run = faces_per_run(grains.max_radius());
     m_partial.assign(static_cast<std::size_t>(threads) * stride + 3, 0.0);
     double* const partial =
         m_partial.data() + (4 - reinterpret_cast<std::uintptr_t>(m_partial.data()) / 8 % 4) % 4;
@@ -456,8 +453,8 @@ class DragAccumulator {
           for (k = 0; k < m; ++k) {
             const std::size_t i = first + k;
             if (j[i] != 0.0) {
-              add_terms(terms, terms + terms_per_face * faces, run, z[i], r[i], j[i], bottom[k],
-                        top[k], scale[k]);
+              add_terms<T>(terms, terms + terms_per_face * faces, run, z[i], r[i], j[i], bottom[k],
+                           top[k], scale[k]);
               j[i] = 0.0;
             }
           }
@@ -562,11 +559,12 @@ class DragAccumulator {
   // (run + 2r)³/(4r³) times the impulse, so a grain less than half a run tall (a small grain
   // among large ones) has its exact shares added to \p cells instead, as add_impulse() forms
   // them: it spans few cells.
-  // (\p bottom, \p top, \p scale: quotients() of the grain.)
+  // (\p bottom, \p top, \p scale: quotients() of the grain; T: the lanes of those cells.)
+  template <class T>
   void add_terms(double* terms, double* cells, std::size_t run, double z, double r, double impulse,
                  double bottom, double top, double scale) const noexcept {
     if (4.0 * r < static_cast<double>(run) * m_dz) {
-      add_impulse_to<double>(cells, z, r, impulse);
+      add_impulse_to<T>(cells, z, r, impulse);
       return;
     }
     const std::size_t n = m_impulse.size();
