@@ -226,10 +226,10 @@ class System {
   /// \brief The blocks of grains the threads take in every per-grain loop of the step: thread t
   /// of a team of grain_blocks().size() − 1 works on grains [blocks[t], blocks[t + 1]) (a team
   /// of another size, in the first step after the thread count changed, takes equal blocks
-  /// instead). The cuts follow the contact pass's balance of the threads and move at the end of
-  /// each step and after each list build. An external force may split its own per-grain loop
+  /// instead). The cuts even out the threads' times in those loops (the contact pass has cuts of
+  /// its own) and move at the end of each step. An external force may split its own per-grain loop
   /// the same way (parallel::block_of()), so that each grain's data stays in one core's cache.
-  [[nodiscard]] std::span<const std::size_t> grain_blocks() const noexcept { return m_cuts; }
+  [[nodiscard]] std::span<const std::size_t> grain_blocks() const noexcept { return m_grain_cuts; }
 
   /// \brief Number of pairs in contact (positive normal force) at the last force evaluation.
   [[nodiscard]] std::size_t contact_count() const noexcept { return m_contacts; }
@@ -386,6 +386,7 @@ class System {
     // The blocks move once a step, after the last loop that used them (a pass with a visitor,
     // not timed, leaves them as they are).
     m_contact_balance.update();
+    record_grain_times();
     refresh_cuts();
     m_time += m_dt;
     ++m_steps;
@@ -474,7 +475,7 @@ class System {
     // them in partner order), so that it finds them in its own cache in the force pass; the
     // slots, each entry's place in partner order, are scattered writes.
     BEDLOAD_OMP(parallel if (static_cast<std::ptrdiff_t>(n) >= parallel::min_parallel_items)) {
-      const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
+      const auto [begin, end] = contact_block(parallel::thread_index(), parallel::team_size());
       for (auto e = static_cast<std::size_t>(offsets[begin]);
            e < static_cast<std::size_t>(offsets[end]); ++e)
         was_touching[e] = 1;
@@ -503,12 +504,10 @@ class System {
     }
   }
 
-  // The grains [first, second) of thread t of a region of team threads. Every per-grain loop
-  // of the step (kicks, drift, the contact pass's rows, the gather, the damping) uses the same
-  // blocks, the contact pass's balanced cuts, so that each grain's data stays in the cache of
-  // one core from loop to loop; blocks that differed from loop to loop moved the grains near
-  // the cuts from core to core twice a step. Any blocks give the same bits.
-  [[nodiscard]] std::pair<std::size_t, std::size_t> grain_block(int t, int team) const noexcept {
+  // The rows [first, second) of thread t of a region of team threads in the contact pass (and
+  // the list's per-row buffers, filled where the pass will read them): the contact balancer's
+  // cuts, which even out the threads' times in that pass. Any blocks give the same bits.
+  [[nodiscard]] std::pair<std::size_t, std::size_t> contact_block(int t, int team) const noexcept {
     const std::size_t n = m_particles.size();
     if (team <= 1) return {0, n};
     if (static_cast<std::size_t>(team) + 1 == m_cuts.size()) {
@@ -517,16 +516,59 @@ class System {
     return m_contact_balance.rows(m_list.offsets().data(), n, t, team);
   }
 
-  // The blocks of grain_block() for the balancer's current shares and the list's rows: after
-  // every list build and every move of the shares.
+  // The grains [first, second) of thread t of a region of team threads in the per-grain loops
+  // of the step (the kicks and the drift, the gather with the external force, the damping): the
+  // cuts of a balancer of their own, timed on those loops. The contact pass's blocks would
+  // leave them uneven: its cuts give a thread whose rows store shares for an earlier block
+  // fewer rows, and the thread of the earlier block then also gathers those shares. The two
+  // sets of cuts lie close together, so few grains change cores between the loops. Any blocks
+  // give the same bits.
+  [[nodiscard]] std::pair<std::size_t, std::size_t> grain_block(int t, int team) const noexcept {
+    const std::size_t n = m_particles.size();
+    if (team <= 1) return {0, n};
+    if (static_cast<std::size_t>(team) + 1 == m_grain_cuts.size()) {
+      return {m_grain_cuts[static_cast<std::size_t>(t)],
+              m_grain_cuts[static_cast<std::size_t>(t) + 1]};
+    }
+    return {parallel::block_begin(n, t, team), parallel::block_begin(n, t + 1, team)};
+  }
+
+  // The blocks of contact_block() and grain_block() for the balancers' current shares and the
+  // list's rows: after every list build and every move of the shares.
   void refresh_cuts() {
     // Before the first force pass the balancer has no team yet: one block, all the grains.
+    const std::size_t n = m_particles.size();
     const int team = std::max(1, m_contact_balance.team());
     m_cuts.resize(static_cast<std::size_t>(team) + 1);
-    for (int t = 0; t <= team; ++t) {
-      m_cuts[static_cast<std::size_t>(t)] =
-          m_contact_balance.begin(m_list.offsets().data(), m_particles.size(), t);
+    for (int t = 0; t <= team; ++t)
+      m_cuts[static_cast<std::size_t>(t)] = m_contact_balance.begin(m_list.offsets().data(), n, t);
+    const int grain_team = std::max(1, m_grain_balance.team());
+    m_grain_cuts.resize(static_cast<std::size_t>(grain_team) + 1);
+    for (int t = 0; t <= grain_team; ++t) {
+      const double share = m_grain_balance.cut(t);  // 0 for the first, 1 past the last
+      m_grain_cuts[static_cast<std::size_t>(t)] =
+          std::min(n, static_cast<std::size_t>(std::llround(share * static_cast<double>(n))));
     }
+  }
+
+  // Ready the per-grain balancer for the team of a per-grain loop over \p n grains.
+  void prepare_grain_balance(std::size_t n) {
+    const int team = parallel::threads_for(n);
+    if (m_grain_balance.team() != team) {
+      m_grain_balance.prepare(team);
+      refresh_cuts();
+    }
+    m_grain_seconds.resize(static_cast<std::size_t>(team), 0.0);
+  }
+
+  // Hand the per-grain loops' times of this step to their balancer, which moves its shares.
+  void record_grain_times() noexcept {
+    const int team = m_grain_balance.team();
+    if (team < 2 || m_grain_seconds.size() != static_cast<std::size_t>(team)) return;
+    for (int t = 0; t < team; ++t)
+      m_grain_balance.record(t, team, m_grain_seconds[static_cast<std::size_t>(t)]);
+    m_grain_balance.update();
+    std::fill(m_grain_seconds.begin(), m_grain_seconds.end(), 0.0);
   }
 
   // Half kick of grains [begin, end): v += dt/2 F/m, ω += dt/2 T/I (\p Kicks 2: two half
@@ -610,10 +652,15 @@ class System {
     const bool listed = m_list.built_for(n);
     const bool pending = m_kick_pending;
     int moved = 0;
+    prepare_grain_balance(n);
+    double* seconds = m_grain_seconds.data();
+    const auto timed = m_grain_seconds.size();
     BEDLOAD_OMP(parallel reduction(|
                                    : moved) if (static_cast<std::ptrdiff_t>(n) >=
                                                 parallel::min_parallel_items)) {
-      const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
+      const auto start = std::chrono::steady_clock::now();
+      const int t = parallel::thread_index();
+      const auto [begin, end] = grain_block(t, parallel::team_size());
       if (pending) {
         kick_rows<2, true>(begin, end);
       } else {
@@ -621,6 +668,7 @@ class System {
       }
       drift_rows(begin, end);
       if (listed) moved |= m_list.moved_beyond_skin(m_particles, begin, end) ? 1 : 0;
+      if (static_cast<std::size_t>(t) < timed) seconds[t] += parallel::seconds_since(start);
     }
     m_forces_valid = false;
     m_forces_cleared = true;
@@ -1075,9 +1123,14 @@ class System {
   void gather_partner_forces(bool finish, bool then_kick, Block* external) noexcept {
     const auto n = static_cast<std::ptrdiff_t>(m_particles.size());
     const bool damp = m_parameters.local_damping > 0.0;
+    prepare_grain_balance(m_particles.size());
+    double* seconds = m_grain_seconds.data();
+    const auto timed = m_grain_seconds.size();
     BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
-      const auto [begin, end] = grain_block(parallel::thread_index(), parallel::team_size());
-      gather_rows(begin, end, parallel::thread_index());
+      const auto start = std::chrono::steady_clock::now();
+      const int t = parallel::thread_index();
+      const auto [begin, end] = grain_block(t, parallel::team_size());
+      gather_rows(begin, end, t);
       if (finish) {
         if constexpr (!std::is_same_v<Block, NoExternalForce>) {
           external->apply_block(m_particles, begin, end);
@@ -1085,6 +1138,7 @@ class System {
         if (damp) damp_rows(begin, end);
         if (then_kick) kick_rows(begin, end);
       }
+      if (static_cast<std::size_t>(t) < timed) seconds[t] += parallel::seconds_since(start);
     }
   }
 
@@ -1195,7 +1249,7 @@ class System {
       BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items)) {
         const auto start = std::chrono::steady_clock::now();
         const int t = parallel::thread_index();
-        const std::pair<std::size_t, std::size_t> block = grain_block(t, parallel::team_size());
+        const std::pair<std::size_t, std::size_t> block = contact_block(t, parallel::team_size());
         pass_begin[t] = block.first;
         pass_end[t] = block.second;
         if (t == 0) pass_team = parallel::team_size();
@@ -1266,7 +1320,10 @@ class System {
   std::vector<std::int32_t> m_slot;          // where entry e's share is stored in m_pair
   parallel::LoadBalancer m_contact_balance;  // the threads' shares of the contact pass
   parallel::FasterOfTwo m_prefetch_choice;   // with or without prefetch (Prefetch::automatic)
-  std::vector<std::size_t> m_cuts;           // and their grain blocks, see grain_block()
+  std::vector<std::size_t> m_cuts;           // and their blocks of rows, see contact_block()
+  parallel::LoadBalancer m_grain_balance;    // the threads' shares of the per-grain loops
+  std::vector<std::size_t> m_grain_cuts;     // and their blocks of grains, see grain_block()
+  std::vector<double> m_grain_seconds;       // per thread, its time in them this step
   std::vector<std::uint8_t> m_was_touching;
   std::vector<std::int32_t> m_last_row;   // per grain: the last row naming it as partner
   std::vector<std::size_t> m_pass_begin;  // the blocks of the last contact pass, per thread,
