@@ -328,6 +328,7 @@ int main(int argc, char** argv) {
                              {"coupling_period", c.coupling_period},
                              {"time_step", sim.grains().time_step()},
                              {"steps_per_contact", c.steps_per_contact},
+                             {"skin", sim.grains().neighbor_list().skin()},
                              {"fluid_time_step", c.fluid_time_step},
                              {"spinup", p.spinup},
                              {"duration", p.duration},

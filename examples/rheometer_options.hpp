@@ -105,6 +105,7 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
       {"coupling-period", "coupling period, s"},
       {"dt", "DEM time step, s (default: contact time / steps-per-contact)"},
       {"steps-per-contact", "DEM steps per contact"},
+      {"skin", "Verlet skin of the neighbor list, in d (0: 0.3)"},
       {"fluid-dt", "fluid time step, s"},
       {"spinup", "coupled flow before the steady-state search, s"},
       {"duration", "averaging time, s"},
@@ -172,6 +173,7 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
     set("coupling-period", c.coupling_period);
     set("dt", c.time_step);
     set("steps-per-contact", c.steps_per_contact);
+    set("skin", c.skin, d0);
     set("fluid-dt", c.fluid_time_step);
     set("spinup", p.spinup);
     set("duration", p.duration);

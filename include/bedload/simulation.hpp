@@ -74,6 +74,12 @@ struct SimulationConfig {
   double time_step = 0.0;
   /// \brief DEM steps per contact when time_step is 0.
   double steps_per_contact = 10.0;
+  /// \brief Verlet skin of the neighbor list, m: the pairs closer than contact + skin are
+  /// listed, and the list is rebuilt once a grain has moved half the skin. 0 chooses
+  /// 0.3 × diameter (resolved_skin()), the cheapest skin for the paper runs' flow
+  /// (docs/performance.md, "The neighbor skin of a moving bed"); a settled bed is cheaper with
+  /// less, a faster flow with more. Any skin gives the same contacts.
+  double skin = 0.0;
   /// \brief Fluid time step, s (error against it: docs/fluid.md).
   double fluid_time_step = 1e-3;
   /// \brief Reorder the grains in memory by neighbor cell every this many neighbor-list builds
@@ -119,6 +125,11 @@ struct SimulationConfig {
     require_positive("coupling_period", coupling_period);
     require_non_negative("time_step", time_step);
     require_positive("steps_per_contact", steps_per_contact);
+    if (!(skin >= 0.0 && skin <= diameter)) {
+      throw_parameter_error(
+          "skin", skin,
+          "[0, diameter = " + detail::format_value(diameter) + "] m (0: 0.3 diameter)");
+    }
     require_positive("fluid_time_step", fluid_time_step);
     if (fluid_time_step > coupling_period) {
       throw_parameter_error("fluid_time_step", fluid_time_step,
@@ -131,15 +142,15 @@ struct SimulationConfig {
                                 "] s (0: from the contact time)");
     }
     if (drag_spread_interval < 1) throw_parameter_error("drag_spread_interval", 0, ">= 1");
-    // The periodic cell must hold at least two interaction ranges (2 d + skin) of a grain.
-    const double least = 2.0 * 1.1 * diameter;
-    if (length_x < least)
-      throw_parameter_error("length_x", length_x,
-                            ">= 2.2 diameters = " + detail::format_value(least) + " m");
-    if (length_y < least)
-      throw_parameter_error("length_y", length_y,
-                            ">= 2.2 diameters = " + detail::format_value(least) + " m");
+    // The periodic cell must hold at least two interaction ranges (d + skin) of a grain.
+    const double least = 2.0 * (diameter + resolved_skin());
+    const std::string rule = ">= 2 (diameter + skin) = " + detail::format_value(least) + " m";
+    if (length_x < least) throw_parameter_error("length_x", length_x, rule);
+    if (length_y < least) throw_parameter_error("length_y", length_y, rule);
   }
+
+  /// \brief The skin the neighbor list uses: skin, or 0.3 × diameter if skin is 0.
+  [[nodiscard]] double resolved_skin() const noexcept { return skin > 0.0 ? skin : 0.3 * diameter; }
 };
 
 /// \brief The coupled DEM / fluid system, specialised at compile time on a Model bundle.
@@ -648,6 +659,7 @@ class Simulation {
     sp.time_step = c.time_step;
     sp.steps_per_contact = c.steps_per_contact;
     sp.sort_interval = c.sort_interval;
+    sp.skin = c.resolved_skin();
     return sp;
   }
 

@@ -1,7 +1,11 @@
+#include <algorithm>
 #include <bedload/contact/linear_spring_dashpot.hpp>
 #include <bedload/dem/system.hpp>
 #include <cmath>
 #include <limits>
+#include <numeric>
+#include <tuple>
+#include <vector>
 
 #include "support/catch.hpp"
 #include "support/random_gas.hpp"
@@ -218,6 +222,52 @@ TEST_CASE("pair forces conserve momentum and fixed grains never move") {
       REQUIRE(q.position[i] == start[i]);
       REQUIRE(q.velocity[i] == Vec3::Zero());
       REQUIRE(q.angular_velocity[i] == Vec3::Zero());
+    }
+  }
+}
+
+TEST_CASE("the neighbor skin changes how often the list is built, not the contacts") {
+  // A gas of 2000 grains stepped 400 times with skins of 0.05 d, 0.3 d (the Simulation's
+  // default) and 1 d: the smaller the skin, the more builds, but the same pairs touch at every
+  // step and the grains end where they do with the largest skin. The sums over a grain's
+  // contacts may take another order (the grains are reordered at other builds), so positions
+  // agree to round-off grown over 400 steps, not to the bit: 1e-12 m is 1e-10 of a diameter.
+  bedload_test::GasParameters g;
+  g.count = 2000;
+  g.length = 0.15;
+  g.speed = 0.5;
+  g.min_gap = 1e-5;
+  contact::LinearSpringDashpotParameters lp;
+  lp.normal_stiffness = 5e4;
+  const double d = 2.0 * g.radius;
+  auto run = [&](double skin) {
+    dem::SystemParameters sp;
+    sp.skin = skin * d;
+    dem::System<Law> sys(bedload_test::random_gas(g), dem::Domain(g.length, g.length, 0.0, 0.0),
+                         Law(lp), sp);
+    std::vector<std::size_t> contacts;
+    for (int s = 0; s < 400; ++s) {
+      sys.step();
+      contacts.push_back(sys.contact_count());
+    }
+    return std::tuple(std::move(contacts), sys.neighbor_list().build_count(), sys.particles());
+  };
+  const auto [contacts_wide, builds_wide, grains_wide] = run(1.0);
+  REQUIRE(std::accumulate(contacts_wide.begin(), contacts_wide.end(), std::size_t{0}) > 2000);
+  for (double skin : {0.05, 0.3}) {
+    INFO("skin " << skin << " d");
+    const auto [contacts, builds, grains] = run(skin);
+    REQUIRE(contacts == contacts_wide);
+    REQUIRE(builds > builds_wide);
+    for (std::size_t i = 0; i < grains.size(); ++i) {
+      // Match grains by id: the lists reorder them differently.
+      const std::size_t k = static_cast<std::size_t>(
+          std::find(grains_wide.id.begin(), grains_wide.id.end(), grains.id[i]) -
+          grains_wide.id.begin());
+      REQUIRE(k < grains_wide.size());
+      const Vec3 gap = dem::Domain(g.length, g.length)
+                           .minimum_image(grains.position[i] - grains_wide.position[k]);
+      REQUIRE(gap.norm() < 1e-12);
     }
   }
 }

@@ -29,6 +29,7 @@ set(cases
   "--fluid-dt=0.02|fluid_time_step"
   "--coupling-period=1e-6|--fluid-dt=1e-6|coupling_period"
   "--steps-per-contact=1|steps_per_contact"
+  "--skin=2|skin"
   "--dt=0.02|time_step"
   "--shear-rate-window=-1|shear-rate-window"
   "--min-inertial-number=0|min-inertial-number"

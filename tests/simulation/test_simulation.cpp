@@ -135,6 +135,21 @@ TEST_CASE("bad simulation parameters are refused before anything is built") {
                                 "coupling_period");
   BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.steps_per_contact = 1.0; }),
                                 "steps_per_contact");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.skin = -1e-4; }), "skin");
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) { c.skin = 2.0 * c.diameter; }), "skin");
+  // A skin that leaves the periodic cell less than two interaction ranges wide.
+  BEDLOAD_REQUIRE_THROWS_NAMING(bad([](auto& c) {
+                                  c.length_x = 3.0 * c.diameter;
+                                  c.skin = 0.6 * c.diameter;
+                                }),
+                                "length_x");
+}
+
+TEST_CASE("the neighbor skin is the config's, 0.3 d by default") {
+  SimulationConfig c = small_config();
+  REQUIRE(Simulation<PaperModel>(c).grains().neighbor_list().skin() == 0.3 * c.diameter);
+  c.skin = 0.1 * c.diameter;
+  REQUIRE(Simulation<PaperModel>(c).grains().neighbor_list().skin() == c.skin);
 }
 
 TEST_CASE("the watchdog stops a bad state with what, where and when, and never checkpoints it") {

@@ -536,12 +536,23 @@ class System {
   // The blocks of contact_block() and grain_block() for the balancers' current shares and the
   // list's rows: after every list build and every move of the shares.
   void refresh_cuts() {
+    refresh_contact_cuts();
+    refresh_grain_cuts();
+  }
+
+  // The blocks of contact_block(), from the contact balancer's shares and the list's rows.
+  void refresh_contact_cuts() {
     // Before the first force pass the balancer has no team yet: one block, all the grains.
     const std::size_t n = m_particles.size();
     const int team = std::max(1, m_contact_balance.team());
     m_cuts.resize(static_cast<std::size_t>(team) + 1);
     for (int t = 0; t <= team; ++t)
       m_cuts[static_cast<std::size_t>(t)] = m_contact_balance.begin(m_list.offsets().data(), n, t);
+  }
+
+  // The blocks of grain_block(), from the per-grain balancer's shares.
+  void refresh_grain_cuts() {
+    const std::size_t n = m_particles.size();
     const int grain_team = std::max(1, m_grain_balance.team());
     m_grain_cuts.resize(static_cast<std::size_t>(grain_team) + 1);
     for (int t = 0; t <= grain_team; ++t) {
@@ -556,7 +567,9 @@ class System {
     const int team = parallel::threads_for(n);
     if (m_grain_balance.team() != team) {
       m_grain_balance.prepare(team);
-      refresh_cuts();
+      refresh_grain_cuts();
+    } else if (m_grain_cuts.empty() || m_grain_cuts.back() != n) {
+      refresh_grain_cuts();  // the grain count changed since the cuts were made
     }
     m_grain_seconds.resize(static_cast<std::size_t>(team), 0.0);
   }
@@ -1232,7 +1245,7 @@ class System {
       const int team = parallel::threads_for(n);
       if (balance.team() != team) {
         balance.prepare(team);
-        refresh_cuts();
+        refresh_contact_cuts();
       }
       // Each thread notes its block, for the gather to know which partners were summed.
       const auto slots = static_cast<std::size_t>(std::max(1, parallel::thread_count()));
