@@ -1,5 +1,6 @@
 // The full coupled step of Simulation<PaperModel>: one coupling period (DEM with fluid forces,
-// averaging for φ, fluid solve), on the quick preset's bed and on the paper's 30 d × 30 d bed,
+// averaging for φ, fluid solve), on the quick preset's bed and on the paper's 30 d × 30 d bed
+// in their steady flows,
 // with the shares of the fluid solve, of one averaging pass (φ, the grains' velocity and drag)
 // and of one recorded sample (the contact stress as well).
 #include <benchmark/benchmark.h>
@@ -38,8 +39,11 @@ void coupled_period(benchmark::State& state) {
   const auto samples = static_cast<std::size_t>(state.range(2));
   const int side = static_cast<int>(state.range(0));
   Simulation<PaperModel> sim(config_for(side));
-  // The deposited bed after 0.5 s of flow, cached as a checkpoint in the working directory
-  // (the paper bed takes minutes to deposit); a stale or foreign file is simply rebuilt.
+  // The deposited bed in its steady flow, cached as a checkpoint in the working directory
+  // (the paper bed takes minutes to deposit and flow); a stale or foreign file is simply
+  // rebuilt. The paper bed needs about 10 s of flow to reach its steady transport (θ ≈ 0.53,
+  // grains saltating at up to 1.5 m/s), the quick bed about 1 s; a bed measured too early,
+  // nearly at rest, rebuilds its neighbor list a fraction as often as the runs do.
   const std::string cache = "bedload_coupled_bed_" + std::to_string(side) + ".bin";
   bool cached = false;
   if (std::filesystem::exists(cache)) {
@@ -50,11 +54,12 @@ void coupled_period(benchmark::State& state) {
     }
   }
   if (!cached) {
-    std::fprintf(stderr, "depositing the %d d bed and starting its flow (cached in %s)...\n", side,
+    std::fprintf(stderr, "depositing the %d d bed and letting it flow (cached in %s)...\n", side,
                  cache.c_str());
     sim.deposit();
-    for (int k = 0; k < 50; ++k)
-      sim.advance_period();  // let the flow start
+    const int periods = side <= 10 ? 200 : 1000;  // 2 s and 10 s
+    for (int k = 0; k < periods; ++k)
+      sim.advance_period();
     sim.save_checkpoint(cache);
   }
   double fluid_seconds = 0.0;

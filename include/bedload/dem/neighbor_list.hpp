@@ -507,7 +507,10 @@ class NeighborList {
 
  private:
   // One thread's share of a build.
-  struct Chunk {
+  // Each on cache lines of its own: a thread's push_backs write its vectors' end pointers at
+  // every pair, and a Chunk that shared a line with the next thread's (144 bytes each, packed
+  // in m_chunks) made the two cores take the line from each other all through the listing.
+  struct alignas(64) Chunk {
     std::vector<std::int32_t> neighbors;
     std::vector<std::int8_t> image_x;
     std::vector<std::int8_t> image_y;
