@@ -105,7 +105,7 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
       {"coupling-period", "coupling period, s"},
       {"dt", "DEM time step, s (default: contact time / steps-per-contact)"},
       {"steps-per-contact", "DEM steps per contact"},
-      {"skin", "Verlet skin of the neighbor list, in d (0: 0.3)"},
+      {"skin", "Verlet skin of the neighbor list, in d (0: 0.25)"},
       {"fluid-dt", "fluid time step, s"},
       {"spinup", "coupled flow before the steady-state search, s"},
       {"duration", "averaging time, s"},

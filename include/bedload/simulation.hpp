@@ -76,9 +76,10 @@ struct SimulationConfig {
   double steps_per_contact = 10.0;
   /// \brief Verlet skin of the neighbor list, m: the pairs closer than contact + skin are
   /// listed, and the list is rebuilt once a grain has moved half the skin. 0 chooses
-  /// 0.3 × diameter (resolved_skin()), the cheapest skin for the paper runs' flow
-  /// (docs/performance.md, "The neighbor skin of a moving bed"); a settled bed is cheaper with
-  /// less, a faster flow with more. Any skin gives the same contacts.
+  /// 0.25 × diameter (resolved_skin()): in the paper runs' flow as fast as the cheapest skin,
+  /// 0.3 d, for 5% less memory (docs/performance.md, "The neighbor skin of a moving bed"); a
+  /// settled bed is cheaper with less, a faster flow with more. Any skin gives the same
+  /// contacts.
   double skin = 0.0;
   /// \brief Fluid time step, s (error against it: docs/fluid.md).
   double fluid_time_step = 1e-3;
@@ -128,7 +129,7 @@ struct SimulationConfig {
     if (!(skin >= 0.0 && skin <= diameter)) {
       throw_parameter_error(
           "skin", skin,
-          "[0, diameter = " + detail::format_value(diameter) + "] m (0: 0.3 diameter)");
+          "[0, diameter = " + detail::format_value(diameter) + "] m (0: 0.25 diameter)");
     }
     require_positive("fluid_time_step", fluid_time_step);
     if (fluid_time_step > coupling_period) {
@@ -149,8 +150,8 @@ struct SimulationConfig {
     if (length_y < least) throw_parameter_error("length_y", length_y, rule);
   }
 
-  /// \brief The skin the neighbor list uses: skin, or 0.3 × diameter if skin is 0.
-  [[nodiscard]] double resolved_skin() const noexcept { return skin > 0.0 ? skin : 0.3 * diameter; }
+  /// \brief The skin the neighbor list uses: skin, or 0.25 × diameter if skin is 0.
+  [[nodiscard]] double resolved_skin() const noexcept { return skin > 0.0 ? skin : 0.25 * diameter; }
 };
 
 /// \brief The coupled DEM / fluid system, specialised at compile time on a Model bundle.

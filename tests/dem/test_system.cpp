@@ -227,7 +227,7 @@ TEST_CASE("pair forces conserve momentum and fixed grains never move") {
 }
 
 TEST_CASE("the neighbor skin changes how often the list is built, not the contacts") {
-  // A gas of 2000 grains stepped 400 times with skins of 0.05 d, 0.3 d (the Simulation's
+  // A gas of 2000 grains stepped 400 times with skins of 0.05 d, 0.3 d (near the Simulation's
   // default) and 1 d: the smaller the skin, the more builds, but the same pairs touch at every
   // step and the grains end where they do with the largest skin. The sums over a grain's
   // contacts may take another order (the grains are reordered at other builds), so positions

@@ -145,9 +145,9 @@ TEST_CASE("bad simulation parameters are refused before anything is built") {
                                 "length_x");
 }
 
-TEST_CASE("the neighbor skin is the config's, 0.3 d by default") {
+TEST_CASE("the neighbor skin is the config's, 0.25 d by default") {
   SimulationConfig c = small_config();
-  REQUIRE(Simulation<PaperModel>(c).grains().neighbor_list().skin() == 0.3 * c.diameter);
+  REQUIRE(Simulation<PaperModel>(c).grains().neighbor_list().skin() == 0.25 * c.diameter);
   c.skin = 0.1 * c.diameter;
   REQUIRE(Simulation<PaperModel>(c).grains().neighbor_list().skin() == c.skin);
 }
