@@ -151,7 +151,9 @@ struct SimulationConfig {
   }
 
   /// \brief The skin the neighbor list uses: skin, or 0.25 × diameter if skin is 0.
-  [[nodiscard]] double resolved_skin() const noexcept { return skin > 0.0 ? skin : 0.25 * diameter; }
+  [[nodiscard]] double resolved_skin() const noexcept {
+    return skin > 0.0 ? skin : 0.25 * diameter;
+  }
 };
 
 /// \brief The coupled DEM / fluid system, specialised at compile time on a Model bundle.
