@@ -15,6 +15,7 @@
 #include <bedload/dem/particle_store.hpp>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <span>
 #include <string>
@@ -124,16 +125,15 @@ class ProfileSampler {
     // Each thread sums a contiguous block of grains (then of contacts) into its own fields;
     // the blocks are added in thread order, so a given thread count always gives the same bits.
     const int threads = parallel::threads_for(grains.size());
-    m_partial.resize(static_cast<std::size_t>(threads));
-    m_thread_weights.resize(static_cast<std::size_t>(threads));
+    m_parts.resize(static_cast<std::size_t>(threads));
     int team_used = 1;
     BEDLOAD_OMP(parallel num_threads(threads)) {
       const int t = parallel::thread_index();
       const int team = parallel::team_size();
       if (t == 0) team_used = team;
-      Profile& part = m_partial[t];
-      part = Profile(n);
-      std::vector<Weight>& weights = m_thread_weights[t];
+      Profile& part = m_parts[t].profile;
+      clear(part, n);
+      std::vector<Weight>& weights = m_parts[t].weights;
       weights.clear();
       const std::size_t end = parallel::block_begin(grains.size(), t + 1, team);
       for (std::size_t i = parallel::block_begin(grains.size(), t, team); i < end; ++i) {
@@ -158,7 +158,7 @@ class ProfileSampler {
             w = m_kernel.volume(z, r, m_grid.lower(k), m_grid.lower(k) + m_grid.dz());
           }
           if (w == 0.0) continue;
-          weights.push_back({i, k, w});
+          weights.push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(k), w});
           part.volume[k] += w;
           part.velocity[k] += w * v;
           part.drag[k] += w * f;
@@ -168,7 +168,7 @@ class ProfileSampler {
     const int team = team_used;
     Profile out(n);
     for (int t = 0; t < team; ++t) {
-      const Profile& part = m_partial[t];
+      const Profile& part = m_parts[t].profile;
       for (std::size_t k = 0; k < n; ++k) {
         out.centres[k] += part.centres[k];
         out.volume[k] += part.volume[k];
@@ -185,12 +185,12 @@ class ProfileSampler {
     const std::size_t records = contacts ? contacts->records().size() : 0;
     BEDLOAD_OMP(parallel num_threads(team)) {
       const int t = parallel::thread_index();
-      Profile& part = m_partial[t];
+      Profile& part = m_parts[t].profile;
       // A grain's weights are consecutive: its v′ ⊗ v′ and m/(V_p V_slab) are formed once.
       std::size_t grain = std::numeric_limits<std::size_t>::max();
       Tensor vv = Tensor::Zero();
       double kinetic_scale = 0.0;
-      for (const auto& [i, k, w] : m_thread_weights[t]) {
+      for (const auto& [i, k, w] : m_parts[t].weights) {
         if (i != grain) {
           grain = i;
           const Vec3 vp = grains.velocity[i] - mean_velocity_at(out, grains.position.z[i]);
@@ -207,7 +207,7 @@ class ProfileSampler {
       }
     }
     for (int t = 0; t < team; ++t) {
-      const Profile& part = m_partial[t];
+      const Profile& part = m_parts[t].profile;
       for (std::size_t k = 0; k < n; ++k) {
         out.fluctuation[k] += part.fluctuation[k];
         out.kinetic_stress[k] += part.kinetic_stress[k];
@@ -221,11 +221,33 @@ class ProfileSampler {
   }
 
  private:
+  // A grain's volume in a slab (16 bytes: a sample of the paper bed holds about 3.5e5).
   struct Weight {
-    std::size_t grain;
-    std::size_t slab;
+    std::uint32_t grain;
+    std::uint32_t slab;
     double volume;
   };
+
+  // One thread's share of a sample, on cache lines of its own: each push_back of a thread's
+  // weights writes the vector's end pointer, and with the threads' vectors side by side in one
+  // array the two cores took that line from each other at every slab (a sample of the steady
+  // paper bed without contact stress took 5.4 ms at two threads against 4.0 ms at one).
+  struct alignas(64) ThreadPart {
+    Profile profile;
+    std::vector<Weight> weights;
+  };
+
+  // \p p zeroed for \p n slabs, keeping its arrays' memory.
+  static void clear(Profile& p, std::size_t n) {
+    p.volume.assign(n, 0.0);
+    p.phi.assign(n, 0.0);
+    p.velocity.assign(n, Vec3::Zero());
+    p.drag.assign(n, 0.0);
+    p.fluctuation.assign(n, Tensor::Zero());
+    p.centres.assign(n, 0.0);
+    p.kinetic_stress.assign(n, Tensor::Zero());
+    p.contact_stress.assign(n, Tensor::Zero());
+  }
 
   static constexpr bool has_cumulative_volume = requires(const Kernel& k, double z) {
     k.volume_below(z, z, z);
@@ -388,8 +410,7 @@ class ProfileSampler {
   Kernel m_kernel;
   bool m_include_fixed;
   ContactSharing m_sharing;
-  mutable std::vector<std::vector<Weight>> m_thread_weights;
-  mutable std::vector<Profile> m_partial;
+  mutable std::vector<ThreadPart> m_parts;
 };
 
 }  // namespace bedload::averaging
