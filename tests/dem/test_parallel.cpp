@@ -484,3 +484,35 @@ TEST_CASE("the averaging agrees across thread counts to round-off") {
   for (std::size_t k = 2; k < profiles.size(); ++k)
     REQUIRE(close(profiles[k], profiles[k % 2]));
 }
+
+TEST_CASE("a sampler used again, at other thread counts, gives a new sampler's profile") {
+  // The sampler keeps each thread's weights and partial fields from sample to sample and zeroes
+  // them in place: every field of a later sample, at a thread count the sampler has or has not
+  // run before, must be the bits a sampler used for the first time gives at that thread count.
+  auto sys = make_gas(0);
+  for (int s = 0; s < 200; ++s)
+    sys.step();
+  averaging::ContactRecorder contacts(sys.particles());
+  sys.step(dem::NoExternalForce{}, contacts);
+  const auto grid = averaging::SlabGrid::covering(-0.01, 0.2, 0.0002);
+  const double area = 0.15 * 0.15;
+  const averaging::ProfileSampler<averaging::Slab> reused(grid, area, {}, true,
+                                                          averaging::ContactSharing::grain_volume);
+  for (int threads : {2, 1, 3, 2}) {
+    INFO(threads << " threads");
+    ThreadCount use(threads);
+    const averaging::ProfileSampler<averaging::Slab> fresh(grid, area, {}, true,
+                                                           averaging::ContactSharing::grain_volume);
+    const auto expected = fresh.sample(sys.particles(), {}, &contacts);
+    reused.sample(sys.particles());  // without contacts, so that stale contact stress would show
+    const auto again = reused.sample(sys.particles(), {}, &contacts);
+    REQUIRE(again.volume == expected.volume);
+    REQUIRE(again.phi == expected.phi);
+    REQUIRE(again.velocity == expected.velocity);
+    REQUIRE(again.drag == expected.drag);
+    REQUIRE(again.fluctuation == expected.fluctuation);
+    REQUIRE(again.centres == expected.centres);
+    REQUIRE(again.kinetic_stress == expected.kinetic_stress);
+    REQUIRE(again.contact_stress == expected.contact_stress);
+  }
+}

@@ -53,15 +53,19 @@ struct Profile {
   std::vector<Tensor> contact_stress;
 
   /// \brief Empty fields for \p n slabs.
-  explicit Profile(std::size_t n = 0)
-      : volume(n, 0.0),
-        phi(n, 0.0),
-        velocity(n, Vec3::Zero()),
-        drag(n, 0.0),
-        fluctuation(n, Tensor::Zero()),
-        centres(n, 0.0),
-        kinetic_stress(n, Tensor::Zero()),
-        contact_stress(n, Tensor::Zero()) {}
+  explicit Profile(std::size_t n = 0) { reset(n); }
+
+  /// \brief Every field zero for \p n slabs, keeping the arrays' memory where it suffices.
+  void reset(std::size_t n) {
+    volume.assign(n, 0.0);
+    phi.assign(n, 0.0);
+    velocity.assign(n, Vec3::Zero());
+    drag.assign(n, 0.0);
+    fluctuation.assign(n, Tensor::Zero());
+    centres.assign(n, 0.0);
+    kinetic_stress.assign(n, Tensor::Zero());
+    contact_stress.assign(n, Tensor::Zero());
+  }
 
   /// \brief Number of slabs.
   [[nodiscard]] std::size_t size() const noexcept { return phi.size(); }
@@ -132,7 +136,7 @@ class ProfileSampler {
       const int team = parallel::team_size();
       if (t == 0) team_used = team;
       Profile& part = m_parts[t].profile;
-      clear(part, n);
+      part.reset(n);
       std::vector<Weight>& weights = m_parts[t].weights;
       weights.clear();
       const std::size_t end = parallel::block_begin(grains.size(), t + 1, team);
@@ -231,23 +235,12 @@ class ProfileSampler {
   // One thread's share of a sample, on cache lines of its own: each push_back of a thread's
   // weights writes the vector's end pointer, and with the threads' vectors side by side in one
   // array the two cores took that line from each other at every slab (a sample of the steady
-  // paper bed without contact stress took 5.4 ms at two threads against 4.0 ms at one).
+  // paper bed without contact stress took 4.4 ms at two threads against 4.0 ms at one, and
+  // 2.0 ms at two threads once apart).
   struct alignas(64) ThreadPart {
     Profile profile;
     std::vector<Weight> weights;
   };
-
-  // \p p zeroed for \p n slabs, keeping its arrays' memory.
-  static void clear(Profile& p, std::size_t n) {
-    p.volume.assign(n, 0.0);
-    p.phi.assign(n, 0.0);
-    p.velocity.assign(n, Vec3::Zero());
-    p.drag.assign(n, 0.0);
-    p.fluctuation.assign(n, Tensor::Zero());
-    p.centres.assign(n, 0.0);
-    p.kinetic_stress.assign(n, Tensor::Zero());
-    p.contact_stress.assign(n, Tensor::Zero());
-  }
 
   static constexpr bool has_cumulative_volume = requires(const Kernel& k, double z) {
     k.volume_below(z, z, z);
