@@ -294,20 +294,21 @@ class Simulation {
     const double end = m_dem.time() + period;
     // The fluid forces, applied by the DEM step block by block in its gather-and-kick region
     // (dem::BlockExternalForce); the cells' hindrance is evaluated once for the period.
-    typename decltype(m_forces)::template Blocks<fluid::Column<MixingLengthType>> add_fluid(
+    typename decltype(m_forces)::template Blocks<fluid::Column<MixingLengthType>> fluid_blocks(
         m_forces, m_dem.domain(), m_column, &m_grain_drag);
+    m_grain_impulse.assign(m_dem.particles().size(), 0.0);
+    ForcesAndImpulse<decltype(fluid_blocks)> add_fluid(fluid_blocks, *this);
     const auto steps = static_cast<std::size_t>(std::llround(period / m_dem.time_step()));
     const std::size_t every = samples > 0 ? std::max<std::size_t>(1, steps / samples) : 0;
     m_samples.clear();
     double collected = 0.0;
-    m_grain_impulse.assign(m_dem.particles().size(), 0.0);
     bool last_recorded = false;  // the period's last step is its last sample
     // Whether a step starting at time t belongs to the period.
     const auto in_period = [&](double t) { return t + 0.5 * m_dem.time_step() < end; };
     for (std::size_t s = 1; in_period(m_dem.time()); ++s) {
       const bool record = every > 0 && s % every == 0 && m_samples.size() < samples;
       last_recorded = record;
-      const std::size_t sorts = m_dem.neighbor_list().sort_count();
+      add_fluid.begin_step();
       if (record) {
         m_contacts.clear();
         const double t = m_dem.time();
@@ -320,10 +321,6 @@ class Simulation {
       } else {
         m_dem.step(add_fluid);
       }
-      if (m_dem.neighbor_list().sort_count() != sorts) {  // the grains were reordered
-        dem::permute(m_grain_impulse, m_dem.neighbor_list().permutation());
-      }
-      collect_drag(m_dem.time_step());
       collected += m_dem.time_step();
       if (s % m_config.drag_spread_interval == 0) spread_drag();
     }
@@ -695,24 +692,56 @@ class Simulation {
                                cells_below + probe.cells() + cells_above);
   }
 
-  // Sum each grain's streamwise drag impulse of this step.
-  void collect_drag(double dt) noexcept {
-    const std::size_t n = m_grain_impulse.size();
-    double* impulse = m_grain_impulse.data();
-    const double* drag = m_grain_drag.data();
-    const std::span<const std::size_t> blocks = m_dem.grain_blocks();
-    BEDLOAD_OMP(parallel if (static_cast<std::ptrdiff_t>(n) >= parallel::min_parallel_items)) {
-      // Plain variables, not a structured binding: clang 14 cannot name a binding inside
-      // the OpenMP simd construct below.
-      const std::pair<std::size_t, std::size_t> block =
-          parallel::block_of(blocks, n, parallel::thread_index(), parallel::team_size());
-      const std::size_t begin = block.first;
-      const std::size_t end = block.second;
+  // The fluid forces of a coupling period as the DEM step's block force (\p Blocks, a
+  // fluid::FluidForces::Blocks), which also sums each grain's streamwise drag impulse of the
+  // step into m_grain_impulse, impulse += drag dt, in the same pass over the grain's block (in
+  // the step's gather region, while the drag is in cache, instead of a parallel loop of its
+  // own after the step). Only the step's last force evaluation, at its end positions, adds: a
+  // step that starts with stale forces evaluates them first at its start positions too. When
+  // the list build reorders the grains, the impulses are reordered with them before the add.
+  template <class Blocks>
+  class ForcesAndImpulse {
+   public:
+    ForcesAndImpulse(Blocks& forces, Simulation& simulation) noexcept
+        : m_forces(&forces),
+          m_simulation(&simulation),
+          m_sorts(simulation.m_dem.neighbor_list().sort_count()),
+          m_dt(simulation.m_dem.time_step()) {}
+
+    // Call before each step.
+    void begin_step() noexcept { m_skip = !m_simulation->m_dem.forces_valid(); }
+
+    void prepare(dem::ParticleStore& grains) {
+      m_forces->prepare(grains);
+      const auto& list = m_simulation->m_dem.neighbor_list();
+      if (list.sort_count() != m_sorts) {  // the grains were reordered
+        dem::permute(m_simulation->m_grain_impulse, list.permutation());
+        m_sorts = list.sort_count();
+      }
+      m_collect = !m_skip;
+      m_skip = false;
+    }
+
+    void apply_block(dem::ParticleStore& grains, std::size_t begin,
+                     std::size_t end) const noexcept {
+      m_forces->apply_block(grains, begin, end);
+      if (!m_collect) return;
+      double* impulse = m_simulation->m_grain_impulse.data();
+      const double* drag = m_simulation->m_grain_drag.data();
+      const double dt = m_dt;
       BEDLOAD_OMP(simd)
       for (std::size_t i = begin; i < end; ++i)
         impulse[i] += drag[i] * dt;
     }
-  }
+
+   private:
+    Blocks* m_forces;
+    Simulation* m_simulation;
+    std::size_t m_sorts;
+    double m_dt;
+    bool m_skip = false;     // the step's next evaluation is the extra one at its start
+    bool m_collect = false;  // the current evaluation adds the impulses
+  };
 
   // Hand the summed impulses to the fluid cells, from the grains' current positions.
   void spread_drag() { m_drag.spread(m_dem.particles(), m_grain_impulse); }

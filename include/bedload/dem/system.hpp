@@ -66,11 +66,13 @@ struct NoExternalForce {
 
 /// \brief An external force that System::step() applies one block of grains at a time, inside
 /// the parallel region that also gathers the contact forces and gives the closing half kick
-/// (one region for the three instead of three over the same grains): `prepare(particles)` once
-/// per force evaluation, on one thread, then `apply_block(particles, begin, end)` by each thread
-/// for its grains [begin, end), after their contact forces and weight and before the damping
-/// and the kick. The blocks are disjoint, so apply_block() must write only the data of its own
-/// grains; what a grain receives must not depend on the blocks (then the step's bits do not
+/// (one region for the three instead of three over the same grains; without a contact visitor,
+/// the contact pass runs in that region too): `prepare(particles)` once per force evaluation,
+/// on one thread, before the contact pass (the forces are not yet formed; the positions and
+/// velocities are those the forces are evaluated at), then `apply_block(particles, begin, end)`
+/// by each thread for its grains [begin, end), after their contact forces and weight and before
+/// the damping and the kick. The blocks are disjoint, so apply_block() must write only the data of
+/// its own grains; what a grain receives must not depend on the blocks (then the step's bits do not
 /// either), and it must not throw (it runs inside an OpenMP region). fluid::FluidForces::Blocks
 /// is one. Any other callable is called once as `external(particles)`, between the gather and
 /// the kick.
@@ -259,6 +261,10 @@ class System {
 
   /// \brief Mark the stored forces stale, after the caller changed positions or velocities.
   void invalidate_forces() noexcept { m_forces_valid = false; }
+  /// \brief Whether the stored forces are those of the current positions. When they are not,
+  /// the next step first evaluates them there (an extra force evaluation, the external force's
+  /// included) before its own at the drifted positions.
+  [[nodiscard]] bool forces_valid() const noexcept { return m_forces_valid; }
 
   /// \brief Write the whole state (grains, forces, neighbor list with history, clock) to a
   /// checkpoint: a run restored from it continues bit for bit.
@@ -1135,24 +1141,28 @@ class System {
   template <class Block>
   void gather_partner_forces(bool finish, bool then_kick, Block* external) noexcept {
     const auto n = static_cast<std::ptrdiff_t>(m_particles.size());
-    const bool damp = m_parameters.local_damping > 0.0;
     prepare_grain_balance(m_particles.size());
-    double* seconds = m_grain_seconds.data();
-    const auto timed = m_grain_seconds.size();
     BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
-      const auto start = std::chrono::steady_clock::now();
-      const int t = parallel::thread_index();
-      const auto [begin, end] = grain_block(t, parallel::team_size());
-      gather_rows(begin, end, t);
-      if (finish) {
-        if constexpr (!std::is_same_v<Block, NoExternalForce>) {
-          external->apply_block(m_particles, begin, end);
-        }
-        if (damp) damp_rows(begin, end);
-        if (then_kick) kick_rows(begin, end);
-      }
-      if (static_cast<std::size_t>(t) < timed) seconds[t] += parallel::seconds_since(start);
+      gather_block(parallel::thread_index(), parallel::team_size(), finish, then_kick, external);
     }
+  }
+
+  // The part of gather_partner_forces() that thread \p t of a team of \p team threads does, on
+  // its grain block (prepare_grain_balance() first, outside the region).
+  template <class Block>
+  void gather_block(int t, int team, bool finish, bool then_kick, Block* external) noexcept {
+    const auto start = std::chrono::steady_clock::now();
+    const auto [begin, end] = grain_block(t, team);
+    gather_rows(begin, end, t);
+    if (finish) {
+      if constexpr (!std::is_same_v<Block, NoExternalForce>) {
+        external->apply_block(m_particles, begin, end);
+      }
+      if (m_parameters.local_damping > 0.0) damp_rows(begin, end);
+      if (then_kick) kick_rows(begin, end);
+    }
+    if (static_cast<std::size_t>(t) < m_grain_seconds.size())
+      m_grain_seconds[static_cast<std::size_t>(t)] += parallel::seconds_since(start);
   }
 
   // The gather of gather_partner_forces() for grains [begin, end), by thread \p t of the team.
@@ -1232,13 +1242,25 @@ class System {
   //
   // With no external force or a BlockExternalForce, the external force, the damping and (with
   // \p then_kick) the closing half kick of the step are given in the gather's parallel region
-  // (gather_partner_forces()); returns whether the kick was.
+  // (gather_partner_forces()); returns whether the kick was. Without a visitor the contact pass
+  // and the gather share one parallel region, the gather starting after a barrier: one fork and
+  // join fewer per step (on the development VM a fork and join costs about 3.5 µs and a
+  // barrier 1.6 µs, of a step of about 330 µs on the paper bed at two threads).
   template <class External, class Visitor>
   bool compute_forces(External& external, Visitor& visit, bool then_kick) {
     ParticleStore& p = m_particles;
     const std::size_t n = p.size();
     std::size_t contacts = 0;
     const std::size_t width = simd::dispatch_width();
+    using Plain = std::remove_cvref_t<External>;
+    constexpr bool none = std::is_same_v<Plain, NoExternalForce>;
+    constexpr bool blockwise = BlockExternalForce<Plain>;
+    using Block = std::conditional_t<blockwise, Plain, NoExternalForce>;
+    Block* block_force = nullptr;
+    if constexpr (blockwise) {
+      block_force = &external;
+      external.prepare(p);
+    }
     if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
       const auto rows = static_cast<std::ptrdiff_t>(n);
       parallel::LoadBalancer& balance = m_contact_balance;
@@ -1253,42 +1275,40 @@ class System {
       m_pass_end.resize(slots);
       std::size_t* pass_begin = m_pass_begin.data();
       std::size_t* pass_end = m_pass_end.data();
-      int pass_team = 1;
       const auto mode = m_parameters.prefetch;
       const bool prefetch =
           mode == SystemParameters::Prefetch::always ||
           (mode == SystemParameters::Prefetch::automatic && m_prefetch_choice.use_second());
+      prepare_grain_balance(n);
+      const bool finish = none || blockwise;
+      double pass_seconds = 0.0;
+      // The contact pass and then, after a barrier (cheaper than a second fork and join), the
+      // gather with what comes after it (gather_partner_forces()), in one parallel region.
       const auto pass_start = std::chrono::steady_clock::now();
       BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items)) {
         const auto start = std::chrono::steady_clock::now();
         const int t = parallel::thread_index();
-        const std::pair<std::size_t, std::size_t> block = contact_block(t, parallel::team_size());
+        const int team_size = parallel::team_size();
+        const std::pair<std::size_t, std::size_t> block = contact_block(t, team_size);
         pass_begin[t] = block.first;
         pass_end[t] = block.second;
-        if (t == 0) pass_team = parallel::team_size();
+        if (t == 0) m_pass_team = team_size;  // read by the gather, after the barrier
         contacts += block_forces_dispatched(width, block.first, block.second, visit, prefetch);
-        balance.record(t, parallel::team_size(), parallel::seconds_since(start));
+        balance.record(t, team_size, parallel::seconds_since(start));
+        BEDLOAD_OMP(barrier)
+        if (t == 0) pass_seconds = parallel::seconds_since(pass_start);
+        gather_block(t, team_size, finish, then_kick, block_force);
       }
-      if (mode == SystemParameters::Prefetch::automatic)
-        m_prefetch_choice.record(parallel::seconds_since(pass_start));
-      m_pass_team = pass_team;
+      if (mode == SystemParameters::Prefetch::automatic) m_prefetch_choice.record(pass_seconds);
     } else {
       m_pass_begin.assign(1, 0);
       m_pass_end.assign(1, n);
       m_pass_team = 1;
       contacts = block_forces_dispatched(
           width, 0, n, visit, m_parameters.prefetch == SystemParameters::Prefetch::always);
+      gather_partner_forces<Block>(none || blockwise, then_kick, block_force);
     }
     m_forces_cleared = false;  // the pass has added to them
-    using Plain = std::remove_cvref_t<External>;
-    constexpr bool none = std::is_same_v<Plain, NoExternalForce>;
-    constexpr bool blockwise = BlockExternalForce<Plain>;
-    if constexpr (blockwise) {
-      external.prepare(p);
-      gather_partner_forces(true, then_kick, &external);
-    } else {
-      gather_partner_forces<NoExternalForce>(none, then_kick, nullptr);
-    }
     m_contacts = contacts;
     if constexpr (!none && !blockwise) {
       external(p);
