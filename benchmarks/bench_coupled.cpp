@@ -5,12 +5,16 @@
 // and of one recorded sample (the contact stress as well).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <bedload/core/parallel.hpp>
 #include <bedload/simulation.hpp>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <vector>
+
+#include "cpu_pin.hpp"
 
 namespace {
 
@@ -30,18 +34,12 @@ bedload::SimulationConfig config_for(int cells) {
   return c;
 }
 
-// Arguments: the bed side in d (10: quick preset, 30: paper-theta-0.5), the threads, and the
-// averaging samples (contact stress included) per period, as bedload_rheometer's
-// --samples-per-period.
-void coupled_period(benchmark::State& state) {
+// Load \p sim (made from config_for(side)) with the deposited bed in its steady flow, cached
+// as a checkpoint in the working directory (the paper bed takes minutes to deposit and flow); a
+// stale or foreign file is simply rebuilt.
+void steady_bed(bedload::Simulation<bedload::PaperModel>& sim, int side) {
   using namespace bedload;
-  parallel::set_thread_count(static_cast<int>(state.range(1)));
-  const auto samples = static_cast<std::size_t>(state.range(2));
-  const int side = static_cast<int>(state.range(0));
-  Simulation<PaperModel> sim(config_for(side));
-  // The deposited bed in its steady flow, cached as a checkpoint in the working directory
-  // (the paper bed takes minutes to deposit and flow); a stale or foreign file is simply
-  // rebuilt. The paper bed needs about 10 s of flow to reach its steady transport (θ ≈ 0.53,
+  // The paper bed needs about 10 s of flow to reach its steady transport (θ ≈ 0.53,
   // grains saltating at up to 1.5 m/s), the quick bed about 1 s; a bed measured too early,
   // nearly at rest, rebuilds its neighbor list a fraction as often as the runs do.
   const std::string cache = "bedload_coupled_bed_" + std::to_string(side) + ".bin";
@@ -62,6 +60,18 @@ void coupled_period(benchmark::State& state) {
       sim.advance_period();
     sim.save_checkpoint(cache);
   }
+}
+
+// Arguments: the bed side in d (10: quick preset, 30: paper-theta-0.5), the threads, and the
+// averaging samples (contact stress included) per period, as bedload_rheometer's
+// --samples-per-period.
+void coupled_period(benchmark::State& state) {
+  using namespace bedload;
+  parallel::set_thread_count(static_cast<int>(state.range(1)));
+  const auto samples = static_cast<std::size_t>(state.range(2));
+  const int side = static_cast<int>(state.range(0));
+  Simulation<PaperModel> sim(config_for(side));
+  steady_bed(sim, side);
   double fluid_seconds = 0.0;
   double averaging_seconds = 0.0;
   double period_seconds = 0.0;
@@ -110,6 +120,71 @@ void coupled_period(benchmark::State& state) {
   state.counters["shields"] = sim.shields_number();
 }
 
+// The coupled step's parallel efficiency, measured as bench_dem_step's *_thread_scaling rows
+// measure the DEM step's: one Simulation (the paper bed in its steady flow, one recorded sample
+// per period as in the paper presets) advances in alternate coupling periods at one thread
+// pinned to each CPU in turn and at `threads` threads, the order rotating from one iteration to
+// the next, so that every rate is taken on the same flow in the same minutes of the host (rates
+// from separate rows differ by the host's drift, 10-20% on the development VM). A period is
+// 555 steps; the load balancers' shares move to a new team within its first few tens of steps.
+// Reports the rates and
+//  - efficiency: rate(threads) / Σ over those CPUs of rate(one thread on it);
+//  - efficiency_vs_fastest: rate(threads) / (threads × the fastest core's one-thread rate).
+// Where the CPUs cannot be pinned, the one-thread periods run where the system puts them and
+// both compare with their mean rate.
+void coupled_thread_scaling(benchmark::State& state) {
+  using namespace bedload;
+  using clock = std::chrono::steady_clock;
+  const int threads = static_cast<int>(state.range(0));
+  const int side = 30;
+  const bedload_bench::CpuPin pins;
+  const bool pinned = static_cast<int>(pins.cpus().size()) >= threads && pins.pin(pins.cpus()[0]);
+  pins.release();
+  const auto singles = static_cast<std::size_t>(pinned ? threads : 1);
+  parallel::set_thread_count(threads);
+  Simulation<PaperModel> sim(config_for(side));
+  steady_bed(sim, side);
+  sim.advance_period(1);                          // the team's threads start before any pinning
+  std::vector<double> seconds(singles + 1, 0.0);  // [c]: one thread on CPU c; [singles]: team
+  std::vector<double> steps(singles + 1, 0.0);
+  std::size_t round = 0;
+  for (auto _ : state) {
+    for (std::size_t turn = 0; turn <= singles; ++turn) {
+      const std::size_t k = (round + turn) % (singles + 1);
+      const bool single = k < singles;
+      parallel::set_thread_count(single ? 1 : threads);
+      if (single && pinned) (void)pins.pin(pins.cpus()[k]);
+      const double before = sim.particle_steps();
+      const auto start = clock::now();
+      sim.advance_period(1);
+      seconds[k] += std::chrono::duration<double>(clock::now() - start).count();
+      steps[k] += sim.particle_steps() - before;
+      if (single && pinned) pins.release();
+    }
+    ++round;
+  }
+  parallel::set_thread_count(threads);
+  double total = 0.0;
+  for (const double s : steps)
+    total += s;
+  state.SetItemsProcessed(static_cast<int64_t>(total));
+  double cores = 0.0;    // Σ of the one-thread rates over the CPUs
+  double fastest = 0.0;  // the highest one-thread rate
+  for (std::size_t c = 0; c < singles; ++c) {
+    const double rate = steps[c] / seconds[c];
+    if (pinned) state.counters["rate_1_thread_cpu" + std::to_string(pins.cpus()[c])] = rate;
+    cores += rate;
+    fastest = std::max(fastest, rate);
+  }
+  if (!pinned) cores *= threads;
+  const double team = steps[singles] / seconds[singles];
+  state.counters["grains"] = static_cast<double>(sim.grains().particles().size());
+  state.counters["threads"] = threads;
+  state.counters["rate_threads"] = team;
+  state.counters["efficiency"] = team / cores;
+  state.counters["efficiency_vs_fastest"] = team / (threads * fastest);
+}
+
 }  // namespace
 
 BENCHMARK(coupled_period)
@@ -129,4 +204,10 @@ BENCHMARK(coupled_period)
     ->Args({30, 2, 10})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(10)
+    ->UseRealTime();
+BENCHMARK(coupled_thread_scaling)
+    ->ArgNames({"threads"})
+    ->Arg(2)
+    ->Iterations(12)
+    ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

@@ -27,17 +27,15 @@
 #include <string>
 #include <vector>
 
-#if defined(__linux__)
-#include <sched.h>
-#endif
-
 #include <bedload/core/parallel.hpp>
 #include <bedload/core/random.hpp>
 
+#include "cpu_pin.hpp"
 #include "settled_bed.hpp"
 
 namespace {
 
+using bedload_bench::CpuPin;
 using bedload_bench::Law;
 
 template <class System>
@@ -54,46 +52,6 @@ void report(benchmark::State& state, const System& sys, std::size_t builds_befor
       static_cast<double>(state.iterations());
   state.counters["bytes_per_grain"] = static_cast<double>(sys.bytes()) / n;
 }
-
-// The CPUs this process may run on (all of them where that cannot be asked), and pinning of
-// the calling thread to one of them or back to all.
-class CpuPin {
- public:
-  CpuPin() {
-#if defined(__linux__)
-    if (sched_getaffinity(0, sizeof(m_all), &m_all) == 0) {
-      for (int c = 0; c < CPU_SETSIZE; ++c)
-        if (CPU_ISSET(c, &m_all)) m_cpus.push_back(c);
-    }
-#endif
-  }
-  [[nodiscard]] const std::vector<int>& cpus() const noexcept {
-    return m_cpus;
-  }
-  // Run the calling thread on CPU \p cpu only (false where that is not possible).
-  [[nodiscard]] bool pin(int cpu) const noexcept {
-#if defined(__linux__)
-    cpu_set_t one;
-    CPU_ZERO(&one);
-    CPU_SET(cpu, &one);
-    return sched_setaffinity(0, sizeof(one), &one) == 0;
-#else
-    (void)cpu;
-    return false;
-#endif
-  }
-  void release() const noexcept {
-#if defined(__linux__)
-    (void)sched_setaffinity(0, sizeof(m_all), &m_all);
-#endif
-  }
-
- private:
-#if defined(__linux__)
-  cpu_set_t m_all{};
-#endif
-  std::vector<int> m_cpus;
-};
 
 // One benchmark iteration is a chunk of `chunk` timed steps at `threads` threads and, for each
 // of the first `threads` CPUs the process may use, a chunk at one thread pinned to that CPU,
