@@ -371,3 +371,82 @@ TEST_CASE("the checkpoint container round-trips values, empty arrays included") 
   REQUIRE_THROWS_WITH(io::BinaryReader(file, 8), bedload_test::contains("format version 7"));
   std::filesystem::remove(file);
 }
+
+TEST_CASE(
+    "a coupled period on threads gives the grains the bits of one thread, and the fluid "
+    "every step's drag impulse once") {
+  // A bed large enough for the step's parallel regions to run on several threads (the fluid
+  // forces, each grain's impulse sum and the contact pass share them), flowed for a few
+  // periods so that its neighbor list is rebuilt and its grains re-sorted during the periods
+  // compared.
+  SimulationConfig c;
+  const double d = c.diameter;
+  c.length_x = c.length_y = 28 * d;
+  c.layers = 4;
+  c.water_depth = 5;
+  c.dz = d / 10;
+  c.sort_interval = 1;  // every list build re-sorts the grains (the impulses must follow them)
+  const auto dir = std::filesystem::temp_directory_path() / "bedload_test_threads";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "state.bin";
+  const int threads_before = parallel::thread_count();
+  {
+    Simulation<PaperModel> sim(c);
+    sim.deposit({.kinetic_energy_threshold = 1e-4});
+    REQUIRE(sim.grains().particles().size() >=
+            static_cast<std::size_t>(parallel::min_parallel_items));
+    for (int k = 0; k < 5; ++k)
+      sim.advance_period();
+    sim.save_checkpoint(file);
+  }
+  struct Run {
+    std::vector<double> x, z, vx;
+    double impulse = 0.0;     // drag impulse the grains received in the period, N s
+    double from_steps = 0.0;  // Σ over the recorded steps of Σ_i drag_i dt, N s
+    std::size_t sorts = 0;
+  };
+  auto run = [&](int threads, bool every_step) {
+    parallel::set_thread_count(threads);
+    Simulation<PaperModel> sim(c);
+    sim.load_checkpoint(file);
+    // Stale forces: the period's first step evaluates them at its start too, an evaluation
+    // whose drag is not the step's impulse.
+    sim.grains().invalidate_forces();
+    const double before = sim.drag_impulse_to_grains();
+    const std::size_t sorts = sim.grains().neighbor_list().sort_count();
+    const auto steps =
+        static_cast<std::size_t>(std::llround(c.coupling_period / sim.grains().time_step()));
+    sim.advance_period(every_step ? steps : 0);
+    Run r;
+    const auto& p = sim.grains().particles();
+    r.x = p.position.x;
+    r.z = p.position.z;
+    r.vx = p.velocity.x;
+    r.impulse = sim.drag_impulse_to_grains() - before;
+    r.sorts = sim.grains().neighbor_list().sort_count() - sorts;
+    const double slab = c.length_x * c.length_y * sim.grid().dz();
+    for (const auto& sample : sim.samples())
+      for (const double drag : sample.profile.drag)
+        r.from_steps += drag * slab * sim.grains().time_step();
+    return r;
+  };
+  const Run one = run(1, false);
+  for (const int threads : {2, 3}) {
+    const Run many = run(threads, false);
+    REQUIRE(many.x == one.x);  // the DEM step does not depend on the thread count
+    REQUIRE(many.z == one.z);
+    REQUIRE(many.vx == one.vx);
+    // The fluid cells' shares are summed per thread: the same total to round-off.
+    REQUIRE(many.impulse == Approx(one.impulse).epsilon(1e-12));
+  }
+  // Every step recorded: its drag is each grain's drag of that step, which the period's impulse
+  // must count exactly once per step (the profiles' slabs hold each grain's whole drag).
+  const Run recorded = run(2, true);
+  parallel::set_thread_count(threads_before);
+  REQUIRE(recorded.x == one.x);
+  REQUIRE(recorded.impulse == Approx(one.impulse).epsilon(1e-12));
+  REQUIRE(one.impulse > 0.0);
+  REQUIRE(one.sorts > 0);
+  REQUIRE(recorded.from_steps == Approx(recorded.impulse).epsilon(1e-9));
+  std::filesystem::remove_all(dir);
+}
