@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "support/catch.hpp"
+#include "support/profiles.hpp"
 #include "support/random_gas.hpp"
 #include "support/simd_width.hpp"
 
@@ -449,12 +450,19 @@ TEST_CASE("grains with the same id are refused") {
   BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(p, dem::Domain(0.06, 0.06), Law{}), "id");
 }
 
-TEST_CASE("the averaging agrees across thread counts to round-off") {
-  auto sys = make_gas(0);
+// Steps \p sys 200 times, then once more recording its contacts (for the averaging tests).
+template <class System>
+averaging::ContactRecorder flow_and_record(System& sys) {
   for (int s = 0; s < 200; ++s)
     sys.step();
   averaging::ContactRecorder contacts(sys.particles());
   sys.step(dem::NoExternalForce{}, contacts);
+  return contacts;
+}
+
+TEST_CASE("the averaging agrees across thread counts to round-off") {
+  auto sys = make_gas(0);
+  const auto contacts = flow_and_record(sys);
   const auto grid = averaging::SlabGrid::covering(-0.01, 0.2, 0.0002);
   std::vector<averaging::Profile> profiles;
   for (int threads : {1, 2, 3}) {
@@ -490,10 +498,7 @@ TEST_CASE("a sampler used again, at other thread counts, gives a new sampler's p
   // them in place: every field of a later sample, at a thread count the sampler has or has not
   // run before, must be the bits a sampler used for the first time gives at that thread count.
   auto sys = make_gas(0);
-  for (int s = 0; s < 200; ++s)
-    sys.step();
-  averaging::ContactRecorder contacts(sys.particles());
-  sys.step(dem::NoExternalForce{}, contacts);
+  const auto contacts = flow_and_record(sys);
   const auto grid = averaging::SlabGrid::covering(-0.01, 0.2, 0.0002);
   const double area = 0.15 * 0.15;
   const averaging::ProfileSampler<averaging::Slab> reused(grid, area, {}, true,
@@ -506,13 +511,7 @@ TEST_CASE("a sampler used again, at other thread counts, gives a new sampler's p
     const auto expected = fresh.sample(sys.particles(), {}, &contacts);
     reused.sample(sys.particles());  // without contacts, so that stale contact stress would show
     const auto again = reused.sample(sys.particles(), {}, &contacts);
-    REQUIRE(again.volume == expected.volume);
-    REQUIRE(again.phi == expected.phi);
-    REQUIRE(again.velocity == expected.velocity);
-    REQUIRE(again.drag == expected.drag);
-    REQUIRE(again.fluctuation == expected.fluctuation);
-    REQUIRE(again.centres == expected.centres);
-    REQUIRE(again.kinetic_stress == expected.kinetic_stress);
+    bedload_test::require_same_grain_fields(again, expected);
     REQUIRE(again.contact_stress == expected.contact_stress);
   }
 }

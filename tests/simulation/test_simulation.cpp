@@ -9,6 +9,7 @@
 
 #include "fuzz/checkpoint_bytes.hpp"
 #include "support/catch.hpp"
+#include "support/profiles.hpp"
 
 using namespace bedload;
 
@@ -90,12 +91,7 @@ TEST_CASE("the profile a period ends with is a fresh pass over its end state, sa
     sim.advance_period(samples);
     const auto fresh = sim.sampler().sample(sim.grains().particles(), sim.grain_drag());
     const auto& end = sim.profile();
-    REQUIRE(end.phi == fresh.phi);
-    REQUIRE(end.volume == fresh.volume);
-    REQUIRE(end.velocity == fresh.velocity);
-    REQUIRE(end.drag == fresh.drag);
-    REQUIRE(end.fluctuation == fresh.fluctuation);
-    REQUIRE(end.kinetic_stress == fresh.kinetic_stress);
+    bedload_test::require_same_grain_fields(end, fresh);
     REQUIRE(sim.samples().size() == samples);
     for (std::size_t c = 0; c < sim.column().cells(); ++c)
       REQUIRE(sim.column().solid_fraction()[c] == fresh.phi[sim.first_fluid_slab() + c]);
@@ -379,12 +375,9 @@ TEST_CASE(
   // forces, each grain's impulse sum and the contact pass share them), flowed for a few
   // periods so that its neighbor list is rebuilt and its grains re-sorted during the periods
   // compared.
-  SimulationConfig c;
-  const double d = c.diameter;
-  c.length_x = c.length_y = 28 * d;
+  SimulationConfig c = small_config();
+  c.length_x = c.length_y = 28 * c.diameter;
   c.layers = 4;
-  c.water_depth = 5;
-  c.dz = d / 10;
   c.sort_interval = 1;  // every list build re-sorts the grains (the impulses must follow them)
   const auto dir = std::filesystem::temp_directory_path() / "bedload_test_threads";
   std::filesystem::create_directories(dir);
