@@ -14,6 +14,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <stdexcept>
 #include <vector>
 
 #include "support/catch.hpp"
@@ -514,4 +515,70 @@ TEST_CASE("a sampler used again, at other thread counts, gives a new sampler's p
     bedload_test::require_same_grain_fields(again, expected);
     REQUIRE(again.contact_stress == expected.contact_stress);
   }
+}
+
+namespace {
+
+// A streamwise push of 0.1 g per unit mass on every mobile grain, as a dem::BlockExternalForce
+// (a block at a time, inside the step's parallel region) whose prepare() throws at its
+// throw_at-th call (0: never).
+struct BlockPush {
+  int prepares = 0;
+  int throw_at = 0;
+  void prepare(dem::ParticleStore&) {
+    if (++prepares == throw_at) throw std::runtime_error("BlockPush: prepare() refused");
+  }
+  void apply_block(dem::ParticleStore& p, std::size_t begin, std::size_t end) const noexcept {
+    for (std::size_t i = begin; i < end; ++i)
+      if (!p.fixed[i]) p.force.x[i] += 0.981 * p.mass[i];
+  }
+};
+
+// The same push as a plain callable, applied to all grains after the step's parallel region.
+struct Push {
+  void operator()(dem::ParticleStore& p) const noexcept { BlockPush{}.apply_block(p, 0, p.size()); }
+};
+
+}  // namespace
+
+TEST_CASE(
+    "a block external force gives the bits of the same force applied to all grains at "
+    "once, and an exception from its prepare() leaves the step") {
+  static_assert(dem::BlockExternalForce<BlockPush>);
+  static_assert(!dem::BlockExternalForce<Push>);
+  ThreadCount use(2);
+  auto blockwise = make_gas(5);
+  auto whole = make_gas(5);
+  BlockPush push;
+  for (int s = 0; s < 400; ++s) {
+    if (s % 3 == 0) {  // deferred closing kicks too, given with the next step's opening kick
+      blockwise.step(push);
+      whole.step(Push{});
+    } else {
+      blockwise.step_deferring_kick(push);
+      whole.step_deferring_kick(Push{});
+    }
+  }
+  blockwise.finish_kick();
+  whole.finish_kick();
+  REQUIRE(blockwise.neighbor_list().build_count() > 2);  // steps with and without a build
+  REQUIRE(push.prepares >= 400);
+  REQUIRE(blockwise.particles().position.x == whole.particles().position.x);
+  REQUIRE(blockwise.particles().position.z == whole.particles().position.z);
+  REQUIRE(blockwise.particles().velocity.x == whole.particles().velocity.x);
+  REQUIRE(blockwise.particles().angular_velocity.y == whole.particles().angular_velocity.y);
+
+  // prepare() throws inside the parallel region of a step whose list stands: the exception
+  // reaches the caller (not std::terminate), and the System steps on.
+  BlockPush refusing{.throw_at = 3};
+  blockwise.step(refusing);
+  blockwise.step(refusing);
+  const std::size_t builds = blockwise.neighbor_list().build_count();
+  REQUIRE_THROWS_WITH(blockwise.step(refusing), "BlockPush: prepare() refused");
+  REQUIRE(blockwise.neighbor_list().build_count() == builds);  // the shared region's prepare()
+  REQUIRE_FALSE(blockwise.kick_pending());
+  for (int s = 0; s < 20; ++s)
+    blockwise.step(push);
+  for (const double v : blockwise.particles().velocity.x)
+    REQUIRE(std::isfinite(v));
 }

@@ -17,6 +17,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <exception>
 #include <limits>
 #include <span>
 #include <string>
@@ -380,13 +381,26 @@ class System {
       finish_kick();  // with the forces it was left with
       compute_forces(external, visit, false);
     }
-    const bool moved = kick_and_drift();  // a pending closing kick first, in the same pass
-    m_kick_pending = false;
-    if (moved || !m_list.built_for(m_particles.size())) rebuild_list();
+    Evaluation done{};
+    bool drifted = false;
+    if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
+      if (m_list.built_for(m_particles.size())) {
+        // The kicks and the drift, the list check and (unless the list must be rebuilt) the
+        // forces in one parallel region.
+        done = evaluate_forces<true>(external, visit, synchronise);
+        drifted = true;
+        if (!done.evaluated) rebuild_list();
+      }
+    }
+    if (!drifted) {
+      const bool moved = kick_and_drift();  // a pending closing kick first, in the same pass
+      m_kick_pending = false;
+      if (moved || !m_list.built_for(m_particles.size())) rebuild_list();
+    }
+    if (!done.evaluated) done = evaluate_forces<false>(external, visit, synchronise);
     if (synchronise) {
-      if (!compute_forces(external, visit, true)) kick();
+      if (!done.kicked) kick();
     } else {
-      compute_forces(external, visit, false);
       m_kick_pending = true;
     }
     // The blocks move once a step, after the last loop that used them (a pass with a visitor,
@@ -1243,11 +1257,28 @@ class System {
   // With no external force or a BlockExternalForce, the external force, the damping and (with
   // \p then_kick) the closing half kick of the step are given in the gather's parallel region
   // (gather_partner_forces()); returns whether the kick was. Without a visitor the contact pass
-  // and the gather share one parallel region, the gather starting after a barrier: one fork and
-  // join fewer per step (on the development VM a fork and join costs about 3.5 µs and a
-  // barrier 1.6 µs, of a step of about 330 µs on the paper bed at two threads).
+  // and the gather share one parallel region, the gather starting after a barrier (and a step
+  // whose list stands also gives its kicks and drift in that region, see evaluate_forces()).
   template <class External, class Visitor>
   bool compute_forces(External& external, Visitor& visit, bool then_kick) {
+    return evaluate_forces<false>(external, visit, then_kick).kicked;
+  }
+
+  // What evaluate_forces() did.
+  struct Evaluation {
+    bool evaluated = false;  // the forces were evaluated (else the list must be rebuilt first)
+    bool kicked = false;     // and the closing half kick was given with them
+  };
+
+  // compute_forces(); with \p Drift (no visitor, a list built for the grains), first the
+  // step's kicks and drift (kick_and_drift()) and its list check in the same parallel region:
+  // if some grain moved beyond the skin, the region ends there and the forces are not
+  // evaluated (the caller rebuilds the list and calls again without \p Drift). The external
+  // force's prepare() then runs inside the region, on thread 0 before its contact block; an
+  // exception from it is thrown after the region, the state then as when prepare() throws
+  // after the contact pass.
+  template <bool Drift, class External, class Visitor>
+  Evaluation evaluate_forces(External& external, Visitor& visit, bool then_kick) {
     ParticleStore& p = m_particles;
     const std::size_t n = p.size();
     std::size_t contacts = 0;
@@ -1259,7 +1290,7 @@ class System {
     Block* block_force = nullptr;
     if constexpr (blockwise) {
       block_force = &external;
-      external.prepare(p);
+      if constexpr (!Drift) external.prepare(p);
     }
     if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
       const auto rows = static_cast<std::ptrdiff_t>(n);
@@ -1281,26 +1312,72 @@ class System {
           (mode == SystemParameters::Prefetch::automatic && m_prefetch_choice.use_second());
       prepare_grain_balance(n);
       const bool finish = none || blockwise;
+      const bool pending = m_kick_pending;
+      m_moved.assign(slots, 0);
+      int* moved = m_moved.data();
+      bool rebuild = false;
+      std::exception_ptr failure;
+      std::chrono::steady_clock::time_point pass_start;
       double pass_seconds = 0.0;
-      // The contact pass and then, after a barrier (cheaper than a second fork and join), the
-      // gather with what comes after it (gather_partner_forces()), in one parallel region.
-      const auto pass_start = std::chrono::steady_clock::now();
+      // The kicks, the drift and the list check (with Drift), then after a barrier the contact
+      // pass, then after another the gather with what comes after it (gather_partner_forces()),
+      // in one parallel region: a barrier costs less than a fork and join (on the development VM
+      // 1.6 µs against 3.5 µs, of a step of about 330 µs on the paper bed at two threads).
       BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items)) {
-        const auto start = std::chrono::steady_clock::now();
         const int t = parallel::thread_index();
         const int team_size = parallel::team_size();
-        const std::pair<std::size_t, std::size_t> block = contact_block(t, team_size);
-        pass_begin[t] = block.first;
-        pass_end[t] = block.second;
-        if (t == 0) m_pass_team = team_size;  // read by the gather, after the barrier
-        contacts += block_forces_dispatched(width, block.first, block.second, visit, prefetch);
-        balance.record(t, team_size, parallel::seconds_since(start));
-        BEDLOAD_OMP(barrier)
-        if (t == 0) pass_seconds = parallel::seconds_since(pass_start);
-        gather_block(t, team_size, finish, then_kick, block_force);
+        bool listed = true;
+        if constexpr (Drift) {
+          const auto start = std::chrono::steady_clock::now();
+          const auto [begin, end] = grain_block(t, team_size);
+          if (pending) {
+            kick_rows<2, true>(begin, end);
+          } else {
+            kick_rows<1, true>(begin, end);
+          }
+          drift_rows(begin, end);
+          moved[t] = m_list.moved_beyond_skin(p, begin, end) ? 1 : 0;
+          if (static_cast<std::size_t>(t) < m_grain_seconds.size())
+            m_grain_seconds[static_cast<std::size_t>(t)] += parallel::seconds_since(start);
+          BEDLOAD_OMP(barrier)
+          for (int k = 0; k < team_size; ++k)
+            listed = listed && moved[k] == 0;  // the same answer on every thread
+          if (t == 0) rebuild = !listed;
+        }
+        if (listed) {
+          if (t == 0) {
+            pass_start = std::chrono::steady_clock::now();
+            m_pass_team = team_size;  // read by the gather, after the barrier
+            if constexpr (Drift && blockwise) {
+              try {
+                external.prepare(p);
+              } catch (...) {
+                failure = std::current_exception();
+              }
+            }
+          }
+          const auto start = std::chrono::steady_clock::now();
+          const std::pair<std::size_t, std::size_t> block = contact_block(t, team_size);
+          pass_begin[t] = block.first;
+          pass_end[t] = block.second;
+          contacts += block_forces_dispatched(width, block.first, block.second, visit, prefetch);
+          balance.record(t, team_size, parallel::seconds_since(start));
+          BEDLOAD_OMP(barrier)
+          if (t == 0) pass_seconds = parallel::seconds_since(pass_start);
+          if (!failure) gather_block(t, team_size, finish, then_kick, block_force);
+        }
       }
+      if constexpr (Drift) {
+        m_kick_pending = false;  // given in the region
+        m_forces_valid = false;
+        m_forces_cleared = true;
+        if (rebuild) return {};
+      }
+      m_forces_cleared = false;  // the pass has added to them
+      if (failure) std::rethrow_exception(failure);
       if (mode == SystemParameters::Prefetch::automatic) m_prefetch_choice.record(pass_seconds);
     } else {
+      static_assert(!Drift, "a visitor makes the contact pass serial: no shared region");
       m_pass_begin.assign(1, 0);
       m_pass_end.assign(1, n);
       m_pass_team = 1;
@@ -1315,7 +1392,7 @@ class System {
       if (m_parameters.local_damping > 0.0) apply_local_damping();
     }
     m_forces_valid = true;
-    return then_kick && (none || blockwise);  // kicked
+    return {.evaluated = true, .kicked = then_kick && (none || blockwise)};
   }
 
   void apply_local_damping() noexcept {
@@ -1362,6 +1439,7 @@ class System {
   std::vector<std::size_t> m_pass_begin;  // the blocks of the last contact pass, per thread,
   std::vector<std::size_t> m_pass_end;    // and how many threads it had
   int m_pass_team = 1;
+  std::vector<int> m_moved;  // per thread: whether a grain of its block moved beyond the skin
   double m_dt = 0.0;
   double m_time = 0.0;
   std::size_t m_steps = 0;
