@@ -70,7 +70,9 @@ struct NoExternalForce {
 /// (one region for the three instead of three over the same grains; without a contact visitor,
 /// the contact pass runs in that region too): `prepare(particles)` once per force evaluation,
 /// on one thread, before the contact pass (the forces are not yet formed; the positions and
-/// velocities are those the forces are evaluated at), then `apply_block(particles, begin, end)`
+/// velocities are those the forces are evaluated at; in a step whose neighbor list stands it
+/// runs inside the step's parallel region, and an exception from it is thrown from the step
+/// after the region), then `apply_block(particles, begin, end)`
 /// by each thread for its grains [begin, end), after their contact forces and weight and before
 /// the damping and the kick. The blocks are disjoint, so apply_block() must write only the data of
 /// its own grains; what a grain receives must not depend on the blocks (then the step's bits do not
