@@ -688,26 +688,34 @@ class System {
     const bool pending = m_kick_pending;
     int moved = 0;
     prepare_grain_balance(n);
-    double* seconds = m_grain_seconds.data();
-    const auto timed = m_grain_seconds.size();
     BEDLOAD_OMP(parallel reduction(|
                                    : moved) if (static_cast<std::ptrdiff_t>(n) >=
                                                 parallel::min_parallel_items)) {
-      const auto start = std::chrono::steady_clock::now();
-      const int t = parallel::thread_index();
-      const auto [begin, end] = grain_block(t, parallel::team_size());
-      if (pending) {
-        kick_rows<2, true>(begin, end);
-      } else {
-        kick_rows<1, true>(begin, end);
-      }
-      drift_rows(begin, end);
-      if (listed) moved |= m_list.moved_beyond_skin(m_particles, begin, end) ? 1 : 0;
-      if (static_cast<std::size_t>(t) < timed) seconds[t] += parallel::seconds_since(start);
+      moved |= kick_drift_block(parallel::thread_index(), parallel::team_size(), pending, listed)
+                   ? 1
+                   : 0;
     }
     m_forces_valid = false;
     m_forces_cleared = true;
     return moved != 0;
+  }
+
+  // Thread \p t's part of kick_and_drift() on its grain block (of a team of \p team): the
+  // opening half kick (two with \p pending), the drift, and, with \p listed, whether a grain of
+  // the block moved beyond the skin; its time goes to the per-grain balancer.
+  bool kick_drift_block(int t, int team, bool pending, bool listed) noexcept {
+    const auto start = std::chrono::steady_clock::now();
+    const auto [begin, end] = grain_block(t, team);
+    if (pending) {
+      kick_rows<2, true>(begin, end);
+    } else {
+      kick_rows<1, true>(begin, end);
+    }
+    drift_rows(begin, end);
+    const bool moved = listed && m_list.moved_beyond_skin(m_particles, begin, end);
+    if (static_cast<std::size_t>(t) < m_grain_seconds.size())
+      m_grain_seconds[static_cast<std::size_t>(t)] += parallel::seconds_since(start);
+    return moved;
   }
 
   // What a pair hands to its partner j from a row of a later block of the contact pass: the
@@ -1330,17 +1338,7 @@ class System {
         const int team_size = parallel::team_size();
         bool listed = true;
         if constexpr (Drift) {
-          const auto start = std::chrono::steady_clock::now();
-          const auto [begin, end] = grain_block(t, team_size);
-          if (pending) {
-            kick_rows<2, true>(begin, end);
-          } else {
-            kick_rows<1, true>(begin, end);
-          }
-          drift_rows(begin, end);
-          moved[t] = m_list.moved_beyond_skin(p, begin, end) ? 1 : 0;
-          if (static_cast<std::size_t>(t) < m_grain_seconds.size())
-            m_grain_seconds[static_cast<std::size_t>(t)] += parallel::seconds_since(start);
+          moved[t] = kick_drift_block(t, team_size, pending, true) ? 1 : 0;
           BEDLOAD_OMP(barrier)
           for (int k = 0; k < team_size; ++k)
             listed = listed && moved[k] == 0;  // the same answer on every thread
