@@ -1384,8 +1384,8 @@ class System {
       contacts = block_forces_dispatched(
           width, 0, n, visit, m_parameters.prefetch == SystemParameters::Prefetch::always);
       gather_partner_forces<Block>(none || blockwise, then_kick, block_force);
+      m_forces_cleared = false;  // the pass has added to them
     }
-    m_forces_cleared = false;  // the pass has added to them
     m_contacts = contacts;
     if constexpr (!none && !blockwise) {
       external(p);
