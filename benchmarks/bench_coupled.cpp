@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -127,9 +128,16 @@ void coupled_period(benchmark::State& state) {
 // the next, so that every rate is taken on the same flow in the same minutes of the host (rates
 // from separate rows differ by the host's drift, 10-20% on the development VM). A period is
 // 555 steps; the load balancers' shares move to a new team within its first few tens of steps.
+// Each round also advances `threads` independent copies of the bed (loaded from the same
+// checkpoint), one per thread at one thread each, all at the same time, as bench_dem_step's
+// *_copies rows do: what the cores give together to work that shares nothing, in the same
+// minutes (on a shared host the cores are slower together than alone).
 // Reports the rates and
 //  - efficiency: rate(threads) / Σ over those CPUs of rate(one thread on it);
-//  - efficiency_vs_fastest: rate(threads) / (threads × the fastest core's one-thread rate).
+//  - efficiency_vs_fastest: rate(threads) / (threads × the fastest core's one-thread rate);
+//  - efficiency_vs_copies: rate(threads) / rate_copies, where rate_copies is the sum of the
+//    copies' rates, each over its own period (the most a parallel run of one Simulation could
+//    give on these cores at that time).
 // Where the CPUs cannot be pinned, the one-thread periods run where the system puts them and
 // both compare with their mean rate.
 void coupled_thread_scaling(benchmark::State& state) {
@@ -144,13 +152,36 @@ void coupled_thread_scaling(benchmark::State& state) {
   parallel::set_thread_count(threads);
   Simulation<PaperModel> sim(config_for(side));
   steady_bed(sim, side);
-  sim.advance_period(1);                          // the team's threads start before any pinning
+  sim.advance_period(1);  // the team's threads start before any pinning
+  // The independent copies, each advanced at one thread by its own thread of the copies' turn.
+  std::vector<std::unique_ptr<Simulation<PaperModel>>> copies;
+  parallel::set_thread_count(1);
+  for (int c = 0; c < threads; ++c) {
+    copies.push_back(std::make_unique<Simulation<PaperModel>>(config_for(side)));
+    steady_bed(*copies.back(), side);
+    copies.back()->advance_period(1);
+  }
+  std::vector<double> copy_seconds(copies.size(), 0.0);
+  std::vector<double> copy_steps(copies.size(), 0.0);
   std::vector<double> seconds(singles + 1, 0.0);  // [c]: one thread on CPU c; [singles]: team
   std::vector<double> steps(singles + 1, 0.0);
   std::size_t round = 0;
   for (auto _ : state) {
-    for (std::size_t turn = 0; turn <= singles; ++turn) {
-      const std::size_t k = (round + turn) % (singles + 1);
+    for (std::size_t turn = 0; turn <= singles + 1; ++turn) {
+      const std::size_t k = (round + turn) % (singles + 2);
+      if (k == singles + 1) {  // the copies, at the same time
+        parallel::set_thread_count(1);
+        BEDLOAD_OMP(parallel num_threads(threads)) {
+          const auto c = static_cast<std::size_t>(parallel::thread_index());
+          Simulation<PaperModel>& copy = *copies[c];
+          const double before = copy.particle_steps();
+          const auto start = clock::now();
+          copy.advance_period(1);
+          copy_seconds[c] += std::chrono::duration<double>(clock::now() - start).count();
+          copy_steps[c] += copy.particle_steps() - before;
+        }
+        continue;
+      }
       const bool single = k < singles;
       parallel::set_thread_count(single ? 1 : threads);
       if (single && pinned) (void)pins.pin(pins.cpus()[k]);
@@ -167,6 +198,11 @@ void coupled_thread_scaling(benchmark::State& state) {
   double total = 0.0;
   for (const double s : steps)
     total += s;
+  double together = 0.0;  // Σ of the copies' rates
+  for (std::size_t c = 0; c < copies.size(); ++c) {
+    total += copy_steps[c];
+    together += copy_steps[c] / copy_seconds[c];
+  }
   state.SetItemsProcessed(static_cast<int64_t>(total));
   double cores = 0.0;    // Σ of the one-thread rates over the CPUs
   double fastest = 0.0;  // the highest one-thread rate
@@ -183,6 +219,8 @@ void coupled_thread_scaling(benchmark::State& state) {
   state.counters["rate_threads"] = team;
   state.counters["efficiency"] = team / cores;
   state.counters["efficiency_vs_fastest"] = team / (threads * fastest);
+  state.counters["rate_copies"] = together;
+  state.counters["efficiency_vs_copies"] = team / together;
 }
 
 }  // namespace
