@@ -131,7 +131,8 @@ void coupled_period(benchmark::State& state) {
 // Each round also advances `threads` independent copies of the bed (loaded from the same
 // checkpoint), one per thread at one thread each, all at the same time, as bench_dem_step's
 // *_copies rows do: what the cores give together to work that shares nothing, in the same
-// minutes (on a shared host the cores are slower together than alone).
+// minutes (on a shared host the cores can be slower together than alone; on the development
+// VM of 2026-12-21 they were not).
 // Reports the rates and
 //  - efficiency: rate(threads) / Σ over those CPUs of rate(one thread on it);
 //  - efficiency_vs_fastest: rate(threads) / (threads × the fastest core's one-thread rate);
