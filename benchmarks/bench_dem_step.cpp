@@ -5,7 +5,13 @@
 //  - on a dilute, rapid, chute-like flow of 3.2e4 grains (few contacts, frequent rebuilds),
 //    with and without the spatial sort.
 // The second argument of each run is the thread count; the third, on the settled beds, the
-// software prefetch of the contact pass (0 automatic, the default; 1 always; 2 never).
+// software prefetch of the contact pass (0 automatic, the default; 1 always; 2 never;
+// 3 histories).
+//
+// The dem_step_prefetch_modes runs time the three fixed prefetch modes on one System, in
+// alternate chunks (set_prefetch() between them; every mode gives the same bits), so that the
+// modes are compared on the same grains in the same minutes of the host, and report which
+// `automatic` chose in its first trial.
 //
 // The *_thread_scaling runs measure the parallel efficiency: one System is stepped in alternate
 // chunks at one thread (pinned to each CPU in turn) and at `threads` threads, so that the rates
@@ -160,6 +166,56 @@ void dem_step_settled_bed(benchmark::State& state) {
   report(state, sys, builds);
 }
 
+// The three fixed modes of SystemParameters::prefetch in turn on one settled bed, `chunk` steps
+// each (after one untimed step in the new mode), the order rotating from one iteration to the
+// next; then one trial of `automatic` (parallel::FastestOf::trial() steps), whose choice is
+// reported as chose_* (1 for the mode it kept).
+void dem_step_prefetch_modes(benchmark::State& state) {
+  using namespace bedload;
+  using Prefetch = dem::SystemParameters::Prefetch;
+  using clock = std::chrono::steady_clock;
+  const auto tiles = static_cast<std::size_t>(state.range(0));
+  parallel::set_thread_count(static_cast<int>(state.range(1)));
+  const int chunk = static_cast<int>(state.range(2));
+  constexpr Prefetch modes[] = {Prefetch::never, Prefetch::histories, Prefetch::always};
+  auto sys = settled_bed_system(tiles, Prefetch::never);
+  for (int s = 0; s < 20; ++s)
+    sys.step();
+  double seconds[3] = {0.0, 0.0, 0.0};
+  std::size_t round = 0;
+  for (auto _ : state) {
+    for (std::size_t turn = 0; turn < 3; ++turn) {
+      const std::size_t k = (round + turn) % 3;
+      sys.set_prefetch(modes[k]);
+      sys.step();
+      const auto start = clock::now();
+      for (int s = 0; s < chunk; ++s)
+        sys.step();
+      benchmark::ClobberMemory();
+      seconds[k] += std::chrono::duration<double>(clock::now() - start).count();
+    }
+    ++round;
+  }
+  const double n = static_cast<double>(sys.particles().size());
+  const double timed = n * chunk * static_cast<double>(round);
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * 3 * (chunk + 1)) *
+                          static_cast<int64_t>(sys.particles().size()));
+  state.counters["rate_never"] = timed / seconds[0];
+  state.counters["rate_histories"] = timed / seconds[1];
+  state.counters["rate_always"] = timed / seconds[2];
+  state.counters["histories_vs_never"] = seconds[0] / seconds[1];
+  state.counters["histories_vs_always"] = seconds[2] / seconds[1];
+  // What automatic keeps after one trial from here (its passes are steps without a visitor).
+  sys.set_prefetch(Prefetch::automatic);
+  for (std::size_t s = 0; s < parallel::FastestOf<3>::trial(); ++s)
+    sys.step();
+  const Prefetch chosen = sys.prefetch_in_use();
+  state.counters["chose_never"] = chosen == Prefetch::never ? 1 : 0;
+  state.counters["chose_histories"] = chosen == Prefetch::histories ? 1 : 0;
+  state.counters["chose_always"] = chosen == Prefetch::always ? 1 : 0;
+  state.counters["grains"] = n;
+}
+
 void dem_step_settled_bed_thread_scaling(benchmark::State& state) {
   const auto tiles_x = static_cast<std::size_t>(state.range(0));
   const auto tiles_y = static_cast<std::size_t>(state.range(1));
@@ -275,13 +331,28 @@ BENCHMARK(dem_step_settled_bed)
     ->Args({3, 2, 0})
     ->Args({10, 1, 0})
     ->Args({10, 2, 0})
-    // The software prefetch of the contact pass forced on (1) and off (2); 0 is automatic.
+    // The software prefetch of the contact pass: always (1), never (2), histories (3); 0 is
+    // automatic.
     ->Args({1, 1, 1})
     ->Args({1, 1, 2})
+    ->Args({1, 1, 3})
     ->Args({3, 1, 1})
     ->Args({3, 1, 2})
+    ->Args({3, 1, 3})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0)
+    ->UseRealTime();
+// The prefetch modes alternated on one System (chunks of about 0.1 s at one thread).
+BENCHMARK(dem_step_prefetch_modes)
+    ->ArgNames({"tiles", "threads", "chunk"})
+    ->Args({1, 1, 100})
+    ->Args({1, 2, 100})
+    ->Args({3, 1, 10})
+    ->Args({3, 2, 10})
+    ->Args({10, 1, 2})
+    ->Args({10, 2, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(24)
     ->UseRealTime();
 // The chute flow changes as it runs (the grains land and the flow thickens), so its rows run
 // a fixed number of steps, 3000 after the 200 of the set-up: every row times the same stretch

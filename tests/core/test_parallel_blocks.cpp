@@ -142,3 +142,31 @@ TEST_CASE("the faster of two ways is timed in alternation, then kept until the n
     tie.record(1.0);
   REQUIRE_FALSE(tie.use_second());
 }
+
+TEST_CASE("the fastest of three ways is timed in turn, kept for the period, and a tie goes low") {
+  using parallel::FastestOf;
+  using Three = FastestOf<3>;
+  STATIC_REQUIRE(Three::trial() == 48);  // sixteen passes each way
+  Three choice;
+  // The ways take 3, 1 and 2 units: the trial runs 0, 1, 2, 0, … and keeps way 1.
+  const double cost[3] = {3.0, 1.0, 2.0};
+  for (std::size_t k = 0; k < Three::trial(); ++k) {
+    REQUIRE(choice.way() == k % 3);
+    choice.record(cost[choice.way()]);
+  }
+  for (std::size_t k = Three::trial(); k < Three::period(); ++k) {
+    REQUIRE(choice.way() == 1);
+    choice.record(0.0);  // outside a trial: no effect
+  }
+  // The next trial finds the last way fastest.
+  const double later[3] = {2.0, 2.5, 1.5};
+  for (std::size_t k = 0; k < Three::trial(); ++k)
+    choice.record(later[choice.way()]);
+  REQUIRE(choice.way() == 2);
+  // Ways 1 and 2 tie below way 0: the lower of them is kept.
+  Three tie;
+  const double tied[3] = {2.0, 1.0, 1.0};
+  for (std::size_t k = 0; k < Three::trial(); ++k)
+    tie.record(tied[tie.way()]);
+  REQUIRE(tie.way() == 1);
+}

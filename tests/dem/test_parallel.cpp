@@ -314,8 +314,9 @@ TEST_CASE("software prefetch in the contact pass changes no bit, at one and two 
   for (int threads : {1, 2}) {
     ThreadCount use(threads);
     std::vector<std::vector<double>> results;
-    for (Prefetch mode : {Prefetch::never, Prefetch::always, Prefetch::automatic}) {
-      // Automatic runs both ways in its first parallel::FasterOfTwo::trial() passes.
+    for (Prefetch mode :
+         {Prefetch::never, Prefetch::always, Prefetch::histories, Prefetch::automatic}) {
+      // Automatic runs all three ways in its first parallel::FastestOf<3>::trial() passes.
       auto gas = make_gas(5, 3, mode);
       for (int s = 0; s < 600; ++s)
         gas.step();
@@ -325,7 +326,48 @@ TEST_CASE("software prefetch in the contact pass changes no bit, at one and two 
     INFO(threads << " threads");
     REQUIRE(results[1] == results[0]);
     REQUIRE(results[2] == results[0]);
+    REQUIRE(results[3] == results[0]);
   }
+  // The mode changed between steps (set_prefetch()) changes no bit either, and an
+  // out-of-range one is refused with the state kept.
+  ThreadCount use(2);
+  auto fixed = make_gas(5, 3, Prefetch::never);
+  auto switched = make_gas(5, 3, Prefetch::never);
+  const Prefetch turns[] = {Prefetch::histories, Prefetch::always, Prefetch::automatic,
+                            Prefetch::never};
+  for (int s = 0; s < 400; ++s) {
+    if (s % 100 == 50) switched.set_prefetch(turns[s / 100]);
+    fixed.step();
+    switched.step();
+  }
+  REQUIRE(switched.prefetch() == Prefetch::never);
+  REQUIRE(state_by_id(switched.particles()) == state_by_id(fixed.particles()));
+  const auto before = state_by_id(switched.particles());
+  BEDLOAD_REQUIRE_THROWS_NAMING(switched.set_prefetch(static_cast<Prefetch>(4)), "prefetch");
+  REQUIRE(switched.prefetch() == Prefetch::never);
+  REQUIRE(state_by_id(switched.particles()) == before);
+}
+
+TEST_CASE("automatic prefetch reports the fixed mode its trial kept") {
+  using Prefetch = dem::SystemParameters::Prefetch;
+  auto gas = make_gas(5, 3, Prefetch::automatic);
+  gas.step();  // the first step also evaluates the forces at the start: two timed passes
+  gas.set_prefetch(Prefetch::never);
+  gas.set_prefetch(Prefetch::automatic);  // a new trial, one timed pass per step
+  // During the trial the modes are tried in turn: never, histories, always.
+  const Prefetch order[] = {Prefetch::never, Prefetch::histories, Prefetch::always};
+  for (std::size_t s = 0; s < parallel::FastestOf<3>::trial(); ++s) {
+    REQUIRE(gas.prefetch_in_use() == order[s % 3]);
+    gas.step();
+  }
+  const Prefetch kept = gas.prefetch_in_use();
+  REQUIRE(kept != Prefetch::automatic);
+  for (int s = 0; s < 100; ++s) {  // kept until the next trial
+    gas.step();
+    REQUIRE(gas.prefetch_in_use() == kept);
+  }
+  gas.set_prefetch(Prefetch::histories);
+  REQUIRE(gas.prefetch_in_use() == Prefetch::histories);
 }
 
 TEST_CASE("limit_width refuses a width that is not 1, 2, 4 or 8") {

@@ -333,7 +333,7 @@ TEST_CASE("bad inputs throw errors that name the parameter") {
   BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(two_grains(0.001), dem::Domain(0.1, 0.1), law, sp),
                                 "local_damping");
   sp = {};
-  sp.prefetch = static_cast<dem::SystemParameters::Prefetch>(3);
+  sp.prefetch = static_cast<dem::SystemParameters::Prefetch>(4);
   BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(two_grains(0.001), dem::Domain(0.1, 0.1), law, sp),
                                 "prefetch");
   sp = {};

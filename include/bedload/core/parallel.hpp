@@ -242,44 +242,57 @@ class LoadBalancer {
   std::vector<double> m_seconds;
 };
 
-/// \brief Chooses, by timing, the faster of two ways of running a pass that give the same
-/// results (the DEM's contact pass with and without software prefetch, see
-/// dem::SystemParameters::prefetch).
+/// \brief Chooses, by timing, the fastest of \p Ways ways of running a pass that give the same
+/// results (the DEM's contact pass with no software prefetch, with the histories' or with
+/// everything's, see dem::SystemParameters::prefetch).
 ///
-/// Every period() passes the next trial() passes alternate between the two ways, first, second,
-/// first, …, and the way with the smaller summed time is used until the next trial. The two ways
-/// are timed in alternate passes a few milliseconds apart, so a host that changes speed from
-/// minute to minute (a shared virtual machine) slows both alike. Timing noise can only make it
-/// run the slower way for one period; the results never depend on it.
+/// Every period() passes the next trial() passes take the ways in turn, 0, 1, …, Ways − 1, 0,
+/// …, and the way with the smallest summed time is used until the next trial (a tie goes to the
+/// lower way). The ways are timed in passes a few milliseconds apart, so a host that changes
+/// speed from minute to minute (a shared virtual machine) slows them alike. Timing noise can
+/// only make it run a slower way for one period; the results never depend on it.
 ///
-/// Use: run the pass the second way when use_second(), then record() its time.
-class FasterOfTwo {
+/// Use: run the pass the way way() says, then record() its time.
+template <std::size_t Ways>
+class FastestOf {
+  static_assert(Ways >= 2, "a choice needs two ways or more");
+
  public:
   /// \brief Passes from the start of one trial to the start of the next.
   static constexpr std::size_t period() noexcept { return 2000; }
-  /// \brief Passes of a trial, half each way.
-  static constexpr std::size_t trial() noexcept { return 32; }
+  /// \brief Passes of a trial, sixteen each way.
+  static constexpr std::size_t trial() noexcept { return 16 * Ways; }
 
-  /// \brief Whether the next pass runs the second way.
-  [[nodiscard]] bool use_second() const noexcept {
-    return m_pass < trial() ? m_pass % 2 == 1 : m_second;
+  /// \brief The way the next pass runs, in [0, Ways).
+  [[nodiscard]] std::size_t way() const noexcept {
+    return m_pass < trial() ? m_pass % Ways : m_way;
   }
 
-  /// \brief The pass just run, the way use_second() said, took \p seconds.
+  /// \brief The pass just run, the way way() said, took \p seconds.
   void record(double seconds) noexcept {
-    if (m_pass < trial()) m_seconds[m_pass % 2] += seconds;
+    if (m_pass < trial()) m_seconds[m_pass % Ways] += seconds;
     ++m_pass;
     if (m_pass == trial()) {
-      m_second = m_seconds[1] < m_seconds[0];
-      m_seconds[0] = m_seconds[1] = 0.0;
+      m_way = 0;
+      for (std::size_t w = 1; w < Ways; ++w)
+        if (m_seconds[w] < m_seconds[m_way]) m_way = w;
+      for (double& t : m_seconds)
+        t = 0.0;
     }
     if (m_pass == period()) m_pass = 0;
   }
 
  private:
   std::size_t m_pass = 0;  // passes since the current trial began
-  double m_seconds[2] = {0.0, 0.0};
-  bool m_second = false;
+  double m_seconds[Ways] = {};
+  std::size_t m_way = 0;
+};
+
+/// \brief FastestOf two ways, asked as a yes or no: whether the next pass runs the second way.
+class FasterOfTwo : public FastestOf<2> {
+ public:
+  /// \brief Whether the next pass runs the second way.
+  [[nodiscard]] bool use_second() const noexcept { return way() == 1; }
 };
 
 }  // namespace bedload::parallel

@@ -46,15 +46,18 @@ struct SystemParameters {
   /// never), so that grains close in space are close in memory. Grains then change index;
   /// ParticleStore::id stays with each grain. Worth it for large or mixing systems.
   std::size_t sort_interval = 0;
-  /// \brief Software prefetch in the contact pass: each list entry asks for the partner data
-  /// and the history of the entry 64 places ahead. A gain where the grains' data does not
-  /// fit in the caches, a loss where it does; by how much depends on the machine
-  /// (docs/performance.md: 1.05 times the rate on a settled bed of 1e5 grains and 0.86 times on
-  /// one of 1e4 on an AVX2 host; 1.3–1.6 and 0.92–0.96 times on an AVX-512 host, with a list
-  /// whose partners were ahead of their rows).
-  /// `automatic` (the default) times the pass both ways every 2000 steps and keeps the faster
-  /// (parallel::FasterOfTwo). The results are the same bits in every mode.
-  enum class Prefetch : std::uint8_t { automatic, always, never };
+  /// \brief Software prefetch in the contact pass. `histories`: each chunk of 64 list entries
+  /// asks for the contact histories of the next chunk, one request per cache line; `always`:
+  /// each entry also asks for the partner data of the entry 64 places ahead; `never`: no
+  /// request. A gain where the grains' data does not fit in the caches, a loss where it does;
+  /// by how much depends on the machine (docs/performance.md: with everything asked for, 1.05
+  /// times the rate on a settled bed of 1e5 grains and 0.86 times on one of 1e4 on an AVX2
+  /// host; 1.3–1.6 and 0.92–0.96 times on an AVX-512 host, with a list whose partners were
+  /// ahead of their rows; on a later AVX-512 host the histories alone gave 1.10–1.16 times the
+  /// rate of no prefetch on 1e5 grains and 1.07–1.12 times that of everything, 1.00–1.02 on 1e4).
+  /// `automatic` (the default) times the pass all three ways every 2000 steps and keeps the
+  /// fastest (parallel::FastestOf). The results are the same bits in every mode.
+  enum class Prefetch : std::uint8_t { automatic, always, never, histories };
   /// \brief See Prefetch.
   Prefetch prefetch = Prefetch::automatic;
 };
@@ -120,12 +123,7 @@ class System {
     require_in_range("local_damping", parameters.local_damping, 0.0, 1.0, Bounds::right_open);
     require_non_negative("max_initial_overlap", parameters.max_initial_overlap);
     require_non_negative("time_step", parameters.time_step);
-    if (parameters.prefetch != SystemParameters::Prefetch::automatic &&
-        parameters.prefetch != SystemParameters::Prefetch::always &&
-        parameters.prefetch != SystemParameters::Prefetch::never) {
-      throw_parameter_error("prefetch", static_cast<int>(parameters.prefetch),
-                            "automatic (0), always (1) or never (2)");
-    }
+    require_prefetch(parameters.prefetch);
     if (m_particles.size() == 0) throw_parameter_error("particle_count", 0, ">= 1");
     if (m_particles.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
       throw_parameter_error("particle_count", m_particles.size(), "<= 2^31 - 1");
@@ -261,6 +259,37 @@ class System {
   }
   /// \brief The numerical damping λ.
   [[nodiscard]] double local_damping() const noexcept { return m_parameters.local_damping; }
+
+  /// \brief Change the software prefetch of the contact pass (SystemParameters::prefetch)
+  /// between two steps; the results are the same bits in every mode. Switching to `automatic`
+  /// starts a new trial of the three ways.
+  void set_prefetch(SystemParameters::Prefetch mode) {
+    require_prefetch(mode);
+    if (mode == SystemParameters::Prefetch::automatic &&
+        m_parameters.prefetch != SystemParameters::Prefetch::automatic) {
+      m_prefetch_choice = {};
+    }
+    m_parameters.prefetch = mode;
+  }
+  /// \brief The software prefetch of the contact pass.
+  [[nodiscard]] SystemParameters::Prefetch prefetch() const noexcept {
+    return m_parameters.prefetch;
+  }
+  /// \brief The fixed mode (never, histories or always) the next contact pass runs: prefetch()
+  /// itself, or under `automatic` the mode its last timing trial kept (during a trial, the
+  /// mode it tries next).
+  [[nodiscard]] SystemParameters::Prefetch prefetch_in_use() const noexcept {
+    using Prefetch = SystemParameters::Prefetch;
+    if (m_parameters.prefetch != Prefetch::automatic) return m_parameters.prefetch;
+    switch (static_cast<Ask>(m_prefetch_choice.way())) {
+      case Ask::histories:
+        return Prefetch::histories;
+      case Ask::everything:
+        return Prefetch::always;
+      default:
+        return Prefetch::never;
+    }
+  }
 
   /// \brief Mark the stored forces stale, after the caller changed positions or velocities.
   void invalidate_forces() noexcept { m_forces_valid = false; }
@@ -412,6 +441,15 @@ class System {
     refresh_cuts();
     m_time += m_dt;
     ++m_steps;
+  }
+
+  static void require_prefetch(SystemParameters::Prefetch mode) {
+    if (mode != SystemParameters::Prefetch::automatic &&
+        mode != SystemParameters::Prefetch::always && mode != SystemParameters::Prefetch::never &&
+        mode != SystemParameters::Prefetch::histories) {
+      throw_parameter_error("prefetch", static_cast<int>(mode),
+                            "automatic (0), always (1), never (2) or histories (3)");
+    }
   }
 
   static double resolved_skin(const SystemParameters& parameters, const ParticleStore& p) {
@@ -718,6 +756,21 @@ class System {
     return moved;
   }
 
+  // What the contact pass asks for ahead of its use (SystemParameters::prefetch); the values
+  // are the ways of m_prefetch_choice.
+  enum class Ask : std::uint8_t { nothing = 0, histories = 1, everything = 2 };
+
+  static constexpr Ask fixed_ask(SystemParameters::Prefetch mode) noexcept {
+    switch (mode) {
+      case SystemParameters::Prefetch::always:
+        return Ask::everything;
+      case SystemParameters::Prefetch::histories:
+        return Ask::histories;
+      default:
+        return Ask::nothing;
+    }
+  }
+
   // What a pair hands to its partner j from a row of a later block of the contact pass: the
   // force and the torque on j, stored for gather_partner_forces().
   struct PairForce {
@@ -827,10 +880,11 @@ class System {
   // stays apart.
   //
   // \p P is the pack of the geometry and law lanes (double: one pair at a time); every width
-  // gives the same bits. block_forces_dispatched() picks it for this CPU.
+  // gives the same bits. block_forces_dispatched() picks it for this CPU. \p ask: what the pass
+  // asks for ahead of its use (SystemParameters::prefetch).
   template <class P, class Visitor>
   std::size_t block_forces(std::size_t first_row, std::size_t last_row, Visitor& visit,
-                           bool prefetch) noexcept {
+                           Ask ask) noexcept {
     ParticleStore& p = m_particles;
     const double* x = p.position.x.data();
     const double* y = p.position.y.data();
@@ -861,10 +915,14 @@ class System {
     const double lx = m_domain.length_x();
     const double ly = m_domain.length_y();
     // Software prefetch (SystemParameters::prefetch): what the pair of entry e will read and
-    // write is asked for while the entry `ahead` places before it is looked at, the partner's
-    // data and force (a partner's own row came before, but up to a row of cell columns before,
-    // or, across the periodic seam in y, a whole pass before) and the entry's history.
+    // write is asked for while the entry `ahead` places before it is looked at: with
+    // Ask::everything the partner's data and force (a partner's own row came before, but up to
+    // a row of cell columns before, or, across the periodic seam in y, a whole pass before) and
+    // the entry's history; with Ask::histories the histories alone, a cache line at a time.
+    // The histories are read only for the touching entries, a sparse run through an array
+    // larger than the grains' data, which the hardware prefetchers follow badly.
     constexpr std::size_t ahead = 64;
+    static_assert(ahead == PairBatch::chunk, "Ask::histories asks for the next chunk's");
 
     if (!m_forces_cleared) {  // else the kick-and-drift pass left them at 0
       for (std::size_t i = first_row; i < last_row; ++i) {
@@ -885,7 +943,7 @@ class System {
       const std::size_t e1 = std::min(entries_end, e0 + PairBatch::chunk);
       // 1. Distances of every entry, one at a time (see BEDLOAD_SCALAR_LOOP).
       const std::size_t m = e1 - e0;
-      if (prefetch) {
+      if (ask == Ask::everything) {
         // Written out here, not in a lambda: GCC takes a function made of prefetches alone
         // for one without effects and drops the calls to it.
         for (std::size_t e = e0 + ahead; e < std::min(e1 + ahead, entries_end); ++e) {
@@ -909,6 +967,14 @@ class System {
           simd::prefetch<true>(tz + j);
           simd::prefetch<true>(history + e);
         }
+      } else if (ask == Ask::histories && e1 < entries_end) {
+        // The next chunk's histories, one request per cache line (the chunks follow each
+        // other, so a line cut by the chunk's end is asked for with the next chunk's).
+        const auto* line = reinterpret_cast<const char*>(history + e1);
+        const auto* stop =
+            reinterpret_cast<const char*>(history + std::min(e1 + ahead, entries_end));
+        for (; line < stop; line += 64)
+          simd::prefetch<true>(line);
       }
       for (std::size_t q = 0; q < m; ++q) {
         const std::size_t e = e0 + q;
@@ -1144,11 +1210,10 @@ class System {
   // CPU that has it.
   template <class Visitor>
   std::size_t block_forces_dispatched(std::size_t width, std::size_t first_row,
-                                      std::size_t last_row, Visitor& visit,
-                                      bool prefetch) noexcept {
+                                      std::size_t last_row, Visitor& visit, Ask ask) noexcept {
     std::size_t contacts = 0;
     simd::dispatch(width, [&]<class P>() noexcept {
-      contacts = block_forces<P>(first_row, last_row, visit, prefetch);
+      contacts = block_forces<P>(first_row, last_row, visit, ask);
     });
     return contacts;
   }
@@ -1317,9 +1382,9 @@ class System {
       std::size_t* pass_begin = m_pass_begin.data();
       std::size_t* pass_end = m_pass_end.data();
       const auto mode = m_parameters.prefetch;
-      const bool prefetch =
-          mode == SystemParameters::Prefetch::always ||
-          (mode == SystemParameters::Prefetch::automatic && m_prefetch_choice.use_second());
+      const Ask ask = mode == SystemParameters::Prefetch::automatic
+                          ? static_cast<Ask>(m_prefetch_choice.way())
+                          : fixed_ask(mode);
       prepare_grain_balance(n);
       const bool finish = none || blockwise;
       const bool pending = m_kick_pending;
@@ -1360,7 +1425,7 @@ class System {
           const std::pair<std::size_t, std::size_t> block = contact_block(t, team_size);
           pass_begin[t] = block.first;
           pass_end[t] = block.second;
-          contacts += block_forces_dispatched(width, block.first, block.second, visit, prefetch);
+          contacts += block_forces_dispatched(width, block.first, block.second, visit, ask);
           balance.record(t, team_size, parallel::seconds_since(start));
           BEDLOAD_OMP(barrier)
           if (t == 0) pass_seconds = parallel::seconds_since(pass_start);
@@ -1382,7 +1447,10 @@ class System {
       m_pass_end.assign(1, n);
       m_pass_team = 1;
       contacts = block_forces_dispatched(
-          width, 0, n, visit, m_parameters.prefetch == SystemParameters::Prefetch::always);
+          width, 0, n, visit,
+          m_parameters.prefetch == SystemParameters::Prefetch::automatic
+              ? Ask::nothing  // a visitor's pass is not timed: automatic asks for nothing
+              : fixed_ask(m_parameters.prefetch));
       gather_partner_forces<Block>(none || blockwise, then_kick, block_force);
       m_forces_cleared = false;  // the pass has added to them
     }
@@ -1429,7 +1497,7 @@ class System {
   std::vector<PairForce> m_pair;             // each entry's share for its partner, in partner order
   std::vector<std::int32_t> m_slot;          // where entry e's share is stored in m_pair
   parallel::LoadBalancer m_contact_balance;  // the threads' shares of the contact pass
-  parallel::FasterOfTwo m_prefetch_choice;   // with or without prefetch (Prefetch::automatic)
+  parallel::FastestOf<3> m_prefetch_choice;  // its way is an Ask (Prefetch::automatic)
   std::vector<std::size_t> m_cuts;           // and their blocks of rows, see contact_block()
   parallel::LoadBalancer m_grain_balance;    // the threads' shares of the per-grain loops
   std::vector<std::size_t> m_grain_cuts;     // and their blocks of grains, see grain_block()
