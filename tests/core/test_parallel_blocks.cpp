@@ -116,31 +116,32 @@ TEST_CASE("the load balancer moves the cuts until the threads' times are equal")
 }
 
 TEST_CASE("the faster of two ways is timed in alternation, then kept until the next trial") {
-  using parallel::FasterOfTwo;
-  FasterOfTwo choice;
+  using Two = parallel::FastestOf<2>;
+  STATIC_REQUIRE(Two::trial() == 32);
+  Two choice;
   // A trial runs the first way, the second, the first, …; here the second takes half the time.
-  for (std::size_t k = 0; k < FasterOfTwo::trial(); ++k) {
-    const bool second = choice.use_second();
-    REQUIRE(second == (k % 2 == 1));
-    choice.record(second ? 1.0 : 2.0);
+  for (std::size_t k = 0; k < Two::trial(); ++k) {
+    const std::size_t way = choice.way();
+    REQUIRE(way == k % 2);
+    choice.record(way == 1 ? 1.0 : 2.0);
   }
   // The second is kept for the rest of the period; times outside a trial change nothing.
-  for (std::size_t k = FasterOfTwo::trial(); k < FasterOfTwo::period(); ++k) {
-    REQUIRE(choice.use_second());
+  for (std::size_t k = Two::trial(); k < Two::period(); ++k) {
+    REQUIRE(choice.way() == 1);
     choice.record(100.0);
   }
   // The next trial finds the first way faster, and keeps it.
-  for (std::size_t k = 0; k < FasterOfTwo::trial(); ++k) {
-    const bool second = choice.use_second();
-    REQUIRE(second == (k % 2 == 1));
-    choice.record(second ? 3.0 : 1.0);
+  for (std::size_t k = 0; k < Two::trial(); ++k) {
+    const std::size_t way = choice.way();
+    REQUIRE(way == k % 2);
+    choice.record(way == 1 ? 3.0 : 1.0);
   }
-  REQUIRE_FALSE(choice.use_second());
+  REQUIRE(choice.way() == 0);
   // A tie keeps the first way.
-  FasterOfTwo tie;
-  for (std::size_t k = 0; k < FasterOfTwo::trial(); ++k)
+  Two tie;
+  for (std::size_t k = 0; k < Two::trial(); ++k)
     tie.record(1.0);
-  REQUIRE_FALSE(tie.use_second());
+  REQUIRE(tie.way() == 0);
 }
 
 TEST_CASE("the fastest of three ways is timed in turn, kept for the period, and a tie goes low") {

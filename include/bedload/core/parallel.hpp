@@ -288,11 +288,4 @@ class FastestOf {
   std::size_t m_way = 0;
 };
 
-/// \brief FastestOf two ways, asked as a yes or no: whether the next pass runs the second way.
-class FasterOfTwo : public FastestOf<2> {
- public:
-  /// \brief Whether the next pass runs the second way.
-  [[nodiscard]] bool use_second() const noexcept { return way() == 1; }
-};
-
 }  // namespace bedload::parallel
