@@ -8,6 +8,8 @@
 // software prefetch of the contact pass (0 automatic, the default; 1 always; 2 never;
 // 3 histories).
 //
+// The dem_step_sort_strips runs compare the spatial sort in strips (the default on a wide bed)
+// with whole rows of cells on two copies of the 1.1e6-grain bed, stepped in alternate chunks.
 // The dem_step_prefetch_modes runs time the three fixed prefetch modes on one System, in
 // alternate chunks (set_prefetch() between them; every mode gives the same bits), so that the
 // modes are compared on the same grains in the same minutes of the host, and report which
@@ -134,13 +136,15 @@ void thread_scaling(benchmark::State& state, const Make& make, int warm, int thr
 // The settled bed tiled \p tiles_x x \p tiles_y times.
 template <class System = bedload::dem::System<Law>>
 System settled_bed_system(std::size_t tiles_x, std::size_t tiles_y,
-                          bedload::dem::SystemParameters::Prefetch prefetch) {
+                          bedload::dem::SystemParameters::Prefetch prefetch,
+                          std::size_t strip_grains = bedload::dem::default_sort_strip_grains) {
   using namespace bedload;
   const double tile = 30 * bedload_bench::diameter;
   auto store = bedload_bench::tiled(bedload_bench::settled_bed(30, 10.0), tile, tiles_x, tiles_y);
   dem::SystemParameters sp;
   sp.sort_interval = 20;
   sp.prefetch = prefetch;
+  sp.sort_strip_grains = strip_grains;
   return System(std::move(store), dem::Domain(tiles_x * tile, tiles_y * tile, 0.1),
                 bedload_bench::paper_law(10.0), sp);
 }
@@ -213,6 +217,50 @@ void dem_step_prefetch_modes(benchmark::State& state) {
   state.counters["chose_never"] = chosen == Prefetch::never ? 1 : 0;
   state.counters["chose_histories"] = chosen == Prefetch::histories ? 1 : 0;
   state.counters["chose_always"] = chosen == Prefetch::always ? 1 : 0;
+  state.counters["grains"] = n;
+}
+
+// Two Systems of the same settled bed, one sorted in whole rows of cells
+// (SystemParameters::sort_strip_grains 0) and one in the default strips, stepped in alternate
+// chunks of `chunk` steps (after one untimed step), the order rotating; the prefetch mode fixed
+// to `histories` in both, so that only the layout differs. Reports each layout's rate, their
+// ratio and the strips of the second.
+void dem_step_sort_strips(benchmark::State& state) {
+  using namespace bedload;
+  using Prefetch = dem::SystemParameters::Prefetch;
+  using clock = std::chrono::steady_clock;
+  const auto tiles = static_cast<std::size_t>(state.range(0));
+  parallel::set_thread_count(static_cast<int>(state.range(1)));
+  const int chunk = static_cast<int>(state.range(2));
+  auto rows = settled_bed_system(tiles, tiles, Prefetch::histories, 0);
+  auto strips = settled_bed_system(tiles, tiles, Prefetch::histories);
+  for (int s = 0; s < 10; ++s) {
+    rows.step_deferring_kick();
+    strips.step_deferring_kick();
+  }
+  double seconds[2] = {0.0, 0.0};
+  std::size_t round = 0;
+  for (auto _ : state) {
+    for (std::size_t turn = 0; turn < 2; ++turn) {
+      const std::size_t k = (round + turn) % 2;
+      auto& sys = k == 0 ? rows : strips;
+      sys.step_deferring_kick();
+      const auto start = clock::now();
+      for (int s = 0; s < chunk; ++s)
+        sys.step_deferring_kick();
+      benchmark::ClobberMemory();
+      seconds[k] += std::chrono::duration<double>(clock::now() - start).count();
+    }
+    ++round;
+  }
+  const double n = static_cast<double>(rows.particles().size());
+  const double timed = n * chunk * static_cast<double>(round);
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * 2 * (chunk + 1)) *
+                          static_cast<int64_t>(rows.particles().size()));
+  state.counters["rate_whole_rows"] = timed / seconds[0];
+  state.counters["rate_strips"] = timed / seconds[1];
+  state.counters["strips_vs_whole_rows"] = seconds[0] / seconds[1];
+  state.counters["strips"] = strips.neighbor_list().strips();
   state.counters["grains"] = n;
 }
 
@@ -353,6 +401,14 @@ BENCHMARK(dem_step_prefetch_modes)
     ->Args({10, 2, 2})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(24)
+    ->UseRealTime();
+// The sort in strips against whole rows, on the 1.1e6-grain bed (four strips).
+BENCHMARK(dem_step_sort_strips)
+    ->ArgNames({"tiles", "threads", "chunk"})
+    ->Args({10, 1, 3})
+    ->Args({10, 2, 3})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(16)
     ->UseRealTime();
 // The chute flow changes as it runs (the grains land and the flow thickens), so its rows run
 // a fixed number of steps, 3000 after the 200 of the set-up: every row times the same stretch

@@ -50,7 +50,7 @@ template <class L = Law>
 dem::System<L> make_gas(
     std::size_t sort_interval, std::uint64_t seed = 3,
     dem::SystemParameters::Prefetch prefetch = dem::SystemParameters::Prefetch::automatic,
-    double local_damping = 0.0) {
+    double local_damping = 0.0, std::size_t strip_grains = dem::default_sort_strip_grains) {
   bedload_test::GasParameters g;
   g.seed = seed;
   g.count = 5000;  // above parallel::min_parallel_items, so that the loops do split
@@ -66,6 +66,7 @@ dem::System<L> make_gas(
   sp.sort_interval = sort_interval;
   sp.prefetch = prefetch;
   sp.local_damping = local_damping;
+  sp.sort_strip_grains = strip_grains;
   return dem::System<L>(bedload_test::random_gas(g), dem::Domain(g.length, g.length, 0.3),
                         L{Law(lp)}, sp);
 }
@@ -379,8 +380,13 @@ TEST_CASE("limit_width refuses a width that is not 1, 2, 4 or 8") {
 }
 
 TEST_CASE("a spatial sort permutes the grains and carries each contact's history with it") {
-  auto sorted = make_gas(1);  // sort at every build
-  auto plain = make_gas(0);   // never sort
+  // Sort at every build, in whole rows of cells (the default for a box this size) and in
+  // strips of a few columns.
+  const bool strips = GENERATE(false, true);
+  auto sorted = make_gas(1, 3, dem::SystemParameters::Prefetch::automatic, 0.0, strips ? 90 : 0);
+  auto plain = make_gas(0);  // never sort
+  INFO((strips ? "strips" : "whole rows"));
+  REQUIRE(sorted.neighbor_list().strips() == (strips ? 3 : 1));
   for (int s = 0; s < 200; ++s) {
     sorted.step();
     plain.step();
@@ -450,6 +456,52 @@ TEST_CASE("the spatial sort lays the grains out row of cell columns by row of ce
     }
   }
   REQUIRE(farthest < 2 * widest);
+}
+
+TEST_CASE("a wide bed is sorted in strips of columns, each row by row") {
+  // Strips of about 90 grains per row of cells: this 5000-grain gas, 18 × 18 columns of about
+  // 15 grains, is cut into three strips along x (strip_count(): 6 columns a strip).
+  auto sys = make_gas(1, 3, dem::SystemParameters::Prefetch::automatic, 0.0, 90);
+  const auto& p = sys.particles();
+  const auto& list = sys.neighbor_list();
+  const double length = sys.domain().length_x();
+  const double range = 2.0 * p.max_radius() + list.skin();
+  const int columns = static_cast<int>(length / range);  // along x and along y (square box)
+  REQUIRE(columns >= 8);
+  const int strips = list.strips();
+  REQUIRE(strips == dem::NeighborList<Law::history_type>::strip_count(
+                        columns, static_cast<double>(p.size()) / (columns * columns), 90));
+  INFO(columns << " columns a row, of " << static_cast<double>(p.size()) / (columns * columns)
+               << " grains");
+  REQUIRE(strips == 3);
+  auto cell = [&](double c) {
+    return std::clamp(static_cast<int>(c / (length / columns)), 0, columns - 1);
+  };
+  auto strip_of = [&](std::size_t i) {
+    const int cx = cell(p.position.x[i]);
+    int s = 0;
+    while (s + 1 < strips && cx >= columns * (s + 1) / strips)
+      ++s;
+    return s;
+  };
+  // In memory: strip by strip, and in each strip row of cells by row of cells.
+  for (std::size_t i = 1; i < p.size(); ++i) {
+    const int a = strip_of(i - 1);
+    const int b = strip_of(i);
+    REQUIRE(a <= b);
+    if (a == b) REQUIRE(cell(p.position.y[i - 1]) <= cell(p.position.y[i]));
+  }
+  // The rule: strips of about strip_grains per row, equal widths, whole rows below 1.5 times
+  // that, and none at all for 0.
+  using List = dem::NeighborList<Law::history_type>;
+  const std::size_t grains = dem::default_sort_strip_grains;  // 1000
+  REQUIRE(List::strip_count(272, 15.4, grains) == 4);  // the 1.1e6-grain settled bed, 65 a strip
+  REQUIRE(List::strip_count(272, 15.4, 1200) == 3);    // 78 a strip
+  REQUIRE(List::strip_count(81, 15.6, grains) == 1);   // the 1e5-grain bed: whole rows
+  REQUIRE(List::strip_count(25, 18.2, grains) == 1);   // the paper bed
+  REQUIRE(List::strip_count(272, 15.4, 0) == 1);
+  REQUIRE(List::strip_count(272, 0.01, grains) == 1);  // a dilute layer
+  REQUIRE(List::strip_count(4, 2000.0, grains) == 4);  // at most one column a strip
 }
 
 TEST_CASE("the transpose of the neighbor list holds every entry once, under its partner") {

@@ -91,6 +91,10 @@ void counting_sort(std::size_t m, std::size_t keys, const KeyOf& key_of, int thr
 
 namespace bedload::dem {
 
+/// \brief Grains per row of cells of a strip of the spatial sort, by default (see
+/// NeighborList::strip_count()).
+inline constexpr std::size_t default_sort_strip_grains = 1000;
+
 /// \brief Verlet half list: each pair of grains that may touch before the next rebuild is
 /// stored once, in the row of the grain with the larger index i, naming the partner j < i, with
 /// the periodic image of j it refers to and the contact law's history for that pair; a
@@ -113,11 +117,33 @@ template <class History>
 class NeighborList {
  public:
   /// \brief A list with skin \p skin (m, > 0) that sorts the grains by cell every
-  /// \p sort_interval builds (0: never; see build()).
-  explicit NeighborList(double skin, std::size_t sort_interval = 0)
-      : m_skin(skin), m_sort_interval(sort_interval) {
+  /// \p sort_interval builds (0: never; see build()), the columns of cells in strips of about
+  /// \p strip_grains grains per row of cells (0: whole rows; see strip_count()).
+  explicit NeighborList(double skin, std::size_t sort_interval = 0,
+                        std::size_t strip_grains = default_sort_strip_grains)
+      : m_skin(skin), m_sort_interval(sort_interval), m_strip_grains(strip_grains) {
     require_positive("skin", skin);
   }
+
+  /// \brief Into how many strips the spatial sort cuts \p columns columns of cells along its
+  /// fast axis, with \p grains_per_column grains in a column on average: strips of about
+  /// \p strip_grains grains per row of cells, of equal widths, one strip (whole rows) when a
+  /// row holds fewer than 1.5 times that (and for \p strip_grains 0). A row's partners lie a
+  /// row of cells behind it in memory; in a strip that is about \p strip_grains grains, whose
+  /// data and list entries (a few hundred kilobytes) are still in the L2 cache when the pass
+  /// reaches the row, where a whole row of a wide bed is not (docs/performance.md).
+  [[nodiscard]] static int strip_count(int columns, double grains_per_column,
+                                       std::size_t strip_grains) noexcept {
+    if (strip_grains == 0 || columns < 2 || !(grains_per_column > 0.0)) return 1;
+    const double width = std::max(1.0, std::round(static_cast<double>(strip_grains) /
+                                                  grains_per_column));  // columns per strip
+    const double strips = std::round(static_cast<double>(columns) / width);
+    return static_cast<int>(std::clamp(strips, 1.0, static_cast<double>(columns)));
+  }
+  /// \brief Grains per row of cells of a sort strip (0: whole rows).
+  [[nodiscard]] std::size_t strip_grains() const noexcept { return m_strip_grains; }
+  /// \brief The strips of the last spatial sort (1 before any).
+  [[nodiscard]] int strips() const noexcept { return m_strips; }
 
   /// \brief The skin, m.
   [[nodiscard]] double skin() const noexcept { return m_skin; }
@@ -289,7 +315,11 @@ class NeighborList {
     // cells, each column bottom to top. A bed is a slab, a few cells deep: a grain's neighbors
     // beside it sit within one row of columns of it in memory, and those above and below it
     // within its column. (A Morton order of the columns kept most neighbors closer but sent
-    // some far: 4% slower on a settled bed of 1e4 grains, 3% on 1e5, the same on 1e6.)
+    // some far: 4% slower on a settled bed of 1e4 grains, 3% on 1e5, the same on 1e6.) On a
+    // wide bed the rows are cut into strips along the fast axis (strip_count()), each laid out
+    // row by row in turn: a row's partners then lie a strip's row behind it, not a whole row
+    // (1.03–1.08 times the rate on the settled bed of 1.1e6 grains, about 270 columns a row, in
+    // four strips).
     m_permutation.clear();
     if (m_sort_interval > 0 && m_builds % m_sort_interval == 0 && n > 1) {
       std::vector<std::int32_t> cell_order;
@@ -297,16 +327,23 @@ class NeighborList {
       const bool x_fastest = ncx <= ncy;
       const int n_fast = x_fastest ? ncx : ncy;
       const int n_slow = x_fastest ? ncy : ncx;
-      for (int slow = 0; slow < n_slow; ++slow) {
-        for (int fast = 0; fast < n_fast; ++fast) {
-          const int cx = x_fastest ? fast : slow;
-          const int cy = x_fastest ? slow : fast;
-          for (int cz = 0; cz < ncz; ++cz) {
-            cell_order.push_back(
-                static_cast<std::int32_t>((static_cast<std::size_t>(cz) * ncy + cy) * ncx + cx));
+      const int strips = strip_count(
+          n_fast, static_cast<double>(n) / (static_cast<double>(n_fast) * n_slow), m_strip_grains);
+      for (int strip = 0; strip < strips; ++strip) {
+        const int first = static_cast<int>(static_cast<long long>(n_fast) * strip / strips);
+        const int last = static_cast<int>(static_cast<long long>(n_fast) * (strip + 1) / strips);
+        for (int slow = 0; slow < n_slow; ++slow) {
+          for (int fast = first; fast < last; ++fast) {
+            const int cx = x_fastest ? fast : slow;
+            const int cy = x_fastest ? slow : fast;
+            for (int cz = 0; cz < ncz; ++cz) {
+              cell_order.push_back(
+                  static_cast<std::int32_t>((static_cast<std::size_t>(cz) * ncy + cy) * ncx + cx));
+            }
           }
         }
       }
+      m_strips = strips;
       m_permutation.reserve(n);  // new → old, also for the history carry-over below
       for (std::int32_t c : cell_order) {
         for (std::int32_t m = m_cell_start[c]; m < m_cell_start[c + 1]; ++m)
@@ -741,6 +778,8 @@ class NeighborList {
 
   double m_skin;
   std::size_t m_sort_interval = 0;
+  std::size_t m_strip_grains = default_sort_strip_grains;
+  int m_strips = 1;  // strips of the last spatial sort
   std::size_t m_builds = 0;
   std::size_t m_sorts = 0;
   std::vector<std::int32_t> m_offsets;

@@ -46,6 +46,12 @@ struct SystemParameters {
   /// never), so that grains close in space are close in memory. Grains then change index;
   /// ParticleStore::id stays with each grain. Worth it for large or mixing systems.
   std::size_t sort_interval = 0;
+  /// \brief With the spatial sort, lay a wide bed out in strips of about this many grains per
+  /// row of cells, each strip row by row (0: whole rows; see NeighborList::strip_count()). The
+  /// default leaves a row of up to 1.5 times that whole (the paper bed, 25 columns a row, and
+  /// the settled beds of 1e4 and 1e5 grains); the 1.1e6-grain bed of the benchmarks, about 270
+  /// columns of 15 grains a row, is cut in four (1.03–1.08 times the rate of whole rows).
+  std::size_t sort_strip_grains = default_sort_strip_grains;
   /// \brief Software prefetch in the contact pass. `histories`: each chunk of 64 list entries
   /// asks for the contact histories of the next chunk, one request per cache line; `always`:
   /// each entry also asks for the partner data of the entry 64 places ahead; `never`: no
@@ -119,7 +125,8 @@ class System {
         m_domain(domain),
         m_law(law),
         m_parameters(parameters),
-        m_list(resolved_skin(parameters, m_particles), parameters.sort_interval) {
+        m_list(resolved_skin(parameters, m_particles), parameters.sort_interval,
+               parameters.sort_strip_grains) {
     require_in_range("local_damping", parameters.local_damping, 0.0, 1.0, Bounds::right_open);
     require_non_negative("max_initial_overlap", parameters.max_initial_overlap);
     require_non_negative("time_step", parameters.time_step);
