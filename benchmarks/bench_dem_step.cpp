@@ -30,6 +30,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <memory>
 #include <string>
@@ -170,6 +171,31 @@ void dem_step_settled_bed(benchmark::State& state) {
   report(state, sys, builds);
 }
 
+// Each iteration of \p state runs `Ways` variants in turn, the order rotating from one iteration
+// to the next: enter(k) readies variant k, then one untimed step(k) and `chunk` timed ones.
+// Returns each variant's summed seconds.
+template <std::size_t Ways, class Enter, class Step>
+std::array<double, Ways> alternate_chunks(benchmark::State& state, int chunk, const Enter& enter,
+                                          const Step& step) {
+  using clock = std::chrono::steady_clock;
+  std::array<double, Ways> seconds{};
+  std::size_t round = 0;
+  for (auto _ : state) {
+    for (std::size_t turn = 0; turn < Ways; ++turn) {
+      const std::size_t k = (round + turn) % Ways;
+      enter(k);
+      step(k);
+      const auto start = clock::now();
+      for (int s = 0; s < chunk; ++s)
+        step(k);
+      benchmark::ClobberMemory();
+      seconds[k] += std::chrono::duration<double>(clock::now() - start).count();
+    }
+    ++round;
+  }
+  return seconds;
+}
+
 // The three fixed modes of SystemParameters::prefetch in turn on one settled bed, `chunk` steps
 // each (after one untimed step in the new mode), the order rotating from one iteration to the
 // next; then one trial of `automatic` (parallel::FastestOf::trial() steps), whose choice is
@@ -177,7 +203,6 @@ void dem_step_settled_bed(benchmark::State& state) {
 void dem_step_prefetch_modes(benchmark::State& state) {
   using namespace bedload;
   using Prefetch = dem::SystemParameters::Prefetch;
-  using clock = std::chrono::steady_clock;
   const auto tiles = static_cast<std::size_t>(state.range(0));
   parallel::set_thread_count(static_cast<int>(state.range(1)));
   const int chunk = static_cast<int>(state.range(2));
@@ -185,23 +210,11 @@ void dem_step_prefetch_modes(benchmark::State& state) {
   auto sys = settled_bed_system(tiles, Prefetch::never);
   for (int s = 0; s < 20; ++s)
     sys.step();
-  double seconds[3] = {0.0, 0.0, 0.0};
-  std::size_t round = 0;
-  for (auto _ : state) {
-    for (std::size_t turn = 0; turn < 3; ++turn) {
-      const std::size_t k = (round + turn) % 3;
-      sys.set_prefetch(modes[k]);
-      sys.step();
-      const auto start = clock::now();
-      for (int s = 0; s < chunk; ++s)
-        sys.step();
-      benchmark::ClobberMemory();
-      seconds[k] += std::chrono::duration<double>(clock::now() - start).count();
-    }
-    ++round;
-  }
+  const auto seconds = alternate_chunks<3>(
+      state, chunk, [&](std::size_t k) { sys.set_prefetch(modes[k]); },
+      [&](std::size_t) { sys.step(); });
   const double n = static_cast<double>(sys.particles().size());
-  const double timed = n * chunk * static_cast<double>(round);
+  const double timed = n * chunk * static_cast<double>(state.iterations());
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * 3 * (chunk + 1)) *
                           static_cast<int64_t>(sys.particles().size()));
   state.counters["rate_never"] = timed / seconds[0];
@@ -228,7 +241,6 @@ void dem_step_prefetch_modes(benchmark::State& state) {
 void dem_step_sort_strips(benchmark::State& state) {
   using namespace bedload;
   using Prefetch = dem::SystemParameters::Prefetch;
-  using clock = std::chrono::steady_clock;
   const auto tiles = static_cast<std::size_t>(state.range(0));
   parallel::set_thread_count(static_cast<int>(state.range(1)));
   const int chunk = static_cast<int>(state.range(2));
@@ -238,23 +250,11 @@ void dem_step_sort_strips(benchmark::State& state) {
     rows.step_deferring_kick();
     strips.step_deferring_kick();
   }
-  double seconds[2] = {0.0, 0.0};
-  std::size_t round = 0;
-  for (auto _ : state) {
-    for (std::size_t turn = 0; turn < 2; ++turn) {
-      const std::size_t k = (round + turn) % 2;
-      auto& sys = k == 0 ? rows : strips;
-      sys.step_deferring_kick();
-      const auto start = clock::now();
-      for (int s = 0; s < chunk; ++s)
-        sys.step_deferring_kick();
-      benchmark::ClobberMemory();
-      seconds[k] += std::chrono::duration<double>(clock::now() - start).count();
-    }
-    ++round;
-  }
+  const auto seconds = alternate_chunks<2>(
+      state, chunk, [](std::size_t) {},
+      [&](std::size_t k) { (k == 0 ? rows : strips).step_deferring_kick(); });
   const double n = static_cast<double>(rows.particles().size());
-  const double timed = n * chunk * static_cast<double>(round);
+  const double timed = n * chunk * static_cast<double>(state.iterations());
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * 2 * (chunk + 1)) *
                           static_cast<int64_t>(rows.particles().size()));
   state.counters["rate_whole_rows"] = timed / seconds[0];

@@ -287,8 +287,7 @@ class System {
   /// mode it tries next).
   [[nodiscard]] SystemParameters::Prefetch prefetch_in_use() const noexcept {
     using Prefetch = SystemParameters::Prefetch;
-    if (m_parameters.prefetch != Prefetch::automatic) return m_parameters.prefetch;
-    switch (static_cast<Ask>(m_prefetch_choice.way())) {
+    switch (next_ask()) {
       case Ask::histories:
         return Prefetch::histories;
       case Ask::everything:
@@ -776,6 +775,13 @@ class System {
       default:
         return Ask::nothing;
     }
+  }
+
+  // What the next timed contact pass asks for: the fixed mode's, or automatic's current way.
+  [[nodiscard]] Ask next_ask() const noexcept {
+    return m_parameters.prefetch == SystemParameters::Prefetch::automatic
+               ? static_cast<Ask>(m_prefetch_choice.way())
+               : fixed_ask(m_parameters.prefetch);
   }
 
   // What a pair hands to its partner j from a row of a later block of the contact pass: the
@@ -1389,9 +1395,7 @@ class System {
       std::size_t* pass_begin = m_pass_begin.data();
       std::size_t* pass_end = m_pass_end.data();
       const auto mode = m_parameters.prefetch;
-      const Ask ask = mode == SystemParameters::Prefetch::automatic
-                          ? static_cast<Ask>(m_prefetch_choice.way())
-                          : fixed_ask(mode);
+      const Ask ask = next_ask();
       prepare_grain_balance(n);
       const bool finish = none || blockwise;
       const bool pending = m_kick_pending;
