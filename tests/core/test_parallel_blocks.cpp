@@ -104,6 +104,30 @@ TEST_CASE("the load balancer moves the cuts until the threads' times are equal")
     }
     REQUIRE(balance.cut(1) >= 0.05 / (0.05 + 1.0) - 1e-12);
   }
+  SECTION("a team size met before takes up the shares it was left with") {
+    const double learned = balance.cut(1);
+    REQUIRE(learned != 0.5);
+    balance.prepare(1);  // a serial stretch
+    REQUIRE(balance.team() == 1);
+    balance.prepare(3);  // a team never met: equal shares, then its own learning
+    REQUIRE(balance.cut(1) == Approx(1.0 / 3.0));
+    for (int pass = 0; pass < 60; ++pass) {
+      for (int t = 0; t < 3; ++t) {
+        const auto [begin, end] = balance.rows(offsets.data(), 1000, t, 3);
+        balance.record(t, 3, static_cast<double>(weight(offsets, begin, end)) / (t + 1.0));
+      }
+      balance.update();
+    }
+    const double learned_3 = balance.cut(1);
+    REQUIRE(learned_3 < 1.0 / 3.0 - 0.05);  // thread 0 is the slowest of three
+    balance.prepare(2);
+    REQUIRE(balance.team() == 2);
+    REQUIRE(balance.cut(1) == learned);  // as it was left, bit for bit
+    REQUIRE(balance.cut(2) == 1.0);
+    balance.prepare(3);
+    REQUIRE(balance.cut(1) == learned_3);
+    REQUIRE(balance.cut(3) == 1.0);
+  }
   SECTION("another team starts from equal shares; a region of another size gets equal cuts") {
     const auto [b, e] = balance.rows(offsets.data(), 1000, 1, 3);
     REQUIRE(b == parallel::balanced_block_begin(offsets.data(), 1000, 1, 3));

@@ -154,15 +154,22 @@ template <class Offset>
 /// reports its time with record(t, team, seconds); after it, update().
 class LoadBalancer {
  public:
-  /// \brief Get ready for a pass on \p team threads (≥ 1); a new team size starts from equal
-  /// shares.
+  /// \brief Get ready for a pass on \p team threads (≥ 1). A team size met before takes up the
+  /// shares it had when it was left (a run that changes its thread count and comes back, as
+  /// one that runs a serial stretch between parallel ones, need not learn the cores' speeds
+  /// again); a new one starts from equal shares.
   void prepare(int team) {
     if (team < 1) team = 1;
     if (team == m_team) return;
+    if (m_team >= 2) remember(m_team, m_cut);
     m_team = team;
-    m_cut.resize(static_cast<std::size_t>(team) + 1);
-    for (int t = 0; t <= team; ++t)
-      m_cut[static_cast<std::size_t>(t)] = static_cast<double>(t) / static_cast<double>(team);
+    if (const std::vector<double>* kept = remembered(team)) {
+      m_cut = *kept;
+    } else {
+      m_cut.resize(static_cast<std::size_t>(team) + 1);
+      for (int t = 0; t <= team; ++t)
+        m_cut[static_cast<std::size_t>(t)] = static_cast<double>(t) / static_cast<double>(team);
+    }
     m_seconds.assign(static_cast<std::size_t>(team), 0.0);
   }
 
@@ -237,9 +244,26 @@ class LoadBalancer {
  private:
   // Part of the way moved per pass: the times of one pass are noisy, the imbalance is steady.
   static constexpr double rate = 0.25;
+  void remember(int team, const std::vector<double>& cut) {
+    for (auto& [size, kept] : m_kept) {
+      if (size == team) {
+        kept = cut;
+        return;
+      }
+    }
+    m_kept.emplace_back(team, cut);
+  }
+
+  [[nodiscard]] const std::vector<double>* remembered(int team) const noexcept {
+    for (const auto& [size, kept] : m_kept)
+      if (size == team) return &kept;
+    return nullptr;
+  }
+
   int m_team = 0;
   std::vector<double> m_cut;
   std::vector<double> m_seconds;
+  std::vector<std::pair<int, std::vector<double>>> m_kept;  // the cuts of teams left before
 };
 
 /// \brief Chooses, by timing, the fastest of \p Ways ways of running a pass that give the same
