@@ -33,6 +33,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstring>
+#include <type_traits>
 
 #include <bedload/core/error.hpp>
 
@@ -396,13 +397,27 @@ inline void dispatch(std::size_t width, Kernel&& kernel) noexcept {
 /// (\p Write false) or a write; a hint only, which never faults and changes no result.
 /// Always inlined: GCC takes a call to a function made of prefetches alone for one without
 /// effects, and drops it.
+///
+/// \p P is the pack the calling kernel runs. GCC turns a write prefetch into PREFETCHW (the
+/// line asked for in a state the core may write, so the store after it need not ask again)
+/// only when the target has it (`-mprfchw`, or a `-march` that includes it); for generic
+/// x86-64 it gives PREFETCHT0, a read prefetch. In an AVX-512 kernel (\p P = Pack8) the CPU
+/// has PREFETCHW (every x86 CPU with AVX-512F has), so it is written out there: on the
+/// settled bed of 1.1e6 grains, with the contact histories asked for ahead, 1.02–1.04 times
+/// the rate of PREFETCHT0; the same on the smaller beds (docs/performance.md).
 #if defined(__GNUC__) || defined(__clang__)
-template <bool Write = false>
+template <bool Write = false, class P = double>
 [[gnu::always_inline]] inline void prefetch(const void* address) noexcept {
+#if BEDLOAD_SIMD_PACKS && (defined(__x86_64__) || defined(__i386__))
+  if constexpr (Write && std::is_same_v<P, Pack8>) {
+    asm volatile("prefetchw %0" : : "m"(*static_cast<const char*>(address)));
+    return;
+  }
+#endif
   __builtin_prefetch(address, Write ? 1 : 0, 3);
 }
 #else
-template <bool Write = false>
+template <bool Write = false, class P = double>
 inline void prefetch(const void*) noexcept {}
 #endif
 

@@ -972,13 +972,13 @@ class System {
           simd::prefetch(wz + j);
           simd::prefetch(r + j);
           simd::prefetch(im + j);
-          simd::prefetch<true>(fx + j);
-          simd::prefetch<true>(fy + j);
-          simd::prefetch<true>(fz + j);
-          simd::prefetch<true>(tx + j);
-          simd::prefetch<true>(ty + j);
-          simd::prefetch<true>(tz + j);
-          simd::prefetch<true>(history + e);
+          simd::prefetch<true, P>(fx + j);
+          simd::prefetch<true, P>(fy + j);
+          simd::prefetch<true, P>(fz + j);
+          simd::prefetch<true, P>(tx + j);
+          simd::prefetch<true, P>(ty + j);
+          simd::prefetch<true, P>(tz + j);
+          simd::prefetch<true, P>(history + e);
         }
       } else if (ask == Ask::histories && e1 < entries_end) {
         // The next chunk's histories, one request per cache line (the chunks follow each
@@ -987,7 +987,7 @@ class System {
         const auto* stop =
             reinterpret_cast<const char*>(history + std::min(e1 + ahead, entries_end));
         for (; line < stop; line += 64)
-          simd::prefetch<true>(line);
+          simd::prefetch<true, P>(line);
       }
       for (std::size_t q = 0; q < m; ++q) {
         const std::size_t e = e0 + q;
