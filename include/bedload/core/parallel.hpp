@@ -161,9 +161,15 @@ class LoadBalancer {
   void prepare(int team) {
     if (team < 1) team = 1;
     if (team == m_team) return;
-    if (m_team >= 2) remember(m_team, m_cut);
+    if (m_team >= 2) {
+      if (std::vector<double>* kept = kept_cuts(m_team)) {
+        *kept = m_cut;
+      } else {
+        m_kept.emplace_back(m_team, m_cut);
+      }
+    }
     m_team = team;
-    if (const std::vector<double>* kept = remembered(team)) {
+    if (const std::vector<double>* kept = kept_cuts(team)) {
       m_cut = *kept;
     } else {
       m_cut.resize(static_cast<std::size_t>(team) + 1);
@@ -244,19 +250,10 @@ class LoadBalancer {
  private:
   // Part of the way moved per pass: the times of one pass are noisy, the imbalance is steady.
   static constexpr double rate = 0.25;
-  void remember(int team, const std::vector<double>& cut) {
-    for (auto& [size, kept] : m_kept) {
-      if (size == team) {
-        kept = cut;
-        return;
-      }
-    }
-    m_kept.emplace_back(team, cut);
-  }
-
-  [[nodiscard]] const std::vector<double>* remembered(int team) const noexcept {
-    for (const auto& [size, kept] : m_kept)
-      if (size == team) return &kept;
+  // The cuts kept for team size \p team when it was left, or null.
+  [[nodiscard]] std::vector<double>* kept_cuts(int team) noexcept {
+    for (auto& [size, cut] : m_kept)
+      if (size == team) return &cut;
     return nullptr;
   }
 
