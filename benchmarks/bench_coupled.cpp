@@ -124,8 +124,9 @@ void coupled_period(benchmark::State& state) {
 // The coupled step's parallel efficiency, measured as bench_dem_step's *_thread_scaling rows
 // measure the DEM step's: one Simulation (the paper bed in its steady flow, one recorded sample
 // per period as in the paper presets) advances in alternate coupling periods at one thread
-// pinned to each CPU in turn and at `threads` threads, the order rotating from one iteration to
-// the next, so that every rate is taken on the same flow in the same minutes of the host (rates
+// pinned to each CPU in turn and at `threads` threads, the CPUs' order rotating from one
+// iteration to the next, so that every rate is taken on the same flow in the same minutes of
+// the host and the team's turn follows each CPU's turn equally often (rates
 // from separate rows differ by the host's drift, 10-20% on the development VM). A period is
 // 555 steps; the load balancers' shares move to a new team within its first few tens of steps.
 // Each round also advances `threads` independent copies of the bed (loaded from the same
@@ -169,7 +170,11 @@ void coupled_thread_scaling(benchmark::State& state) {
   std::size_t round = 0;
   for (auto _ : state) {
     for (std::size_t turn = 0; turn <= singles + 1; ++turn) {
-      const std::size_t k = (round + turn) % (singles + 2);
+      // The one-thread turns, then the team's, then the copies'; the CPUs of the one-thread
+      // turns in rotated order from round to round, so that the team's turn follows each CPU's
+      // turn (whose core then holds the bed in its cache) equally often.
+      const std::size_t k =
+          turn < singles ? (round + turn) % singles : (turn == singles ? singles : singles + 1);
       if (k == singles + 1) {  // the copies, at the same time
         parallel::set_thread_count(1);
         BEDLOAD_OMP(parallel num_threads(threads)) {

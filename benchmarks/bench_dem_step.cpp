@@ -95,7 +95,9 @@ void thread_scaling(benchmark::State& state, const Make& make, int warm, int thr
   const std::size_t builds = sys.neighbor_list().build_count();
   for (auto _ : state) {
     for (std::size_t turn = 0; turn <= singles; ++turn) {
-      const std::size_t k = (round + turn) % (singles + 1);
+      // The one-thread turns, the CPUs in rotated order from round to round, then the team's:
+      // the team's turn follows each CPU's turn (whose core then holds the grains) equally often.
+      const std::size_t k = turn < singles ? (round + turn) % singles : singles;
       const bool single = k < singles;
       bedload::parallel::set_thread_count(single ? 1 : threads);
       if (single && pinned) (void)pins.pin(pins.cpus()[k]);
