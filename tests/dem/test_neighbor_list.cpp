@@ -327,3 +327,63 @@ TEST_CASE("a saved neighbor list whose row names a partner of larger index is re
   }
   std::filesystem::remove(file);
 }
+
+TEST_CASE("a list rebuilt as it shrinks and grows, on several threads, is a new list's") {
+  // A build writes over the entries the list's buffers held before and lengthens them only
+  // where it lists more: after each build of a bed that changes from dense to dilute and back,
+  // every array must be what a new list of the same grains holds, and every history the
+  // carried one or a fresh one, never a value left behind by an earlier build.
+  bedload_test::GasParameters g;
+  g.seed = 11;
+  g.count = 5000;
+  g.length = 0.2;
+  g.height = 0.11;
+  auto p = bedload_test::random_gas(g);
+  REQUIRE(p.size() >= static_cast<std::size_t>(parallel::min_parallel_items));
+  const dem::Domain box(g.length, g.length);
+  const double skin = 0.006;
+  const auto dense_z = p.position.z;
+  auto tag = [&](std::size_t i, std::size_t j) {
+    return static_cast<std::int64_t>(p.id[i] * 100000 + p.id[j]);
+  };
+  for (int threads : {1, 2, 3}) {
+    const int saved = parallel::thread_count();
+    dem::NeighborList<std::int64_t> list(skin);
+    Random rng(23);
+    // Dense, four times as high, dense, twice as high, dense: the list shrinks and grows.
+    for (const double stretch : {1.0, 4.0, 1.0, 2.0, 1.0}) {
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        p.position.z[i] = stretch * dense_z[i];
+        p.position.add(i, Vec3(rng.uniform(-1e-4, 1e-4), rng.uniform(-1e-4, 1e-4), 0.0));
+      }
+      const auto before = list.pair_count() > 0 ? listed_pairs(list) : std::set<Pair>{};
+      parallel::set_thread_count(threads);
+      list.build(p, box);
+      parallel::set_thread_count(1);
+      dem::NeighborList<std::int64_t> fresh(skin);
+      fresh.build(p, box);
+      parallel::set_thread_count(saved);
+      INFO("threads " << threads << ", stretch " << stretch << ": " << list.pair_count()
+                      << " pairs");
+      REQUIRE(list.offsets() == fresh.offsets());
+      REQUIRE(list.neighbors() == fresh.neighbors());
+      REQUIRE(list.image_x() == fresh.image_x());
+      REQUIRE(list.image_y() == fresh.image_y());
+      REQUIRE(list.history().size() == list.pair_count());
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        for (auto e = list.offsets()[i]; e < list.offsets()[i + 1]; ++e) {
+          const auto j = static_cast<std::size_t>(list.neighbors()[e]);
+          if (before.count({j, i})) {
+            REQUIRE(list.history()[e] == tag(i, j));
+            ++kept;
+          } else {
+            REQUIRE(list.history()[e] == 0);
+          }
+          list.history()[e] = tag(i, j);  // carried by the next build
+        }
+      }
+      if (!before.empty()) REQUIRE(kept > 1000);
+    }
+  }
+}

@@ -378,12 +378,15 @@ class NeighborList {
     }
 
     // Rows in parallel: each thread lists a contiguous block of rows, thread 0 straight into
-    // the list's arrays (the buffers of the list before last, kept with their capacity) and
-    // each other thread into a buffer of its own, kept from build to build, which is then
-    // copied in after thread 0's rows. No buffer is given back between builds: memory first
-    // touched is a page fault (11 µs each on the machine of docs/performance.md), and a build
-    // into fresh buffers took page faults over the whole list, as long again as the listing
-    // at two threads.
+    // the list's arrays (the buffers of the list before last, kept with their capacity and
+    // their length) and each other thread into a buffer of its own, kept from build to build,
+    // which is then copied in after thread 0's rows. No buffer is given back between builds:
+    // memory first touched is a page fault (11 µs each on the machine of docs/performance.md),
+    // and a build into fresh buffers took page faults over the whole list, as long again as
+    // the listing at two threads. Nor is a buffer emptied: a block overwrites the entries it
+    // holds and only lengthens it where it lists more (Chunk::used), so that laying the blocks
+    // together does not first fill the arrays' tail with default values, which a vector's
+    // resize() does on one thread (0.13 ms of a 1.6 ms build of the paper bed at two threads).
     if (m_chunks.size() < static_cast<std::size_t>(threads)) m_chunks.resize(threads);
     m_chunks[0].swap(m_neighbors, m_image_x, m_image_y, m_history);
     m_offsets.resize(n + 1);
@@ -398,7 +401,7 @@ class NeighborList {
       const int team = parallel::team_size();
       if (t == 0) team_used = team;
       Chunk& out = m_chunks[t];
-      out.clear();
+      out.used = 0;
       const std::size_t begin = row_block_begin(n, t, team);
       const std::size_t end = row_block_begin(n, t + 1, team);
       // Room for this block's share of the last list (thread 0: the whole list, which its
@@ -417,19 +420,21 @@ class NeighborList {
     // before it.
     const int blocks = team_used;
     std::vector<std::size_t> base(static_cast<std::size_t>(blocks) + 1, 0);
-    base[1] = m_neighbors.size();
+    base[1] = m_chunks[0].used;
     for (int t = 1; t < blocks; ++t)
-      base[t + 1] = base[t] + m_chunks[t].neighbors.size();
+      base[t + 1] = base[t] + m_chunks[t].used;
     const std::size_t total = base[blocks];
     if (total > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
       throw StateError("bedload: the neighbor list holds " + std::to_string(total) +
                        " pairs, more than the 32-bit entry index allows");
     }
+    // Thread 0's block is in place; beyond it the arrays hold what the list before last left
+    // there, overwritten below, and a tail that is filled only where the list grew past them.
+    detail::resize_with_room(m_neighbors, total);
+    detail::resize_with_room(m_image_x, total);
+    detail::resize_with_room(m_image_y, total);
+    detail::resize_with_room(m_history, total);
     if (blocks > 1) {
-      detail::resize_with_room(m_neighbors, total);
-      detail::resize_with_room(m_image_x, total);
-      detail::resize_with_room(m_image_y, total);
-      detail::resize_with_room(m_history, total);
       // Block t is copied by thread t (static schedule, one block each), which listed it:
       // it reads its own buffer from its own cache (read from the other core, laying the
       // second block of the settled 1e4 bed took 0.5 ms more per build).
@@ -442,10 +447,11 @@ class NeighborList {
         for (std::size_t i = row_block_begin(n, t, blocks); i < last_row; ++i)
           m_offsets[i + 1] += shift;
         const std::size_t at = base[t];
-        std::copy(c.neighbors.begin(), c.neighbors.end(), m_neighbors.begin() + at);
-        std::copy(c.image_x.begin(), c.image_x.end(), m_image_x.begin() + at);
-        std::copy(c.image_y.begin(), c.image_y.end(), m_image_y.begin() + at);
-        std::copy(c.history.begin(), c.history.end(), m_history.begin() + at);
+        const auto used = static_cast<std::ptrdiff_t>(c.used);
+        std::copy_n(c.neighbors.begin(), used, m_neighbors.begin() + at);
+        std::copy_n(c.image_x.begin(), used, m_image_x.begin() + at);
+        std::copy_n(c.image_y.begin(), used, m_image_y.begin() + at);
+        std::copy_n(c.history.begin(), used, m_history.begin() + at);
         c.trim();
       }
     }
@@ -548,18 +554,34 @@ class NeighborList {
   // every pair, and a Chunk that shared a line with the next thread's (144 bytes each, packed
   // in m_chunks) made the two cores take the line from each other all through the listing.
   struct alignas(64) Chunk {
+    // The block's entries are the first `used` of each array; the arrays may be longer (what
+    // an earlier build left there), and are lengthened only when the block lists more.
     std::vector<std::int32_t> neighbors;
     std::vector<std::int8_t> image_x;
     std::vector<std::int8_t> image_y;
     std::vector<History> history;
+    std::size_t used = 0;
     // Scratch of list_rows(): one grain's candidates that passed, and the run each came from.
     std::vector<std::int32_t> found;
     std::vector<std::uint8_t> found_run;
-    void clear() noexcept {
-      neighbors.clear();
-      image_x.clear();
-      image_y.clear();
-      history.clear();
+    // Make the arrays at least used + \p more long, by an eighth more than that when they must
+    // grow (value-initialising only the new tail). The four may start at different lengths
+    // (thread 0's are the list's own arrays: the entries' of the list before last, the
+    // images' of the last list).
+    void make_room(std::size_t more) {
+      const std::size_t need = used + more;
+      const std::size_t have =
+          std::min({neighbors.size(), image_x.size(), image_y.size(), history.size()});
+      if (have >= need) return;
+      const std::size_t length = std::max(need, have + have / 8);
+      grow(neighbors, length);
+      grow(image_x, length);
+      grow(image_y, length);
+      grow(history, length);
+      neighbors.resize(length);
+      image_x.resize(length);
+      image_y.resize(length);
+      history.resize(length);
     }
     // Room for \p pairs; a buffer that must grow gets an eighth more, so that a list whose
     // length wanders by a little from build to build does not reallocate at every other
@@ -585,7 +607,6 @@ class NeighborList {
     }
     // Give back what the buffers hold beyond what they held this build, if much more.
     void trim() {
-      const std::size_t used = neighbors.size();
       NeighborList::trim(neighbors, used);
       NeighborList::trim(image_x, used);
       NeighborList::trim(image_y, used);
@@ -702,20 +723,26 @@ class NeighborList {
           hits += keep ? 1 : 0;
         }
       }
+      out.make_room(hits);
+      std::int32_t* const neighbors = out.neighbors.data() + out.used;
+      std::int8_t* const image_x = out.image_x.data() + out.used;
+      std::int8_t* const image_y = out.image_y.data() + out.used;
+      History* const history = out.history.data() + out.used;
       for (std::size_t q = 0; q < hits; ++q) {
         const std::int32_t j = found[q];
         const Run& run = runs[found_run[q]];
-        out.neighbors.push_back(j);
-        out.image_x.push_back(static_cast<std::int8_t>(run.shift_x));
-        out.image_y.push_back(static_cast<std::int8_t>(run.shift_y));
+        neighbors[q] = j;
+        image_x[q] = static_cast<std::int8_t>(run.shift_x);
+        image_y[q] = static_cast<std::int8_t>(run.shift_y);
         History h{};
         if (have_old) {
           h = old_index ? carried_history(old_index[i], old_index[j])
                         : carried_history(static_cast<std::int32_t>(i), j);
         }
-        out.history.push_back(h);
+        history[q] = h;
       }
-      offsets[i + 1] = static_cast<std::int32_t>(out.neighbors.size());
+      out.used += hits;
+      offsets[i + 1] = static_cast<std::int32_t>(out.used);
     }
   }
 
