@@ -429,7 +429,8 @@ class DragAccumulator {
     // Per thread: the cubics' terms, 32-byte aligned, then the cells' direct shares.
     const std::size_t stride = (terms_per_face * faces + m_impulse.size() + 3) / 4 * 4;
     const std::size_t run = faces_per_run(grains.max_radius());
-    m_partial.assign(static_cast<std::size_t>(threads) * stride + 3, 0.0);
+    // Each thread clears its own terms (no value is read before it is written).
+    m_partial.resize(static_cast<std::size_t>(threads) * stride + 3);
     double* const partial =
         m_partial.data() + (4 - reinterpret_cast<std::uintptr_t>(m_partial.data()) / 8 % 4) % 4;
     const std::size_t width = simd::dispatch_width();
@@ -462,18 +463,24 @@ class DragAccumulator {
       });
     };
     if (threads == 1) {
+      std::fill(partial, partial + stride, 0.0);
       add_block(partial, 0, n);
     } else {
+      // The threads' terms are summed in thread order, each thread summing a slice of them:
+      // the bits of a sum of the blocks one after the other, with no serial pass left.
       BEDLOAD_OMP(parallel num_threads(threads)) {
         const int t = parallel::thread_index();
         const int team = parallel::team_size();
-        add_block(partial + static_cast<std::size_t>(t) * stride, parallel::block_begin(n, t, team),
-                  parallel::block_begin(n, t + 1, team));
-      }
-      for (int t = 1; t < threads; ++t) {
-        const double* part = partial + static_cast<std::size_t>(t) * stride;
-        for (std::size_t k = 0; k < stride; ++k)
-          partial[k] += part[k];
+        double* const own = partial + static_cast<std::size_t>(t) * stride;
+        std::fill(own, own + stride, 0.0);
+        add_block(own, parallel::block_begin(n, t, team), parallel::block_begin(n, t + 1, team));
+        BEDLOAD_OMP(barrier)
+        const std::size_t last = parallel::block_begin(stride, t + 1, team);
+        for (int u = 1; u < team; ++u) {
+          const double* part = partial + static_cast<std::size_t>(u) * stride;
+          for (std::size_t k = parallel::block_begin(stride, t, team); k < last; ++k)
+            partial[k] += part[k];
+        }
       }
     }
     add_cells(partial, partial + terms_per_face * faces, run);
