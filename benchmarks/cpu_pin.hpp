@@ -2,6 +2,9 @@
 // Pinning a benchmark's calling thread to one CPU, for the *_thread_scaling rows, which time one
 // thread on each CPU in turn (the development VM's two CPUs run at different speeds, see
 // docs/performance.md, "Comparing two builds on this machine").
+#include <atomic>
+#include <chrono>
+#include <thread>
 #include <vector>
 
 #if defined(__linux__)
@@ -49,5 +52,51 @@ class CpuPin {
 #endif
   std::vector<int> m_cpus;
 };
+
+// The time a cache line takes to go from CPU \p a to CPU \p b and back, ns: one thread pinned
+// to each passes a counter back and forth \p rounds times (0 where the CPUs cannot be pinned).
+// On a virtual machine it tells where the host put the two virtual CPUs: about 100 ns on the
+// development VM when they shared a level-3 cache, more when they did not, and what a
+// two-thread run of a small bed loses to the grains both threads touch grows with it
+// (docs/performance.md).
+inline double round_trip_ns(const CpuPin& pins, int a, int b, int rounds = 10000) {
+  alignas(64) std::atomic<int> ball{0};
+  std::atomic<bool> ready{false};
+  bool pinned = true;
+  std::thread partner([&] {
+    pinned = pins.pin(b);
+    ready.store(true, std::memory_order_release);
+    if (!pinned) return;
+    for (int i = 0; i < rounds; ++i) {
+      while (ball.load(std::memory_order_acquire) != 2 * i + 1) {
+      }
+      ball.store(2 * i + 2, std::memory_order_release);
+    }
+  });
+  while (!ready.load(std::memory_order_acquire)) {
+  }
+  if (!pinned || !pins.pin(a)) {
+    if (pinned) {  // let the partner finish its rounds
+      for (int i = 0; i < rounds; ++i) {
+        ball.store(2 * i + 1, std::memory_order_release);
+        while (ball.load(std::memory_order_acquire) != 2 * i + 2) {
+        }
+      }
+    }
+    partner.join();
+    pins.release();
+    return 0.0;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < rounds; ++i) {
+    ball.store(2 * i + 1, std::memory_order_release);
+    while (ball.load(std::memory_order_acquire) != 2 * i + 2) {
+    }
+  }
+  const auto stop = std::chrono::steady_clock::now();
+  partner.join();
+  pins.release();
+  return std::chrono::duration<double, std::nano>(stop - start).count() / rounds;
+}
 
 }  // namespace bedload_bench
