@@ -195,3 +195,43 @@ TEST_CASE("the fastest of three ways is timed in turn, kept for the period, and 
     tie.record(tied[tie.way()]);
   REQUIRE(tie.way() == 1);
 }
+
+TEST_CASE("the team barrier lets no thread past before all arrive, and shows each its writes") {
+  // Each phase, every thread writes its slot, waits, reads every slot (all must hold this
+  // phase's values), and waits again before the next phase's writes. Four threads on the
+  // development VM's two cores: waiting threads also have to yield for the others to run.
+  constexpr int phases = 3000;
+  const int saved = parallel::thread_count();
+  for (const int threads : {1, 2, 4}) {
+    parallel::set_thread_count(threads);
+    parallel::TeamBarrier barrier;
+    std::vector<std::int64_t> slot(16, -1);
+    std::vector<int> wrong(16, 0);
+    int team_seen = 1;
+    BEDLOAD_OMP(parallel) {
+      const int t = parallel::thread_index();
+      const int team = parallel::team_size();
+      if (t == 0) team_seen = team;
+      for (int phase = 0; phase < phases; ++phase) {
+        slot[static_cast<std::size_t>(t)] = std::int64_t{phase} * 16 + t;
+        barrier.wait(team);
+        for (int u = 0; u < team; ++u)
+          wrong[static_cast<std::size_t>(t)] +=
+              slot[static_cast<std::size_t>(u)] != std::int64_t{phase} * 16 + u;
+        barrier.wait(team);
+      }
+    }
+    INFO(threads << " threads asked, a team of " << team_seen);
+    if (parallel::enabled()) REQUIRE(team_seen == threads);
+    int total = 0;
+    for (const int w : wrong)
+      total += w;
+    REQUIRE(total == 0);
+  }
+  parallel::set_thread_count(saved);
+  // A copy is a new barrier (a System holding one copies as if it had none).
+  parallel::TeamBarrier a;
+  parallel::TeamBarrier b(a);
+  b = a;
+  b.wait(1);  // a team of one returns at once
+}

@@ -1408,14 +1408,16 @@ class System {
       // The kicks, the drift and the list check (with Drift), then after a barrier the contact
       // pass, then after another the gather with what comes after it (gather_partner_forces()),
       // in one parallel region: a barrier costs less than a fork and join (on the development VM
-      // 1.6 µs against 3.5 µs, of a step of about 330 µs on the paper bed at two threads).
+      // 1.6 µs against 3.5 µs, of a step of about 330 µs on the paper bed at two threads). The
+      // barriers are m_barrier's, which spin where an `omp barrier` of libgomp also makes a
+      // system call (1 µs on that VM, even in a team of one).
       BEDLOAD_OMP(parallel reduction(+ : contacts) if (rows >= parallel::min_parallel_items)) {
         const int t = parallel::thread_index();
         const int team_size = parallel::team_size();
         bool listed = true;
         if constexpr (Drift) {
           moved[t] = kick_drift_block(t, team_size, pending, true) ? 1 : 0;
-          BEDLOAD_OMP(barrier)
+          m_barrier.wait(team_size);
           for (int k = 0; k < team_size; ++k)
             listed = listed && moved[k] == 0;  // the same answer on every thread
           if (t == 0) rebuild = !listed;
@@ -1438,7 +1440,7 @@ class System {
           pass_end[t] = block.second;
           contacts += block_forces_dispatched(width, block.first, block.second, visit, ask);
           balance.record(t, team_size, parallel::seconds_since(start));
-          BEDLOAD_OMP(barrier)
+          m_barrier.wait(team_size);
           if (t == 0) pass_seconds = parallel::seconds_since(pass_start);
           if (!failure) gather_block(t, team_size, finish, then_kick, block_force);
         }
@@ -1518,6 +1520,7 @@ class System {
   std::vector<std::size_t> m_pass_begin;  // the blocks of the last contact pass, per thread,
   std::vector<std::size_t> m_pass_end;    // and how many threads it had
   int m_pass_team = 1;
+  parallel::TeamBarrier m_barrier;  // the barriers inside the step's parallel region
   std::vector<int> m_moved;  // per thread: whether a grain of its block moved beyond the skin
   double m_dt = 0.0;
   double m_time = 0.0;
