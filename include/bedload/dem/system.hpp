@@ -1423,8 +1423,11 @@ class System {
           if (t == 0) rebuild = !listed;
         }
         if (listed) {
+          // Thread 0's time includes prepare(), which it runs before its rows: the balancer
+          // then hands it fewer rows for it.
+          const auto start = std::chrono::steady_clock::now();
           if (t == 0) {
-            pass_start = std::chrono::steady_clock::now();
+            pass_start = start;
             m_pass_team = team_size;  // read by the gather, after the barrier
             if constexpr (Drift && blockwise) {
               try {
@@ -1434,7 +1437,6 @@ class System {
               }
             }
           }
-          const auto start = std::chrono::steady_clock::now();
           const std::pair<std::size_t, std::size_t> block = contact_block(t, team_size);
           pass_begin[t] = block.first;
           pass_end[t] = block.second;
