@@ -550,9 +550,10 @@ class NeighborList {
 
  private:
   // One thread's share of a build.
-  // Each on cache lines of its own: a thread's push_backs write its vectors' end pointers at
-  // every pair, and a Chunk that shared a line with the next thread's (144 bytes each, packed
-  // in m_chunks) made the two cores take the line from each other all through the listing.
+  // Each on cache lines of its own: a thread's listing writes its Chunk at every row (`used`,
+  // and once its vectors' end pointers were written at every pair), and a Chunk that shared a
+  // line with the next thread's (144 bytes each, packed in m_chunks) made the two cores take
+  // the line from each other all through the listing.
   struct alignas(64) Chunk {
     // The block's entries are the first `used` of each array; the arrays may be longer (what
     // an earlier build left there), and are lengthened only when the block lists more.

@@ -468,13 +468,14 @@ class DragAccumulator {
     } else {
       // The threads' terms are summed in thread order, each thread summing a slice of them:
       // the bits of a sum of the blocks one after the other, with no serial pass left.
+      parallel::TeamBarrier barrier;
       BEDLOAD_OMP(parallel num_threads(threads)) {
         const int t = parallel::thread_index();
         const int team = parallel::team_size();
         double* const own = partial + static_cast<std::size_t>(t) * stride;
         std::fill(own, own + stride, 0.0);
         add_block(own, parallel::block_begin(n, t, team), parallel::block_begin(n, t + 1, team));
-        BEDLOAD_OMP(barrier)
+        barrier.wait(team);
         const std::size_t last = parallel::block_begin(stride, t + 1, team);
         for (int u = 1; u < team; ++u) {
           const double* part = partial + static_cast<std::size_t>(u) * stride;
