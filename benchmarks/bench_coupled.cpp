@@ -167,7 +167,7 @@ void coupled_thread_scaling(benchmark::State& state) {
   std::vector<double> copy_steps(copies.size(), 0.0);
   std::vector<double> seconds(singles + 1, 0.0);  // [c]: one thread on CPU c; [singles]: team
   std::vector<double> steps(singles + 1, 0.0);
-  double trip_sum = 0.0, trip_max = 0.0;  // the CPUs' cache-line round trips, ns
+  bedload_bench::RoundTrips trips;  // the CPUs' cache-line round trips, ns
   std::size_t round = 0;
   for (auto _ : state) {
     for (std::size_t turn = 0; turn <= singles + 1; ++turn) {
@@ -200,11 +200,7 @@ void coupled_thread_scaling(benchmark::State& state) {
       if (single && pinned) pins.release();
     }
     // Where the host has the two CPUs this round (see round_trip_ns()).
-    if (pinned && threads >= 2) {
-      const double trip = bedload_bench::round_trip_ns(pins, pins.cpus()[0], pins.cpus()[1]);
-      trip_sum += trip;
-      trip_max = std::max(trip_max, trip);
-    }
+    if (pinned && threads >= 2) trips.measure(pins);
     ++round;
   }
   parallel::set_thread_count(threads);
@@ -234,9 +230,9 @@ void coupled_thread_scaling(benchmark::State& state) {
   state.counters["efficiency_vs_fastest"] = team / (threads * fastest);
   state.counters["rate_copies"] = together;
   state.counters["efficiency_vs_copies"] = team / together;
-  if (trip_sum > 0.0) {
-    state.counters["round_trip_ns"] = trip_sum / static_cast<double>(round);
-    state.counters["round_trip_ns_max"] = trip_max;
+  if (trips.count > 0) {
+    state.counters["round_trip_ns"] = trips.mean();
+    state.counters["round_trip_ns_max"] = trips.max;
   }
 }
 

@@ -91,7 +91,7 @@ void thread_scaling(benchmark::State& state, const Make& make, int warm, int thr
   for (int s = 0; s < warm; ++s)
     sys.step();
   std::vector<double> seconds(singles + 1, 0.0);  // [c]: one thread on CPU c; [singles]: team
-  double trip_sum = 0.0, trip_max = 0.0;          // the CPUs' cache-line round trips, ns
+  bedload_bench::RoundTrips trips;                // the CPUs' cache-line round trips, ns
   std::size_t round = 0;
   const std::size_t builds = sys.neighbor_list().build_count();
   for (auto _ : state) {
@@ -112,11 +112,7 @@ void thread_scaling(benchmark::State& state, const Make& make, int warm, int thr
       if (single && pinned) pins.release();
     }
     // Where the host has the two CPUs this round (see round_trip_ns()).
-    if (pinned && threads >= 2) {
-      const double trip = bedload_bench::round_trip_ns(pins, pins.cpus()[0], pins.cpus()[1]);
-      trip_sum += trip;
-      trip_max = std::max(trip_max, trip);
-    }
+    if (pinned && threads >= 2) trips.measure(pins);
     ++round;
   }
   const double n = static_cast<double>(sys.particles().size());
@@ -138,9 +134,9 @@ void thread_scaling(benchmark::State& state, const Make& make, int warm, int thr
   state.counters["rate_threads"] = team;
   state.counters["efficiency"] = team / cores;
   state.counters["efficiency_vs_fastest"] = team / (threads * fastest);
-  if (trip_sum > 0.0) {
-    state.counters["round_trip_ns"] = trip_sum / static_cast<double>(round);
-    state.counters["round_trip_ns_max"] = trip_max;
+  if (trips.count > 0) {
+    state.counters["round_trip_ns"] = trips.mean();
+    state.counters["round_trip_ns_max"] = trips.max;
   }
   state.counters["rebuilds_per_1000_steps"] =
       1000.0 * static_cast<double>(sys.neighbor_list().build_count() - builds) /

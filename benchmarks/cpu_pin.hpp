@@ -2,8 +2,10 @@
 // Pinning a benchmark's calling thread to one CPU, for the *_thread_scaling rows, which time one
 // thread on each CPU in turn (the development VM's two CPUs run at different speeds, see
 // docs/performance.md, "Comparing two builds on this machine").
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstddef>
 #include <thread>
 #include <vector>
 
@@ -61,32 +63,18 @@ class CpuPin {
 // (docs/performance.md).
 inline double round_trip_ns(const CpuPin& pins, int a, int b, int rounds = 10000) {
   alignas(64) std::atomic<int> ball{0};
-  std::atomic<bool> ready{false};
-  bool pinned = true;
+  std::atomic<int> partner_pinned{-1};  // -1 until the partner has tried
   std::thread partner([&] {
-    pinned = pins.pin(b);
-    ready.store(true, std::memory_order_release);
-    if (!pinned) return;
+    partner_pinned.store(pins.pin(b) ? 1 : 0, std::memory_order_release);
     for (int i = 0; i < rounds; ++i) {
       while (ball.load(std::memory_order_acquire) != 2 * i + 1) {
       }
       ball.store(2 * i + 2, std::memory_order_release);
     }
   });
-  while (!ready.load(std::memory_order_acquire)) {
+  while (partner_pinned.load(std::memory_order_acquire) < 0) {
   }
-  if (!pinned || !pins.pin(a)) {
-    if (pinned) {  // let the partner finish its rounds
-      for (int i = 0; i < rounds; ++i) {
-        ball.store(2 * i + 1, std::memory_order_release);
-        while (ball.load(std::memory_order_acquire) != 2 * i + 2) {
-        }
-      }
-    }
-    partner.join();
-    pins.release();
-    return 0.0;
-  }
+  const bool pinned = partner_pinned.load(std::memory_order_acquire) == 1 && pins.pin(a);
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < rounds; ++i) {
     ball.store(2 * i + 1, std::memory_order_release);
@@ -96,7 +84,26 @@ inline double round_trip_ns(const CpuPin& pins, int a, int b, int rounds = 10000
   const auto stop = std::chrono::steady_clock::now();
   partner.join();
   pins.release();
-  return std::chrono::duration<double, std::nano>(stop - start).count() / rounds;
+  return pinned ? std::chrono::duration<double, std::nano>(stop - start).count() / rounds : 0.0;
 }
+
+// The round trips of a thread-scaling row, one per round: their mean and largest.
+struct RoundTrips {
+  double sum = 0.0;
+  double max = 0.0;
+  std::size_t count = 0;
+  // Time one between the first two CPUs of \p pins (where the row pinned its turns).
+  void measure(const CpuPin& pins) {
+    if (pins.cpus().size() < 2) return;
+    const double trip = round_trip_ns(pins, pins.cpus()[0], pins.cpus()[1]);
+    if (trip <= 0.0) return;
+    sum += trip;
+    max = std::max(max, trip);
+    ++count;
+  }
+  [[nodiscard]] double mean() const noexcept {
+    return count > 0 ? sum / static_cast<double>(count) : 0.0;
+  }
+};
 
 }  // namespace bedload_bench
