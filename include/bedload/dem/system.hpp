@@ -522,12 +522,19 @@ class System {
   // After a build or a restore: every entry counts as touching at the last step, so that the
   // next force pass clears the history and the stored force of each entry not touching then
   // (clearing twice changes nothing, so a restored run continues bit for bit).
+  //
+  // The stored forces (m_pair) are not cleared here. The gather reads only the slots of the
+  // entries whose row lies in a later block than their partner, and each of those, in every
+  // pass, either touches (the pass writes its slot) or does not (its slot was cleared when it
+  // last stopped touching, at the latest in the first pass after this reset). A slot that
+  // still holds a value of the list before is that of a touching entry of the partner's own
+  // block, never read until the pass writes it. Clearing all of them took 0.16 ms of a 3 ms
+  // build of the settled 1e4 bed at one thread (a pass over 48 bytes per entry).
   void reset_pair_buffers() {
     const std::size_t pairs = m_list.pair_count();
     detail::resize_with_room(m_pair, pairs);
     detail::resize_with_room(m_slot, pairs);
     detail::resize_with_room(m_was_touching, pairs);
-    PairForce* pair = m_pair.data();
     std::int32_t* slot = m_slot.data();
     const std::int32_t* by_partner = m_list.partner_entries().data();
     const std::int32_t* offsets = m_list.offsets().data();
@@ -537,9 +544,9 @@ class System {
     detail::resize_exact(m_last_row, n);
     std::int32_t* last_row = m_last_row.data();
     const std::int32_t* rows = m_list.rows().data();
-    // Each thread fills the entries of its own grains (the rows' entries, and the shares for
-    // them in partner order), so that it finds them in its own cache in the force pass; the
-    // slots, each entry's place in partner order, are scattered writes.
+    // Each thread fills the entries of its own grains (the rows' entries, and the slots of
+    // the entries naming them in partner order); the slots, each entry's place in partner
+    // order, are scattered writes.
     BEDLOAD_OMP(parallel if (static_cast<std::ptrdiff_t>(n) >= parallel::min_parallel_items)) {
       const auto [begin, end] = contact_block(parallel::thread_index(), parallel::team_size());
       for (auto e = static_cast<std::size_t>(offsets[begin]);
@@ -547,7 +554,6 @@ class System {
         was_touching[e] = 1;
       for (auto k = static_cast<std::size_t>(partner_offsets[begin]);
            k < static_cast<std::size_t>(partner_offsets[end]); ++k) {
-        pair[k] = PairForce{};
         slot[by_partner[k]] = static_cast<std::int32_t>(k);
       }
       // The last row naming each grain as partner (the entries in partner order are in row
