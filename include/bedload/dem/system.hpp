@@ -247,9 +247,10 @@ class System {
   /// \brief Bytes held by the grains, the neighbor list (history included) and the per-pair
   /// force buffer.
   [[nodiscard]] std::size_t bytes() const noexcept {
-    return m_particles.bytes() + m_list.bytes() + m_pair.capacity() * sizeof(PairForce) +
-           m_slot.capacity() * sizeof(std::int32_t) + m_was_touching.capacity() +
-           m_last_row.capacity() * sizeof(std::int32_t);
+    std::size_t cross = m_cross.capacity() * sizeof(CrossShares);
+    for (const CrossShares& c : m_cross)
+      cross += c.shares.capacity() * sizeof(CrossShare);
+    return m_particles.bytes() + m_list.bytes() + m_was_touching.capacity() + cross;
   }
 
   /// \brief Tilt gravity to the slope \p alpha (rad), keeping the box; e.g. to load a settled bed.
@@ -520,49 +521,20 @@ class System {
   }
 
   // After a build or a restore: every entry counts as touching at the last step, so that the
-  // next force pass clears the history and the stored force of each entry not touching then
-  // (clearing twice changes nothing, so a restored run continues bit for bit).
-  //
-  // The stored forces (m_pair) are not cleared here. The gather reads only the slots of the
-  // entries whose row lies in a later block than their partner, and each of those, in every
-  // pass, either touches (the pass writes its slot) or does not (its slot was cleared when it
-  // last stopped touching, at the latest in the first pass after this reset). A slot that
-  // still holds a value of the list before is that of a touching entry of the partner's own
-  // block, never read until the pass writes it. Clearing all of them took 0.16 ms of a 3 ms
-  // build of the settled 1e4 bed at one thread (a pass over 48 bytes per entry).
+  // next force pass clears the history of each entry not touching then (clearing twice changes
+  // nothing, so a restored run continues bit for bit).
   void reset_pair_buffers() {
     const std::size_t pairs = m_list.pair_count();
-    detail::resize_with_room(m_pair, pairs);
-    detail::resize_with_room(m_slot, pairs);
     detail::resize_with_room(m_was_touching, pairs);
-    std::int32_t* slot = m_slot.data();
-    const std::int32_t* by_partner = m_list.partner_entries().data();
     const std::int32_t* offsets = m_list.offsets().data();
-    const std::int32_t* partner_offsets = m_list.partner_offsets().data();
     std::uint8_t* was_touching = m_was_touching.data();
     const std::size_t n = m_particles.size();
-    detail::resize_exact(m_last_row, n);
-    std::int32_t* last_row = m_last_row.data();
-    const std::int32_t* rows = m_list.rows().data();
-    // Each thread fills the entries of its own grains (the rows' entries, and the slots of
-    // the entries naming them in partner order); the slots, each entry's place in partner
-    // order, are scattered writes.
+    // Each thread fills the entries of its own rows.
     BEDLOAD_OMP(parallel if (static_cast<std::ptrdiff_t>(n) >= parallel::min_parallel_items)) {
       const auto [begin, end] = contact_block(parallel::thread_index(), parallel::team_size());
       for (auto e = static_cast<std::size_t>(offsets[begin]);
            e < static_cast<std::size_t>(offsets[end]); ++e)
         was_touching[e] = 1;
-      for (auto k = static_cast<std::size_t>(partner_offsets[begin]);
-           k < static_cast<std::size_t>(partner_offsets[end]); ++k) {
-        slot[by_partner[k]] = static_cast<std::int32_t>(k);
-      }
-      // The last row naming each grain as partner (the entries in partner order are in row
-      // order; the grain itself when no row names it).
-      for (std::size_t j = begin; j < end; ++j) {
-        const std::int32_t k1 = partner_offsets[j + 1];
-        last_row[j] =
-            partner_offsets[j] < k1 ? rows[by_partner[k1 - 1]] : static_cast<std::int32_t>(j);
-      }
     }
   }
 
@@ -592,7 +564,7 @@ class System {
   // of the step (the kicks and the drift, the gather with the external force, the damping): the
   // cuts of a balancer of their own, timed on those loops. The contact pass's blocks would
   // leave them uneven: its cuts give a thread whose rows store shares for an earlier block
-  // fewer rows, and the thread of the earlier block then also gathers those shares. The two
+  // fewer rows, and the threads of the earlier blocks then also add those shares. The two
   // sets of cuts lie close together, so few grains change cores between the loops. Any blocks
   // give the same bits.
   [[nodiscard]] std::pair<std::size_t, std::size_t> grain_block(int t, int team) const noexcept {
@@ -797,6 +769,24 @@ class System {
     double torque[3];
   };
 
+  // A share of a partner in an earlier block: the partner and what its pair hands to it.
+  struct CrossShare {
+    std::int32_t partner;
+    PairForce share;
+  };
+
+  // The shares that one block of the contact pass stored for partners in earlier blocks, in the
+  // order the block met them (row order, then entry order), each block's on cache lines of its
+  // own (the pass appends to it, and `count` changes at every share).
+  struct alignas(64) CrossShares {
+    std::vector<CrossShare> shares;  // the first `count` are this pass's
+    std::size_t count = 0;
+    void append(std::int32_t partner, const PairForce& share) {
+      if (count == shares.size()) shares.resize(shares.size() + shares.size() / 2 + 64);
+      shares[count++] = CrossShare{partner, share};
+    }
+  };
+
   // Scratch of the contact pass, one per thread: the touching pairs met in a run of rows, with
   // what their geometry is computed from, and the law's results.
   struct PairBatch {
@@ -880,30 +870,24 @@ class System {
       {1, 2, 0, 0}, {0, 1, 2, 0}, {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0},
       {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
 
-  // List entry \p e stopped touching: its history and the force stored for its partner are
-  // cleared, once.
-  static void end_contact(std::size_t e, History* history, PairForce* pair,
-                          const std::int32_t* slot) noexcept {
-    history[e] = History{};
-    pair[slot[e]] = PairForce{};
-  }
+  // List entry \p e stopped touching: its history is cleared, once.
+  static void end_contact(std::size_t e, History* history) noexcept { history[e] = History{}; }
 
   // The contacts of rows [first_row, last_row): each pair's force and torques are added, in
   // entry order, to its row's grain and to its partner when the partner is in the block (a
   // partner has a smaller index than its row, so it is there unless it lies before first_row);
-  // the share of a partner in an earlier block is stored for gather_partner_forces(). Returns
-  // the contacts. The touching pairs are collected into a
+  // the share of a partner in an earlier block is appended to \p cross, this block's shares,
+  // for gather_partner_forces(). Returns the contacts. The touching pairs are collected into a
   // batch and evaluated together (the geometry and, for a BatchedContactLaw, the law in SIMD
   // lanes); the sums do not depend on where a batch ends, so neither do the forces. An entry
-  // that stops touching has its history and stored force cleared once, not at every step it
-  // stays apart.
+  // that stops touching has its history cleared once, not at every step it stays apart.
   //
   // \p P is the pack of the geometry and law lanes (double: one pair at a time); every width
   // gives the same bits. block_forces_dispatched() picks it for this CPU. \p ask: what the pass
   // asks for ahead of its use (SystemParameters::prefetch).
   template <class P, class Visitor>
-  std::size_t block_forces(std::size_t first_row, std::size_t last_row, Visitor& visit,
-                           Ask ask) noexcept {
+  std::size_t block_forces(std::size_t first_row, std::size_t last_row, Visitor& visit, Ask ask,
+                           CrossShares* cross) noexcept {
     ParticleStore& p = m_particles;
     const double* x = p.position.x.data();
     const double* y = p.position.y.data();
@@ -928,8 +912,6 @@ class System {
     const std::int8_t* image_y = m_list.image_y().data();
     const std::uint8_t* row_first = m_list.row_first().data();
     History* history = m_list.history().data();
-    PairForce* pair = m_pair.data();
-    const std::int32_t* slot = m_slot.data();
     std::uint8_t* was_touching = m_was_touching.data();
     const double lx = m_domain.length_x();
     const double ly = m_domain.length_y();
@@ -1013,7 +995,7 @@ class System {
       // 2. Keep the touching ones, four entries at a time: their touching bits index a table
       // of where each kept entry goes, and all four slots are written (those past the kept
       // ones are overwritten next), so no branch depends on which entries touch. An entry
-      // that stopped touching has its history and stored force cleared (rare).
+      // that stopped touching has its history cleared (rare).
       std::size_t count = 0;
       std::size_t q = 0;
       for (; q + 4 <= m; q += 4) {
@@ -1035,7 +1017,7 @@ class System {
         const std::uint32_t ended = was & ~touching;  // a set low bit per entry that ended
         if (ended != 0u) {                            // rare
           for (unsigned l = 0; l < 4; ++l) {
-            if ((ended >> (8 * l) & 1u) != 0u) end_contact(e + l, history, pair, slot);
+            if ((ended >> (8 * l) & 1u) != 0u) end_contact(e + l, history);
           }
         }
       }
@@ -1047,7 +1029,7 @@ class System {
         // Arithmetic, not &&: a branch on `touching` itself would be mispredicted often.
         const unsigned ended = was_touching[e] & (touching ^ 1u);
         was_touching[e] = static_cast<std::uint8_t>(touching);
-        if (ended != 0u) end_contact(e, history, pair, slot);  // rare
+        if (ended != 0u) end_contact(e, history);  // rare
       }
       // 3. The geometry's inputs for the touching pairs, after those already in the batch.
       for (std::size_t n = 0; n < count; ++n) {
@@ -1080,15 +1062,13 @@ class System {
       if (b.count + PairBatch::chunk > PairBatch::capacity) {
         const std::size_t total = b.count;
         b.count = total - total % w;  // whole packs now, the rest with the next chunk's pairs
-        contacts +=
-            evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, first_row, visit);
+        contacts += evaluate_batch<P>(b, history, cross, fx, fy, fz, tx, ty, tz, first_row, visit);
         b.count = total;
         b.keep_tail(total - total % w);
       }
     }
     if (b.count > 0) {
-      contacts +=
-          evaluate_batch<P>(b, history, pair, slot, fx, fy, fz, tx, ty, tz, first_row, visit);
+      contacts += evaluate_batch<P>(b, history, cross, fx, fy, fz, tx, ty, tz, first_row, visit);
     }
     return contacts;
   }
@@ -1163,13 +1143,14 @@ class System {
   // The geometry of each pair of \p b (in SIMD lanes), the law, then the sums into the rows'
   // grains and the partners, in batch order (which is entry order). A partner in the block
   // that starts at \p first_row gets its share at once (its index is below its row's, so only
-  // first_row tells); a partner in an earlier block has it stored for the gather. Returns the
+  // first_row tells); a partner in an earlier block has it appended to \p cross, for the
+  // gather. Returns the
   // contacts (pairs with a positive normal force).
   template <class P, class Visitor>
-  BEDLOAD_INLINE std::size_t evaluate_batch(PairBatch& b, History* history, PairForce* pair,
-                                            const std::int32_t* slot, double* fx, double* fy,
-                                            double* fz, double* tx, double* ty, double* tz,
-                                            std::size_t first_row, Visitor& visit) noexcept {
+  BEDLOAD_INLINE std::size_t evaluate_batch(PairBatch& b, History* history, CrossShares* cross,
+                                            double* fx, double* fy, double* fz, double* tx,
+                                            double* ty, double* tz, std::size_t first_row,
+                                            Visitor& visit) noexcept {
     contact::ContactGeometryBatch& g = b.geometry;
     const std::size_t count = b.count;
     constexpr std::size_t w = simd::width_of<P>;
@@ -1209,9 +1190,10 @@ class System {
         ty[j] += b.torque_partner_y[k];
         tz[j] += b.torque_partner_z[k];
       } else {
-        pair[slot[g.entry[k]]] =
+        cross->append(
+            static_cast<std::int32_t>(j),
             PairForce{{-b.force_row_x[k], -b.force_row_y[k], -b.force_row_z[k]},
-                      {b.torque_partner_x[k], b.torque_partner_y[k], b.torque_partner_z[k]}};
+                      {b.torque_partner_x[k], b.torque_partner_y[k], b.torque_partner_z[k]}});
       }
       contacts += c.normal_force[k] > 0.0 ? 1 : 0;
       if constexpr (!std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
@@ -1229,18 +1211,19 @@ class System {
   // CPU that has it.
   template <class Visitor>
   std::size_t block_forces_dispatched(std::size_t width, std::size_t first_row,
-                                      std::size_t last_row, Visitor& visit, Ask ask) noexcept {
+                                      std::size_t last_row, Visitor& visit, Ask ask,
+                                      CrossShares* cross) noexcept {
     std::size_t contacts = 0;
     simd::dispatch(width, [&]<class P>() noexcept {
-      contacts = block_forces<P>(first_row, last_row, visit, ask);
+      contacts = block_forces<P>(first_row, last_row, visit, ask, cross);
     });
     return contacts;
   }
 
   // Each grain adds the shares that the rows of later blocks of the contact pass stored for it,
-  // in entry order, then its weight: the rows of its own block added theirs in the pass, in
-  // entry order, after the grain's own row, so the sum has the same terms in the same order,
-  // and the same bits, for any blocks.
+  // in row order, then its weight: the rows of its own block added theirs in the pass, in row
+  // order, after the grain's own row, so the sum has the same terms in the same order, and the
+  // same bits, for any blocks.
   //
   // With \p finish (no external force, or a BlockExternalForce), each thread then applies the
   // external force to its block (\p external, null for none), damps it (local_damping) and, with
@@ -1261,7 +1244,7 @@ class System {
   void gather_block(int t, int team, bool finish, bool then_kick, Block* external) noexcept {
     const auto start = std::chrono::steady_clock::now();
     const auto [begin, end] = grain_block(t, team);
-    gather_rows(begin, end, t);
+    gather_rows(begin, end);
     if (finish) {
       if constexpr (!std::is_same_v<Block, NoExternalForce>) {
         external->apply_block(m_particles, begin, end);
@@ -1274,7 +1257,7 @@ class System {
   }
 
   // The gather of gather_partner_forces() for grains [begin, end), by thread \p t of the team.
-  void gather_rows(std::size_t begin, std::size_t end, int t) noexcept {
+  void gather_rows(std::size_t begin, std::size_t end) noexcept {
     ParticleStore& p = m_particles;
     const Vec3 g = m_domain.gravity();
     const double* m = p.mass.data();
@@ -1287,49 +1270,28 @@ class System {
     double* tz = p.torque.z.data();
     const int pass_team = m_pass_team;
     if (pass_team > 1) {
-      const std::int32_t* offsets = m_list.partner_offsets().data();
-      const std::int32_t* by_partner = m_list.partner_entries().data();
-      const std::int32_t* rows = m_list.rows().data();
-      const std::int32_t* last_row = m_last_row.data();
-      const PairForce* pair = m_pair.data();
+      // Block u's rows stored shares for partners before pass_begin[u], in row order: for each
+      // of this thread's grains they come after the sums of the pass in row order, block after
+      // block, as one thread would have added them.
       const std::size_t* pass_begin = m_pass_begin.data();
-      const std::size_t* pass_end = m_pass_end.data();
-      // The block this thread had in the contact pass (its grains are, as a rule, the ones it
-      // gathers): a grain of it named by no row after it has nothing stored.
-      const std::size_t own_begin = t < pass_team ? pass_begin[t] : 0;
-      const std::size_t own_end = t < pass_team ? pass_end[t] : 0;
-      for (std::size_t j = begin; j < end; ++j) {
-        const auto last = static_cast<std::size_t>(last_row[j]);
-        std::size_t block_end = own_end;  // the end of j's block in the contact pass
-        if (j < own_begin || j >= own_end) {
-          for (int b = 0; b < pass_team; ++b)
-            if (pass_begin[b] <= j && j < pass_end[b]) block_end = pass_end[b];
+      const auto first = static_cast<std::int32_t>(begin);
+      const auto last = static_cast<std::int32_t>(end);
+      for (int u = 1; u < pass_team; ++u) {
+        if (pass_begin[u] <= begin) continue;  // no grain of this thread lies before block u
+        const CrossShares& cross = m_cross[static_cast<std::size_t>(u)];
+        const CrossShare* shares = cross.shares.data();
+        const std::size_t count = cross.count;
+        for (std::size_t k = 0; k < count; ++k) {
+          const std::int32_t j = shares[k].partner;
+          if (j < first || j >= last) continue;
+          const PairForce& share = shares[k].share;
+          fx[j] += share.force[0];
+          fy[j] += share.force[1];
+          fz[j] += share.force[2];
+          tx[j] += share.torque[0];
+          ty[j] += share.torque[1];
+          tz[j] += share.torque[2];
         }
-        if (last < block_end) continue;
-        // The rows of later blocks stored their shares: the last entries of j in partner order
-        // (which is row order).
-        const std::int32_t k0 = offsets[j];
-        const std::int32_t k1 = offsets[j + 1];
-        std::int32_t k = k1;
-        while (k > k0 && static_cast<std::size_t>(rows[by_partner[k - 1]]) >= block_end)
-          --k;
-        double f[3] = {fx[j], fy[j], fz[j]};
-        double q[3] = {tx[j], ty[j], tz[j]};
-        for (; k < k1; ++k) {
-          const PairForce& share = pair[k];  // the shares are stored in partner order
-          f[0] += share.force[0];
-          f[1] += share.force[1];
-          f[2] += share.force[2];
-          q[0] += share.torque[0];
-          q[1] += share.torque[1];
-          q[2] += share.torque[2];
-        }
-        fx[j] = f[0];
-        fy[j] = f[1];
-        fz[j] = f[2];
-        tx[j] = q[0];
-        ty[j] = q[1];
-        tz[j] = q[2];
       }
     }
     BEDLOAD_OMP(simd)
@@ -1342,9 +1304,9 @@ class System {
   }
 
   // Contacts without write conflicts: blocks of rows in parallel (each writes only the forces of
-  // its own grains, which are its rows and the partners it adds to, and its own entries' shares
-  // for partners in earlier blocks), then the gather of the shares stored over the transpose,
-  // for the grains that rows of later blocks name, and of the weights. Every sum
+  // its own grains, which are its rows and the partners it adds to, and its own list of shares
+  // for partners in earlier blocks), then the gather of those shares, each thread adding them
+  // to its own grains in the order they were stored, and of the weights. Every sum
   // runs in an order fixed by the indices, so the forces are bit-identical for any thread count. A
   // visitor (not thread-safe in general) makes the row pass serial, with the same arithmetic.
   //
@@ -1394,12 +1356,13 @@ class System {
         balance.prepare(team);
         refresh_contact_cuts();
       }
-      // Each thread notes its block, for the gather to know which partners were summed.
+      // Each thread notes where its block starts, and keeps its shares for partners before it,
+      // for the gather.
       const auto slots = static_cast<std::size_t>(std::max(1, parallel::thread_count()));
       m_pass_begin.resize(slots);
-      m_pass_end.resize(slots);
+      if (m_cross.size() < slots) m_cross.resize(slots);
+      CrossShares* cross_shares = m_cross.data();
       std::size_t* pass_begin = m_pass_begin.data();
-      std::size_t* pass_end = m_pass_end.data();
       const auto mode = m_parameters.prefetch;
       const Ask ask = next_ask();
       prepare_grain_balance(n);
@@ -1445,8 +1408,9 @@ class System {
           }
           const std::pair<std::size_t, std::size_t> block = contact_block(t, team_size);
           pass_begin[t] = block.first;
-          pass_end[t] = block.second;
-          contacts += block_forces_dispatched(width, block.first, block.second, visit, ask);
+          CrossShares& cross = cross_shares[t];
+          cross.count = 0;
+          contacts += block_forces_dispatched(width, block.first, block.second, visit, ask, &cross);
           balance.record(t, team_size, parallel::seconds_since(start));
           m_barrier.wait(team_size);
           if (t == 0) pass_seconds = parallel::seconds_since(pass_start);
@@ -1465,13 +1429,13 @@ class System {
     } else {
       static_assert(!Drift, "a visitor makes the contact pass serial: no shared region");
       m_pass_begin.assign(1, 0);
-      m_pass_end.assign(1, n);
       m_pass_team = 1;
       contacts = block_forces_dispatched(
           width, 0, n, visit,
           m_parameters.prefetch == SystemParameters::Prefetch::automatic
               ? Ask::nothing  // a visitor's pass is not timed: automatic asks for nothing
-              : fixed_ask(m_parameters.prefetch));
+              : fixed_ask(m_parameters.prefetch),
+          nullptr);  // one block: no partner lies before it
       gather_partner_forces<Block>(none || blockwise, then_kick, block_force);
       m_forces_cleared = false;  // the pass has added to them
     }
@@ -1515,8 +1479,7 @@ class System {
   Law m_law;
   SystemParameters m_parameters;
   NeighborList<History> m_list;
-  std::vector<PairForce> m_pair;             // each entry's share for its partner, in partner order
-  std::vector<std::int32_t> m_slot;          // where entry e's share is stored in m_pair
+  std::vector<CrossShares> m_cross;          // per block of the contact pass, its shares
   parallel::LoadBalancer m_contact_balance;  // the threads' shares of the contact pass
   parallel::FastestOf<3> m_prefetch_choice;  // its way is an Ask (Prefetch::automatic)
   std::vector<std::size_t> m_cuts;           // and their blocks of rows, see contact_block()
@@ -1524,11 +1487,9 @@ class System {
   std::vector<std::size_t> m_grain_cuts;     // and their blocks of grains, see grain_block()
   std::vector<double> m_grain_seconds;       // per thread, its time in them this step
   std::vector<std::uint8_t> m_was_touching;
-  std::vector<std::int32_t> m_last_row;   // per grain: the last row naming it as partner
-  std::vector<std::size_t> m_pass_begin;  // the blocks of the last contact pass, per thread,
-  std::vector<std::size_t> m_pass_end;    // and how many threads it had
-  int m_pass_team = 1;
-  parallel::TeamBarrier m_barrier;  // the barriers inside the step's parallel region
+  std::vector<std::size_t> m_pass_begin;  // the first rows of the last contact pass's blocks
+  int m_pass_team = 1;                    // and how many threads it had
+  parallel::TeamBarrier m_barrier;        // the barriers inside the step's parallel region
   std::vector<int> m_moved;  // per thread: whether a grain of its block moved beyond the skin
   double m_dt = 0.0;
   double m_time = 0.0;
