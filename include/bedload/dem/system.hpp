@@ -577,6 +577,23 @@ class System {
     return {parallel::block_begin(n, t, team), parallel::block_begin(n, t + 1, team)};
   }
 
+  // The thread of a team of \p team threads whose block of grain_block() holds grain \p j.
+  [[nodiscard]] int grain_owner(std::size_t j, int team) const noexcept {
+    if (team <= 1) return 0;
+    if (static_cast<std::size_t>(team) + 1 == m_grain_cuts.size()) {
+      // The first cut above j ends its block (a block may be empty).
+      const auto above = std::upper_bound(m_grain_cuts.begin() + 1, m_grain_cuts.end() - 1, j);
+      return static_cast<int>(above - m_grain_cuts.begin()) - 1;
+    }
+    const std::size_t n = m_particles.size();
+    auto t = static_cast<int>(j * static_cast<std::size_t>(team) / n);
+    while (t + 1 < team && parallel::block_begin(n, t + 1, team) <= j)
+      ++t;
+    while (t > 0 && parallel::block_begin(n, t, team) > j)
+      --t;
+    return t;
+  }
+
   // The blocks of contact_block() and grain_block() for the balancers' current shares and the
   // list's rows: after every list build and every move of the shares.
   void refresh_cuts() {
@@ -775,9 +792,10 @@ class System {
     PairForce share;
   };
 
-  // The shares that one block of the contact pass stored for partners in earlier blocks, in the
-  // order the block met them (row order, then entry order), each block's on cache lines of its
-  // own (the pass appends to it, and `count` changes at every share).
+  // The shares that one block of the contact pass stored for the partners, in earlier blocks,
+  // whose per-grain loops one thread runs (grain_owner()), in the order the block met them (row
+  // order, then entry order); each on cache lines of its own (the pass appends to it, and
+  // `count` changes at every share).
   struct alignas(64) CrossShares {
     std::vector<CrossShare> shares;  // the first `count` are this pass's
     std::size_t count = 0;
@@ -887,7 +905,7 @@ class System {
   // asks for ahead of its use (SystemParameters::prefetch).
   template <class P, class Visitor>
   std::size_t block_forces(std::size_t first_row, std::size_t last_row, Visitor& visit, Ask ask,
-                           CrossShares* cross) noexcept {
+                           CrossShares* cross, int team) noexcept {
     ParticleStore& p = m_particles;
     const double* x = p.position.x.data();
     const double* y = p.position.y.data();
@@ -1062,13 +1080,15 @@ class System {
       if (b.count + PairBatch::chunk > PairBatch::capacity) {
         const std::size_t total = b.count;
         b.count = total - total % w;  // whole packs now, the rest with the next chunk's pairs
-        contacts += evaluate_batch<P>(b, history, cross, fx, fy, fz, tx, ty, tz, first_row, visit);
+        contacts +=
+            evaluate_batch<P>(b, history, cross, team, fx, fy, fz, tx, ty, tz, first_row, visit);
         b.count = total;
         b.keep_tail(total - total % w);
       }
     }
     if (b.count > 0) {
-      contacts += evaluate_batch<P>(b, history, cross, fx, fy, fz, tx, ty, tz, first_row, visit);
+      contacts +=
+          evaluate_batch<P>(b, history, cross, team, fx, fy, fz, tx, ty, tz, first_row, visit);
     }
     return contacts;
   }
@@ -1148,9 +1168,9 @@ class System {
   // contacts (pairs with a positive normal force).
   template <class P, class Visitor>
   BEDLOAD_INLINE std::size_t evaluate_batch(PairBatch& b, History* history, CrossShares* cross,
-                                            double* fx, double* fy, double* fz, double* tx,
-                                            double* ty, double* tz, std::size_t first_row,
-                                            Visitor& visit) noexcept {
+                                            int team, double* fx, double* fy, double* fz,
+                                            double* tx, double* ty, double* tz,
+                                            std::size_t first_row, Visitor& visit) noexcept {
     contact::ContactGeometryBatch& g = b.geometry;
     const std::size_t count = b.count;
     constexpr std::size_t w = simd::width_of<P>;
@@ -1190,7 +1210,7 @@ class System {
         ty[j] += b.torque_partner_y[k];
         tz[j] += b.torque_partner_z[k];
       } else {
-        cross->append(
+        cross[grain_owner(j, team)].append(
             static_cast<std::int32_t>(j),
             PairForce{{-b.force_row_x[k], -b.force_row_y[k], -b.force_row_z[k]},
                       {b.torque_partner_x[k], b.torque_partner_y[k], b.torque_partner_z[k]}});
@@ -1212,10 +1232,10 @@ class System {
   template <class Visitor>
   std::size_t block_forces_dispatched(std::size_t width, std::size_t first_row,
                                       std::size_t last_row, Visitor& visit, Ask ask,
-                                      CrossShares* cross) noexcept {
+                                      CrossShares* cross, int team) noexcept {
     std::size_t contacts = 0;
     simd::dispatch(width, [&]<class P>() noexcept {
-      contacts = block_forces<P>(first_row, last_row, visit, ask, cross);
+      contacts = block_forces<P>(first_row, last_row, visit, ask, cross, team);
     });
     return contacts;
   }
@@ -1244,7 +1264,7 @@ class System {
   void gather_block(int t, int team, bool finish, bool then_kick, Block* external) noexcept {
     const auto start = std::chrono::steady_clock::now();
     const auto [begin, end] = grain_block(t, team);
-    gather_rows(begin, end);
+    gather_rows(begin, end, t);
     if (finish) {
       if constexpr (!std::is_same_v<Block, NoExternalForce>) {
         external->apply_block(m_particles, begin, end);
@@ -1257,7 +1277,7 @@ class System {
   }
 
   // The gather of gather_partner_forces() for grains [begin, end), by thread \p t of the team.
-  void gather_rows(std::size_t begin, std::size_t end) noexcept {
+  void gather_rows(std::size_t begin, std::size_t end, int t) noexcept {
     ParticleStore& p = m_particles;
     const Vec3 g = m_domain.gravity();
     const double* m = p.mass.data();
@@ -1270,20 +1290,18 @@ class System {
     double* tz = p.torque.z.data();
     const int pass_team = m_pass_team;
     if (pass_team > 1) {
-      // Block u's rows stored shares for partners before pass_begin[u], in row order: for each
-      // of this thread's grains they come after the sums of the pass in row order, block after
+      // Block u's rows stored shares for this thread's grains before pass_begin[u], in row
+      // order: for each grain they come after the sums of the pass in row order, block after
       // block, as one thread would have added them.
       const std::size_t* pass_begin = m_pass_begin.data();
-      const auto first = static_cast<std::int32_t>(begin);
-      const auto last = static_cast<std::int32_t>(end);
       for (int u = 1; u < pass_team; ++u) {
         if (pass_begin[u] <= begin) continue;  // no grain of this thread lies before block u
-        const CrossShares& cross = m_cross[static_cast<std::size_t>(u)];
+        const CrossShares& cross =
+            m_cross[static_cast<std::size_t>(u) * m_cross_stride + static_cast<std::size_t>(t)];
         const CrossShare* shares = cross.shares.data();
         const std::size_t count = cross.count;
         for (std::size_t k = 0; k < count; ++k) {
-          const std::int32_t j = shares[k].partner;
-          if (j < first || j >= last) continue;
+          const auto j = static_cast<std::size_t>(shares[k].partner);
           const PairForce& share = shares[k].share;
           fx[j] += share.force[0];
           fy[j] += share.force[1];
@@ -1360,7 +1378,8 @@ class System {
       // for the gather.
       const auto slots = static_cast<std::size_t>(std::max(1, parallel::thread_count()));
       m_pass_begin.resize(slots);
-      if (m_cross.size() < slots) m_cross.resize(slots);
+      if (m_cross.size() < slots * slots) m_cross.resize(slots * slots);
+      m_cross_stride = slots;
       CrossShares* cross_shares = m_cross.data();
       std::size_t* pass_begin = m_pass_begin.data();
       const auto mode = m_parameters.prefetch;
@@ -1408,9 +1427,11 @@ class System {
           }
           const std::pair<std::size_t, std::size_t> block = contact_block(t, team_size);
           pass_begin[t] = block.first;
-          CrossShares& cross = cross_shares[t];
-          cross.count = 0;
-          contacts += block_forces_dispatched(width, block.first, block.second, visit, ask, &cross);
+          CrossShares* cross = cross_shares + static_cast<std::size_t>(t) * slots;
+          for (int d = 0; d < team_size; ++d)
+            cross[d].count = 0;
+          contacts += block_forces_dispatched(width, block.first, block.second, visit, ask, cross,
+                                              team_size);
           balance.record(t, team_size, parallel::seconds_since(start));
           m_barrier.wait(team_size);
           if (t == 0) pass_seconds = parallel::seconds_since(pass_start);
@@ -1435,7 +1456,7 @@ class System {
           m_parameters.prefetch == SystemParameters::Prefetch::automatic
               ? Ask::nothing  // a visitor's pass is not timed: automatic asks for nothing
               : fixed_ask(m_parameters.prefetch),
-          nullptr);  // one block: no partner lies before it
+          nullptr, 1);  // one block: no partner lies before it
       gather_partner_forces<Block>(none || blockwise, then_kick, block_force);
       m_forces_cleared = false;  // the pass has added to them
     }
@@ -1479,7 +1500,8 @@ class System {
   Law m_law;
   SystemParameters m_parameters;
   NeighborList<History> m_list;
-  std::vector<CrossShares> m_cross;          // per block of the contact pass, its shares
+  std::vector<CrossShares> m_cross;  // [u × m_cross_stride + t]: block u's shares for thread t
+  std::size_t m_cross_stride = 1;
   parallel::LoadBalancer m_contact_balance;  // the threads' shares of the contact pass
   parallel::FastestOf<3> m_prefetch_choice;  // its way is an Ask (Prefetch::automatic)
   std::vector<std::size_t> m_cuts;           // and their blocks of rows, see contact_block()
