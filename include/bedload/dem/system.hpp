@@ -244,8 +244,8 @@ class System {
   /// \brief Number of pairs in contact (positive normal force) at the last force evaluation.
   [[nodiscard]] std::size_t contact_count() const noexcept { return m_contacts; }
 
-  /// \brief Bytes held by the grains, the neighbor list (history included) and the per-pair
-  /// force buffer.
+  /// \brief Bytes held by the grains, the neighbor list (history included), the touching flags
+  /// and the contact pass's lists of shares for partners in other threads' blocks.
   [[nodiscard]] std::size_t bytes() const noexcept {
     std::size_t cross = m_cross.capacity() * sizeof(CrossShares);
     for (const CrossShares& c : m_cross)
@@ -1164,8 +1164,7 @@ class System {
   // grains and the partners, in batch order (which is entry order). A partner in the block
   // that starts at \p first_row gets its share at once (its index is below its row's, so only
   // first_row tells); a partner in an earlier block has it appended to \p cross, for the
-  // gather. Returns the
-  // contacts (pairs with a positive normal force).
+  // gather. Returns the contacts (pairs with a positive normal force).
   template <class P, class Visitor>
   BEDLOAD_INLINE std::size_t evaluate_batch(PairBatch& b, History* history, CrossShares* cross,
                                             int team, double* fx, double* fy, double* fz,
@@ -1290,12 +1289,10 @@ class System {
     double* tz = p.torque.z.data();
     const int pass_team = m_pass_team;
     if (pass_team > 1) {
-      // Block u's rows stored shares for this thread's grains before pass_begin[u], in row
+      // Block u's rows stored shares for this thread's grains (partners before block u), in row
       // order: for each grain they come after the sums of the pass in row order, block after
-      // block, as one thread would have added them.
-      const std::size_t* pass_begin = m_pass_begin.data();
+      // block, as one thread would have added them. Block 0 has no block before it.
       for (int u = 1; u < pass_team; ++u) {
-        if (pass_begin[u] <= begin) continue;  // no grain of this thread lies before block u
         const CrossShares& cross =
             m_cross[static_cast<std::size_t>(u) * m_cross_stride + static_cast<std::size_t>(t)];
         const CrossShare* shares = cross.shares.data();
@@ -1374,14 +1371,12 @@ class System {
         balance.prepare(team);
         refresh_contact_cuts();
       }
-      // Each thread notes where its block starts, and keeps its shares for partners before it,
-      // for the gather.
+      // Each thread keeps its shares for partners before its block, one list per thread that
+      // takes them in the gather.
       const auto slots = static_cast<std::size_t>(std::max(1, parallel::thread_count()));
-      m_pass_begin.resize(slots);
       if (m_cross.size() < slots * slots) m_cross.resize(slots * slots);
       m_cross_stride = slots;
       CrossShares* cross_shares = m_cross.data();
-      std::size_t* pass_begin = m_pass_begin.data();
       const auto mode = m_parameters.prefetch;
       const Ask ask = next_ask();
       prepare_grain_balance(n);
@@ -1426,7 +1421,6 @@ class System {
             }
           }
           const std::pair<std::size_t, std::size_t> block = contact_block(t, team_size);
-          pass_begin[t] = block.first;
           CrossShares* cross = cross_shares + static_cast<std::size_t>(t) * slots;
           for (int d = 0; d < team_size; ++d)
             cross[d].count = 0;
@@ -1449,7 +1443,6 @@ class System {
       if (mode == SystemParameters::Prefetch::automatic) m_prefetch_choice.record(pass_seconds);
     } else {
       static_assert(!Drift, "a visitor makes the contact pass serial: no shared region");
-      m_pass_begin.assign(1, 0);
       m_pass_team = 1;
       contacts = block_forces_dispatched(
           width, 0, n, visit,
@@ -1509,9 +1502,8 @@ class System {
   std::vector<std::size_t> m_grain_cuts;     // and their blocks of grains, see grain_block()
   std::vector<double> m_grain_seconds;       // per thread, its time in them this step
   std::vector<std::uint8_t> m_was_touching;
-  std::vector<std::size_t> m_pass_begin;  // the first rows of the last contact pass's blocks
-  int m_pass_team = 1;                    // and how many threads it had
-  parallel::TeamBarrier m_barrier;        // the barriers inside the step's parallel region
+  int m_pass_team = 1;              // how many threads the last contact pass had
+  parallel::TeamBarrier m_barrier;  // the barriers inside the step's parallel region
   std::vector<int> m_moved;  // per thread: whether a grain of its block moved beyond the skin
   double m_dt = 0.0;
   double m_time = 0.0;
