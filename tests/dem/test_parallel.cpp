@@ -509,18 +509,27 @@ TEST_CASE("the transpose of the neighbor list holds every entry once, under its 
   for (int s = 0; s < 50; ++s)
     sys.step();
   const auto& list = sys.neighbor_list();
-  const auto& offsets = list.partner_offsets();
-  const auto& entries = list.partner_entries();
-  REQUIRE(entries.size() == list.pair_count());
-  std::vector<int> seen(list.pair_count(), 0);
-  for (std::size_t j = 0; j + 1 < offsets.size(); ++j) {
-    for (auto k = offsets[j]; k < offsets[j + 1]; ++k) {
-      REQUIRE(list.neighbors()[entries[k]] == static_cast<std::int32_t>(j));
-      if (k > offsets[j]) REQUIRE(entries[k] > entries[k - 1]);  // in entry order
-      ++seen[entries[k]];
+  // Built when asked for: it must follow each new build, not stay that of the first.
+  auto check_transpose = [&list] {
+    const auto& offsets = list.partner_offsets();
+    const auto& entries = list.partner_entries();
+    REQUIRE(offsets.size() == list.offsets().size());
+    REQUIRE(entries.size() == list.pair_count());
+    std::vector<int> seen(list.pair_count(), 0);
+    for (std::size_t j = 0; j + 1 < offsets.size(); ++j) {
+      for (auto k = offsets[j]; k < offsets[j + 1]; ++k) {
+        REQUIRE(list.neighbors()[entries[k]] == static_cast<std::int32_t>(j));
+        if (k > offsets[j]) REQUIRE(entries[k] > entries[k - 1]);  // in entry order
+        ++seen[entries[k]];
+      }
     }
-  }
-  REQUIRE(std::all_of(seen.begin(), seen.end(), [](int c) { return c == 1; }));
+    REQUIRE(std::all_of(seen.begin(), seen.end(), [](int c) { return c == 1; }));
+  };
+  check_transpose();
+  const std::size_t builds = list.build_count();
+  while (list.build_count() < builds + 2)
+    sys.step();
+  check_transpose();
   // Rows name partners of smaller index, and row_first() says which grain has the smaller id
   // (both orientations occur after the sort).
   const auto& p = sys.particles();

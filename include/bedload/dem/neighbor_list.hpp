@@ -98,7 +98,8 @@ inline constexpr std::size_t default_sort_strip_grains = 1000;
 /// \brief Verlet half list: each pair of grains that may touch before the next rebuild is
 /// stored once, in the row of the grain with the larger index i, naming the partner j < i, with
 /// the periodic image of j it refers to and the contact law's history for that pair; a
-/// transpose lists, for each grain, the entries in which it is the partner.
+/// transpose, built when first asked for, lists for each grain the entries in which it is the
+/// partner.
 ///
 /// A contact is evaluated from the grain with the smaller id to the other (row_first() says
 /// which of the two that is), so the history keeps its meaning when a spatial sort changes the
@@ -181,11 +182,16 @@ class NeighborList {
   [[nodiscard]] const std::vector<History>& history() const noexcept { return m_history; }
   /// \brief The transpose: the entries in which grain j is the partner are
   /// partner_entries()[partner_offsets()[j] … partner_offsets()[j+1]), in increasing order.
-  [[nodiscard]] const std::vector<std::int32_t>& partner_offsets() const noexcept {
+  /// The force pass does not need it, so it is built only when asked for, at the first call
+  /// after a build or a restore (a counting sort of the entries, O(N + pairs)); not to be
+  /// called from two threads at once.
+  [[nodiscard]] const std::vector<std::int32_t>& partner_offsets() const {
+    build_transpose();
     return m_partner_offsets;
   }
   /// \brief See partner_offsets().
-  [[nodiscard]] const std::vector<std::int32_t>& partner_entries() const noexcept {
+  [[nodiscard]] const std::vector<std::int32_t>& partner_entries() const {
+    build_transpose();
     return m_partner_entries;
   }
 
@@ -388,7 +394,7 @@ class NeighborList {
     // together does not first fill the arrays' tail with default values, which a vector's
     // resize() does on one thread (0.13 ms of a 1.6 ms build of the paper bed at two threads).
     if (m_chunks.size() < static_cast<std::size_t>(threads)) m_chunks.resize(threads);
-    m_chunks[0].swap(m_neighbors, m_image_x, m_image_y, m_history);
+    m_chunks[0].swap(m_neighbors, m_image_x, m_image_y, m_history, m_rows, m_row_first);
     m_offsets.resize(n + 1);
     m_offsets[0] = 0;
     int team_used = 1;
@@ -415,7 +421,7 @@ class NeighborList {
       list_rows(p, Grid{ncx, ncy, ncz, lx, ly}, begin, end, have_old, sorted, out);
       m_row_balance.record(t, team, parallel::seconds_since(start));
     }
-    m_chunks[0].swap(m_neighbors, m_image_x, m_image_y, m_history);
+    m_chunks[0].swap(m_neighbors, m_image_x, m_image_y, m_history, m_rows, m_row_first);
     // Lay the other blocks after thread 0's; a block's row offsets are shifted by what comes
     // before it.
     const int blocks = team_used;
@@ -434,6 +440,8 @@ class NeighborList {
     detail::resize_with_room(m_image_x, total);
     detail::resize_with_room(m_image_y, total);
     detail::resize_with_room(m_history, total);
+    detail::resize_with_room(m_rows, total);
+    detail::resize_with_room(m_row_first, total);
     if (blocks > 1) {
       // Block t is copied by thread t (static schedule, one block each), which listed it:
       // it reads its own buffer from its own cache (read from the other core, laying the
@@ -452,6 +460,8 @@ class NeighborList {
         std::copy_n(c.image_x.begin(), used, m_image_x.begin() + at);
         std::copy_n(c.image_y.begin(), used, m_image_y.begin() + at);
         std::copy_n(c.history.begin(), used, m_history.begin() + at);
+        std::copy_n(c.rows.begin(), used, m_rows.begin() + at);
+        std::copy_n(c.row_first.begin(), used, m_row_first.begin() + at);
         c.trim();
       }
     }
@@ -466,9 +476,11 @@ class NeighborList {
     trim(m_image_x, total);
     trim(m_image_y, total);
     trim(m_history, total);
+    trim(m_rows, total);
+    trim(m_row_first, total);
     trim(m_old_neighbors, total);
     trim(m_old_history, total);
-    build_transpose(n, p.id.data());
+    m_transpose_built = false;
     ++m_builds;
   }
 
@@ -521,7 +533,8 @@ class NeighborList {
     }
     if (!valid) throw Error("bedload: checkpoint is malformed (inconsistent neighbor list)");
     m_permutation.clear();
-    build_transpose(n, p.id.data());
+    build_row_index(n, p.id.data());
+    m_transpose_built = false;
   }
 
   /// \brief Number of grains the list was built for (its reference positions).
@@ -533,13 +546,14 @@ class NeighborList {
     for (const Chunk& c : m_chunks) {
       chunk_bytes += c.neighbors.capacity() * sizeof(std::int32_t) + c.image_x.capacity() +
                      c.image_y.capacity() + c.history.capacity() * sizeof(History) +
+                     c.rows.capacity() * sizeof(std::int32_t) + c.row_first.capacity() +
                      c.found.capacity() * sizeof(std::int32_t) + c.found_run.capacity();
     }
     return (m_offsets.capacity() + m_old_offsets.capacity() + m_neighbors.capacity() +
             m_old_neighbors.capacity() + m_cell_of.capacity() + m_cell_start.capacity() +
             m_cell_members.capacity() + m_fill.capacity() + m_counts.capacity() +
-            m_partner_offsets.capacity() + m_partner_entries.capacity() + m_rows.capacity() +
-            m_permutation.capacity()) *
+            m_partner_offsets.capacity() + m_partner_entries.capacity() +
+            m_transpose_counts.capacity() + m_rows.capacity() + m_permutation.capacity()) *
                sizeof(std::int32_t) +
            m_image_x.capacity() + m_image_y.capacity() + m_row_first.capacity() +
            (m_history.capacity() + m_old_history.capacity()) * sizeof(History) +
@@ -561,6 +575,8 @@ class NeighborList {
     std::vector<std::int8_t> image_x;
     std::vector<std::int8_t> image_y;
     std::vector<History> history;
+    std::vector<std::int32_t> rows;       // the row of each entry
+    std::vector<std::uint8_t> row_first;  // whether the row's grain has the smaller id
     std::size_t used = 0;
     // Scratch of list_rows(): one grain's candidates that passed, and the run each came from.
     std::vector<std::int32_t> found;
@@ -571,18 +587,23 @@ class NeighborList {
     // images' of the last list).
     void make_room(std::size_t more) {
       const std::size_t need = used + more;
-      const std::size_t have =
-          std::min({neighbors.size(), image_x.size(), image_y.size(), history.size()});
+      const std::size_t have = std::min({neighbors.size(), image_x.size(), image_y.size(),
+                                         history.size(), rows.size(), row_first.size()});
       if (have >= need) return;
       const std::size_t length = std::max(need, have + have / 8);
       grow(neighbors, length);
       grow(image_x, length);
       grow(image_y, length);
       grow(history, length);
-      neighbors.resize(length);
-      image_x.resize(length);
-      image_y.resize(length);
-      history.resize(length);
+      grow(rows, length);
+      grow(row_first, length);
+      // Only what is shorter than `length` is lengthened (a resize() never shortens here).
+      if (neighbors.size() < length) neighbors.resize(length);
+      if (image_x.size() < length) image_x.resize(length);
+      if (image_y.size() < length) image_y.resize(length);
+      if (history.size() < length) history.resize(length);
+      if (rows.size() < length) rows.resize(length);
+      if (row_first.size() < length) row_first.resize(length);
     }
     // Room for \p pairs; a buffer that must grow gets an eighth more, so that a list whose
     // length wanders by a little from build to build does not reallocate at every other
@@ -593,6 +614,8 @@ class NeighborList {
       grow(image_x, pairs);
       grow(image_y, pairs);
       grow(history, pairs);
+      grow(rows, pairs);
+      grow(row_first, pairs);
     }
     template <class T>
     static void grow(std::vector<T>& v, std::size_t pairs) {
@@ -600,11 +623,14 @@ class NeighborList {
     }
     // Exchange the buffers with the list's own arrays (thread 0 lists into those).
     void swap(std::vector<std::int32_t>& n, std::vector<std::int8_t>& ix,
-              std::vector<std::int8_t>& iy, std::vector<History>& h) noexcept {
+              std::vector<std::int8_t>& iy, std::vector<History>& h, std::vector<std::int32_t>& rw,
+              std::vector<std::uint8_t>& rf) noexcept {
       neighbors.swap(n);
       image_x.swap(ix);
       image_y.swap(iy);
       history.swap(h);
+      rows.swap(rw);
+      row_first.swap(rf);
     }
     // Give back what the buffers hold beyond what they held this build, if much more.
     void trim() {
@@ -612,6 +638,8 @@ class NeighborList {
       NeighborList::trim(image_x, used);
       NeighborList::trim(image_y, used);
       NeighborList::trim(history, used);
+      NeighborList::trim(rows, used);
+      NeighborList::trim(row_first, used);
     }
   };
 
@@ -638,6 +666,7 @@ class NeighborList {
     const double* const z = p.position.z.data();
     const double* const r = p.radius.data();
     const std::uint8_t* const fixed = p.fixed.data();
+    const std::int64_t* const id = p.id.data();
     const std::int32_t* const cell_of = m_cell_of.data();
     const std::int32_t* const cell_start = m_cell_start.data();
     const std::int32_t* const members = m_cell_members.data();
@@ -729,12 +758,17 @@ class NeighborList {
       std::int8_t* const image_x = out.image_x.data() + out.used;
       std::int8_t* const image_y = out.image_y.data() + out.used;
       History* const history = out.history.data() + out.used;
+      std::int32_t* const rows = out.rows.data() + out.used;
+      std::uint8_t* const row_first = out.row_first.data() + out.used;
+      const std::int64_t id_i = id[i];
       for (std::size_t q = 0; q < hits; ++q) {
         const std::int32_t j = found[q];
         const Run& run = runs[found_run[q]];
         neighbors[q] = j;
         image_x[q] = static_cast<std::int8_t>(run.shift_x);
         image_y[q] = static_cast<std::int8_t>(run.shift_y);
+        rows[q] = static_cast<std::int32_t>(i);
+        row_first[q] = id_i < id[j] ? 1 : 0;
         History h{};
         if (have_old) {
           h = old_index ? carried_history(old_index[i], old_index[j])
@@ -780,9 +814,10 @@ class NeighborList {
     }
   }
 
-  // Counting sort of the entries by partner, the rows of the entries, and which grain of each
-  // pair has the smaller id (\p id: the grains' ids).
-  void build_transpose(std::size_t n, const std::int64_t* id) {
+  // The rows of the entries, and which grain of each pair has the smaller id (\p id: the
+  // grains' ids), from the offsets and the partners (a build lists them with the rows; a
+  // restore has only the offsets and the partners).
+  void build_row_index(std::size_t n, const std::int64_t* id) {
     const std::size_t pairs = m_neighbors.size();
     const int threads = parallel::threads_for(n + pairs);
     detail::resize_with_room(m_rows, pairs);
@@ -799,9 +834,19 @@ class NeighborList {
         row_first[e] = id[i] < id[neighbors[e]] ? 1 : 0;
       }
     }
+  }
+
+  // The transpose of partner_offsets(), unless it is already built for this list: a counting
+  // sort of the entries by partner.
+  void build_transpose() const {
+    if (m_transpose_built) return;
+    const std::size_t n = m_offsets.empty() ? 0 : m_offsets.size() - 1;
+    const std::size_t pairs = m_neighbors.size();
+    const std::int32_t* neighbors = m_neighbors.data();
     detail::counting_sort(
-        pairs, n, [neighbors](std::size_t e) { return neighbors[e]; }, threads, m_partner_offsets,
-        m_partner_entries, m_counts);
+        pairs, n, [neighbors](std::size_t e) { return neighbors[e]; },
+        parallel::threads_for(n + pairs), m_partner_offsets, m_partner_entries, m_transpose_counts);
+    m_transpose_built = true;
   }
 
   double m_skin;
@@ -817,8 +862,11 @@ class NeighborList {
   std::vector<std::int8_t> m_image_y;
   std::vector<std::uint8_t> m_row_first;
   std::vector<History> m_history;
-  std::vector<std::int32_t> m_partner_offsets;
-  std::vector<std::int32_t> m_partner_entries;
+  // The transpose, built when first asked for after a build (build_transpose()).
+  mutable std::vector<std::int32_t> m_partner_offsets;
+  mutable std::vector<std::int32_t> m_partner_entries;
+  mutable std::vector<std::int32_t> m_transpose_counts;
+  mutable bool m_transpose_built = false;
   std::vector<std::int32_t> m_old_offsets;
   std::vector<std::int32_t> m_old_neighbors;
   std::vector<History> m_old_history;
@@ -826,7 +874,7 @@ class NeighborList {
   std::vector<std::int32_t> m_cell_start;
   std::vector<std::int32_t> m_cell_members;
   std::vector<std::int32_t> m_fill;
-  std::vector<std::int32_t> m_counts;  // the counting sorts' per-thread counts
+  std::vector<std::int32_t> m_counts;  // the cells' counting sort's per-thread counts
   std::vector<std::int32_t> m_permutation;
   std::vector<double> m_reference_x;
   std::vector<double> m_reference_y;
