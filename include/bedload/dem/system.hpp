@@ -843,6 +843,9 @@ class System {
     std::int32_t row[capacity];
     std::int32_t partner[capacity];
     std::size_t count = 0;
+    // Where the sums of evaluate_batch() for a partner in an earlier block go instead of its
+    // force (never read; zeroed once, so that the values stay finite).
+    alignas(64) double discard[6][capacity] = {};
     // The same for every entry of a chunk of the list, touching or not, and where each
     // touching one sits in the chunk.
     alignas(64) double chunk_dx[chunk];
@@ -1201,14 +1204,26 @@ class System {
       ty[i] += b.torque_row_y[k];
       tz[i] += b.torque_row_z[k];
       const auto j = static_cast<std::size_t>(b.partner[k]);
-      if (j >= first_row) {
-        fx[j] -= b.force_row_x[k];
-        fy[j] -= b.force_row_y[k];
-        fz[j] -= b.force_row_z[k];
-        tx[j] += b.torque_partner_x[k];
-        ty[j] += b.torque_partner_y[k];
-        tz[j] += b.torque_partner_z[k];
-      } else {
+      // The partner's share goes to its force when it lies in this block, else to the batch's
+      // discard slots (and, below, to the list of shares). The addresses are selected without
+      // a branch: behind a branch on the block, which the CPU predicts "in the block", the
+      // loads of a partner in another block's force ran ahead speculatively and took its cache
+      // lines from the core that owns them, which then had to take them back to add to them
+      // (on the paper bed at two threads across dies, for the grains at the bottom of the
+      // index, named across the periodic wrap by the other block's last rows).
+      const bool inside = j >= first_row;
+      const std::uintptr_t own = std::uintptr_t{0} - static_cast<std::uintptr_t>(inside);
+      auto target = [own](double* force, double* discard) noexcept {
+        return reinterpret_cast<double*>((reinterpret_cast<std::uintptr_t>(force) & own) |
+                                         (reinterpret_cast<std::uintptr_t>(discard) & ~own));
+      };
+      *target(fx + j, &b.discard[0][k]) -= b.force_row_x[k];
+      *target(fy + j, &b.discard[1][k]) -= b.force_row_y[k];
+      *target(fz + j, &b.discard[2][k]) -= b.force_row_z[k];
+      *target(tx + j, &b.discard[3][k]) += b.torque_partner_x[k];
+      *target(ty + j, &b.discard[4][k]) += b.torque_partner_y[k];
+      *target(tz + j, &b.discard[5][k]) += b.torque_partner_z[k];
+      if (!inside) {
         cross[grain_owner(j, team)].append(
             static_cast<std::int32_t>(j),
             PairForce{{-b.force_row_x[k], -b.force_row_y[k], -b.force_row_z[k]},
