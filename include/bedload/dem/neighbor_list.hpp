@@ -582,9 +582,9 @@ class NeighborList {
     std::vector<std::int32_t> found;
     std::vector<std::uint8_t> found_run;
     // Make the arrays at least used + \p more long, by an eighth more than that when they must
-    // grow (value-initialising only the new tail). The four may start at different lengths
-    // (thread 0's are the list's own arrays: the entries' of the list before last, the
-    // images' of the last list).
+    // grow (value-initialising only the new tail). The six may start at different lengths
+    // (thread 0's are the list's own arrays: the partners' and histories' those of the list
+    // before last, the others those of the last list).
     void make_room(std::size_t more) {
       const std::size_t need = used + more;
       const std::size_t have = std::min({neighbors.size(), image_x.size(), image_y.size(),
