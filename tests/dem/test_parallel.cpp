@@ -126,7 +126,7 @@ struct ThreadCount {
 
 }  // namespace
 
-TEST_CASE("the DEM step gives the same bits for one, two and three threads") {
+TEST_CASE("the DEM step gives the same bits for one, two and three threads", "[threads]") {
   std::vector<std::vector<double>> results;
   std::size_t builds = 0;
   for (int threads : {1, 2, 3}) {
@@ -155,7 +155,8 @@ TEST_CASE("the DEM step gives the same bits for one, two and three threads") {
   if (!parallel::enabled()) WARN("built without OpenMP: one thread only was really used");
 }
 
-TEST_CASE("the end of a step gives the same bits with and without an external force callable") {
+TEST_CASE("the end of a step gives the same bits with and without an external force callable",
+          "[threads]") {
   // Without an external force the gather, the local damping and the closing half kick run in one
   // parallel region; with a callable (here one that adds nothing) they run one after the other,
   // around it. Both must give the same bits, at one, two and three threads, damped or not.
@@ -180,7 +181,8 @@ TEST_CASE("the end of a step gives the same bits with and without an external fo
   }
 }
 
-TEST_CASE("a step whose closing kick is deferred to the next step gives the bits of step()") {
+TEST_CASE("a step whose closing kick is deferred to the next step gives the bits of step()",
+          "[threads]") {
   // step_deferring_kick() leaves the closing half kick to the next step's kick-and-drift pass,
   // and run() uses it between its steps. Plain steps, deferred steps (ended by a plain step or
   // by finish_kick()) and run() must give the same bits, with and without damping and an
@@ -310,7 +312,8 @@ TEST_CASE("every SIMD width this CPU runs gives the bits of one pair at a time")
   if (simd::supported_width() < 4) WARN("this CPU runs " << simd::supported_width() << " lanes");
 }
 
-TEST_CASE("software prefetch in the contact pass changes no bit, at one and two threads") {
+TEST_CASE("software prefetch in the contact pass changes no bit, at one and two threads",
+          "[threads]") {
   using Prefetch = dem::SystemParameters::Prefetch;
   for (int threads : {1, 2}) {
     ThreadCount use(threads);
@@ -379,7 +382,8 @@ TEST_CASE("limit_width refuses a width that is not 1, 2, 4 or 8") {
   REQUIRE(simd::dispatch_width() == simd::supported_width());  // unchanged by the refusals
 }
 
-TEST_CASE("a spatial sort permutes the grains and carries each contact's history with it") {
+TEST_CASE("a spatial sort permutes the grains and carries each contact's history with it",
+          "[threads]") {
   // Sort at every build, in whole rows of cells (the default for a box this size) and in
   // strips of a few columns.
   const bool strips = GENERATE(false, true);
@@ -504,7 +508,8 @@ TEST_CASE("a wide bed is sorted in strips of columns, each row by row") {
   REQUIRE(List::strip_count(4, 2000.0, grains) == 4);  // at most one column a strip
 }
 
-TEST_CASE("the transpose of the neighbor list holds every entry once, under its partner") {
+TEST_CASE("the transpose of the neighbor list holds every entry once, under its partner",
+          "[threads]") {
   auto sys = make_gas(1);
   for (int s = 0; s < 50; ++s)
     sys.step();
@@ -564,9 +569,13 @@ averaging::ContactRecorder flow_and_record(System& sys) {
   return contacts;
 }
 
-TEST_CASE("the averaging agrees across thread counts to round-off") {
+TEST_CASE("the averaging gives the same bits for one, two and three threads", "[threads]") {
+  // The sampler cuts the grains and the contacts into chunks set by the grain count alone and
+  // adds the chunks in chunk order: every field, contact stress included, has the bits of one
+  // thread, for either way of sharing a contact.
   auto sys = make_gas(0);
   const auto contacts = flow_and_record(sys);
+  REQUIRE(parallel::reduction_chunks(sys.particles().size()) > 1);
   const auto grid = averaging::SlabGrid::covering(-0.01, 0.2, 0.0002);
   std::vector<averaging::Profile> profiles;
   for (int threads : {1, 2, 3}) {
@@ -578,29 +587,22 @@ TEST_CASE("the averaging agrees across thread counts to round-off") {
       profiles.push_back(sampler.sample(sys.particles(), {}, &contacts));
     }
   }
-  // Sums of the same terms in another order: relative differences of a few 1e-16 per term,
-  // bounded here by 1e-12 of each field's largest value.
-  auto close = [](const averaging::Profile& a, const averaging::Profile& b) {
-    double phi_scale = 0.0, stress_scale = 0.0;
-    for (std::size_t k = 0; k < a.size(); ++k) {
-      phi_scale = std::max(phi_scale, std::abs(a.phi[k]));
-      stress_scale = std::max(stress_scale, a.stress(k).cwiseAbs().maxCoeff());
-    }
-    for (std::size_t k = 0; k < a.size(); ++k) {
-      if (std::abs(a.phi[k] - b.phi[k]) > 1e-12 * phi_scale) return false;
-      if ((a.stress(k) - b.stress(k)).cwiseAbs().maxCoeff() > 1e-12 * stress_scale) return false;
-      if ((a.velocity[k] - b.velocity[k]).cwiseAbs().maxCoeff() > 1e-9) return false;
-    }
-    return stress_scale > 0.0;
-  };
-  for (std::size_t k = 2; k < profiles.size(); ++k)
-    REQUIRE(close(profiles[k], profiles[k % 2]));
+  double stress_scale = 0.0;
+  for (std::size_t k = 0; k < profiles[0].size(); ++k)
+    stress_scale = std::max(stress_scale, profiles[0].stress(k).cwiseAbs().maxCoeff());
+  REQUIRE(stress_scale > 0.0);
+  for (std::size_t k = 2; k < profiles.size(); ++k) {
+    INFO("profile " << k);
+    bedload_test::require_same_grain_fields(profiles[k], profiles[k % 2]);
+    REQUIRE(profiles[k].contact_stress == profiles[k % 2].contact_stress);
+  }
 }
 
-TEST_CASE("a sampler used again, at other thread counts, gives a new sampler's profile") {
-  // The sampler keeps each thread's weights and partial fields from sample to sample and zeroes
+TEST_CASE("a sampler used again, at other thread counts, gives a new sampler's profile",
+          "[threads]") {
+  // The sampler keeps each chunk's weights and partial fields from sample to sample and zeroes
   // them in place: every field of a later sample, at a thread count the sampler has or has not
-  // run before, must be the bits a sampler used for the first time gives at that thread count.
+  // run before, must be the bits a sampler used for the first time gives.
   auto sys = make_gas(0);
   const auto contacts = flow_and_record(sys);
   const auto grid = averaging::SlabGrid::covering(-0.01, 0.2, 0.0002);
@@ -646,7 +648,8 @@ struct Push {
 
 TEST_CASE(
     "a block external force gives the bits of the same force applied to all grains at "
-    "once, and an exception from its prepare() leaves the step") {
+    "once, and an exception from its prepare() leaves the step",
+    "[threads]") {
   static_assert(dem::BlockExternalForce<BlockPush>);
   static_assert(!dem::BlockExternalForce<Push>);
   ThreadCount use(2);

@@ -23,7 +23,10 @@ using namespace bedload;
 TEST_CASE("coupling conserves momentum: the fluid loses exactly the drag impulse of the grains") {
   // A loose bed under a sheared column: during one coupling period the DEM runs with the fluid
   // velocity frozen and the drag impulses are collected per cell; then the column advances
-  // the same period with that drag as its sink.
+  // the same period with that drag as its sink. The two sides are measured apart from the
+  // accumulator and from the drag buffer it reads: the grains' side as the streamwise force the
+  // fluid forces add to each grain (force.x after them minus before), the fluid's side from the
+  // column's own velocities, gravity and wall stress.
   const double d = 0.006;
   dem::BedParameters bed;
   bed.length_x = bed.length_y = 6 * d;
@@ -50,23 +53,49 @@ TEST_CASE("coupling conserves momentum: the fluid loses exactly the drag impulse
   const fluid::FluidForces<drag::DallavalleRichardsonZaki> forces({}, {});
   fluid::DragAccumulator collected(column.cells(), column.cell_size(), sys.domain().area());
   std::vector<double> drag_x;
+  std::vector<double> applied;  // the streamwise force the fluid forces added, per grain, N
   double grain_impulse = 0.0;
   const double period = 0.005;
-  auto add_fluid = [&](dem::ParticleStore& p) { forces.apply(p, sys.domain(), column, &drag_x); };
+  auto add_fluid = [&](dem::ParticleStore& p) {
+    const std::vector<double> before = p.force.x;
+    forces.apply(p, sys.domain(), column, &drag_x);
+    applied.resize(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i)
+      applied[i] = p.force.x[i] - before[i];  // buoyancy acts along the bed normal: drag only
+  };
   while (sys.time() < period) {
     sys.step(add_fluid);
-    // The forces of this step act over the step that follows it (velocity Verlet's kicks).
+    // The forces of this step's last evaluation act over the step that follows it (velocity
+    // Verlet's kicks).
     collected.add(sys.particles(), drag_x, sys.time_step());
-    for (double f : drag_x)
+    for (double f : applied)
       grain_impulse += f * sys.time_step();
   }
   REQUIRE(grain_impulse > 0.0);  // the grains are dragged downstream
-  REQUIRE(collected.total() == Approx(grain_impulse).epsilon(1e-13));
+  // Equal to round-off (2e-16 here): force.x after minus before is the drag to the last bit
+  // of the larger force.
+  REQUIRE(collected.total() == Approx(grain_impulse).epsilon(1e-12));
+  // The fluid's momentum ρ_f Σ ε u dz per unit area, from its velocities.
+  auto momentum = [&] {
+    double m = 0.0;
+    for (std::size_t c = 0; c < column.cells(); ++c)
+      m += 1000.0 * (1.0 - phi[c]) * column.velocity()[c] * column.cell_size();
+    return m;
+  };
+  double water = 0.0;  // Σ ε dz
+  for (std::size_t c = 0; c < column.cells(); ++c)
+    water += (1.0 - phi[c]) * column.cell_size();
+  const double before = momentum();
   const auto sink = collected.sink(period);
   const auto budget = column.advance(period, 0.001, sink);
-  const double fluid_loss = budget.drag_impulse * sys.domain().area();
+  const double gravity = 1000.0 * 9.81 * std::sin(0.1) * water * period;
+  const double fluid_loss =
+      (gravity - budget.wall_impulse - (momentum() - before)) * sys.domain().area();
   INFO("grain drag impulse " << grain_impulse << " N s, fluid loss " << fluid_loss << " N s");
-  REQUIRE(fluid_loss == Approx(grain_impulse).epsilon(1e-13));
+  // The loss is a difference of impulses a few times larger, summed over 5 fluid steps:
+  // round-off (3e-14 here).
+  REQUIRE(fluid_loss == Approx(grain_impulse).epsilon(1e-12));
+  REQUIRE(budget.drag_impulse * sys.domain().area() == Approx(grain_impulse).epsilon(1e-12));
   REQUIRE(std::abs(budget.momentum_change -
                    (budget.gravity_impulse - budget.wall_impulse - budget.drag_impulse)) <=
           1e-13 * budget.gravity_impulse);
@@ -174,7 +203,8 @@ TEST_CASE("the Richardson-Zaki closures factor their hindrance out bit for bit")
   REQUIRE(drz.hindrance(0.5) == Approx(std::pow(2.0, 3.1)).epsilon(1e-15));
 }
 
-TEST_CASE("fluid forces from a cell-wise column (hindrance per cell) are those grain by grain") {
+TEST_CASE("fluid forces from a cell-wise column (hindrance per cell) are those grain by grain",
+          "[threads]") {
   const auto column = sheared_column();
   const dem::Domain domain(0.1, 0.1, 0.1);
   const fluid::FluidForces<drag::DallavalleRichardsonZaki> forces({}, {.lift_coefficient = 0.2});
@@ -213,7 +243,8 @@ TEST_CASE("fluid forces from a cell-wise column (hindrance per cell) are those g
   }
 }
 
-TEST_CASE("fluid forces in SIMD lanes have the bits of one grain at a time, at every width") {
+TEST_CASE("fluid forces in SIMD lanes have the bits of one grain at a time, at every width",
+          "[threads]") {
   static_assert(PackedDragClosure<drag::DallavalleRichardsonZaki>);
   static_assert(PackedDragClosure<drag::Stokes>);
   static_assert(!PackedDragClosure<drag::SchillerNaumann>);  // a power of Re: left scalar
@@ -288,7 +319,8 @@ TEST_CASE("fluid forces in SIMD lanes have the bits of one grain at a time, at e
     REQUIRE(packed.force[i] == one.force[i]);
 }
 
-TEST_CASE("spreading the grains' impulses hands over every newton-second, as grain by grain") {
+TEST_CASE("spreading the grains' impulses hands over every newton-second, as grain by grain",
+          "[threads]") {
   // spread() sums cubic coefficients over runs of faces instead of a cap volume per cell; its
   // shares equal add_impulse()'s exact ones to round-off. Each grain's shares are formed from
   // terms at most (run + 2r)³/(4r³) ≤ 54 times its impulse (a run is at most 4r tall), so a
@@ -339,10 +371,14 @@ TEST_CASE("spreading the grains' impulses hands over every newton-second, as gra
         worst = std::max(worst, std::abs(spread.impulse()[c] - one_by_one.impulse()[c]));
       INFO("worst " << worst << " of sum |J| " << magnitude);
       REQUIRE(worst <= 1e-14 * magnitude);
-      // The same thread count gives the same bits.
+      // Any thread count gives the bits of one thread: the grains are summed in chunks set by
+      // their count alone.
       fluid::DragAccumulator again(k.cells, k.dz, 0.01);
       auto left_again = impulse;
-      again.spread(grains, left_again);
+      {
+        const ThreadCount single(1);
+        again.spread(grains, left_again);
+      }
       REQUIRE(again.impulse() == spread.impulse());
       // Spreading again hands over nothing more; a second batch adds to the first.
       const auto before = spread.impulse();
@@ -379,7 +415,8 @@ TEST_CASE("spreading the grains' impulses hands over every newton-second, as gra
   REQUIRE(short_list == std::vector<double>(10, 1.0));  // nothing was touched
 }
 
-TEST_CASE("the fluid forces taken block by block in the DEM step have the bits of one call") {
+TEST_CASE("the fluid forces taken block by block in the DEM step have the bits of one call",
+          "[threads]") {
   // Two copies of a falling bed under a sheared column: one steps with FluidForces::apply()
   // as a plain external force (its own parallel region), the other with FluidForces::Blocks,
   // which System applies per thread block inside its gather-and-kick region. The grains, the

@@ -77,6 +77,25 @@ TEST_CASE("the coupled run conserves momentum between the phases and puts z = 0 
   REQUIRE(sim.samples().size() == 3);
   REQUIRE(sim.shields_number() > 0.0);
   REQUIRE(sim.transport_rate() > 0.0);  // the bed moves downstream
+  // The drag those impulses count is the force the grains were given. At the end of a period
+  // the grains' forces are those of its last step: contacts, which cancel pair by pair over all
+  // grains (fixed ones included), the weight of the mobile grains and the fluid forces, whose
+  // streamwise part is the drag. So Σ force_x − Σ_mobile m g sin α, summed independently of
+  // the drag buffer, must be Σ grain_drag(). Round-off: the contact forces, a bed's weight, are
+  // about 50 times the drag; 1e-16 of each, over some 2000 pairs.
+  double total = 0.0;
+  double weight = 0.0;
+  const double g_x = sim.grains().domain().gravity().x();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    total += p.force.x[i];
+    if (!p.fixed[i]) weight += p.mass[i] * g_x;
+  }
+  double drag = 0.0;
+  for (const double f : sim.grain_drag())
+    drag += f;
+  INFO("sum of forces " << total << " N, weight " << weight << " N, drag " << drag << " N");
+  REQUIRE(drag > 0.0);
+  REQUIRE(total - weight == Approx(drag).epsilon(1e-10));
 }
 
 TEST_CASE("the profile a period ends with is a fresh pass over its end state, samples or not") {
@@ -369,12 +388,13 @@ TEST_CASE("the checkpoint container round-trips values, empty arrays included") 
 }
 
 TEST_CASE(
-    "a coupled period on threads gives the grains the bits of one thread, and the fluid "
-    "every step's drag impulse once") {
-  // A bed large enough for the step's parallel regions to run on several threads (the fluid
-  // forces, each grain's impulse sum and the contact pass share them), flowed for a few
-  // periods so that its neighbor list is rebuilt and its grains re-sorted during the periods
-  // compared.
+    "coupled periods on threads give the bits of one thread, fluid column and profiles "
+    "included, and the fluid every step's drag impulse once",
+    "[threads]") {
+  // A bed large enough for the step's parallel regions and the reductions over grains (the
+  // averaging, the drag spreading) to run on several threads and in several chunks, flowed for
+  // a few periods so that its neighbor list is rebuilt and its grains re-sorted during the
+  // periods compared.
   SimulationConfig c = small_config();
   c.length_x = c.length_y = 28 * c.diameter;
   c.layers = 4;
@@ -388,58 +408,86 @@ TEST_CASE(
     sim.deposit({.kinetic_energy_threshold = 1e-4});
     REQUIRE(sim.grains().particles().size() >=
             static_cast<std::size_t>(parallel::min_parallel_items));
+    REQUIRE(parallel::reduction_chunks(sim.grains().particles().size()) > 1);
     for (int k = 0; k < 5; ++k)
       sim.advance_period();
     sim.save_checkpoint(file);
   }
   struct Run {
-    std::vector<double> x, z, vx;
-    double impulse = 0.0;     // drag impulse the grains received in the period, N s
+    std::vector<double> x, z, vx, wy;
+    std::vector<double> fluid;  // the column's velocities
+    averaging::Profile profile;
+    double impulse = 0.0;     // drag impulse the grains received over the periods, N s
+    double lost = 0.0;        // drag impulse the fluid lost over the periods, N s
     double from_steps = 0.0;  // Σ over the recorded steps of Σ_i drag_i dt, N s
     std::size_t sorts = 0;
   };
-  auto run = [&](int threads, bool every_step) {
+  // \p periods periods from the checkpoint; with \p every_step, every step of the first one
+  // recorded.
+  auto run = [&](int threads, int periods, bool every_step) {
     parallel::set_thread_count(threads);
     Simulation<PaperModel> sim(c);
     sim.load_checkpoint(file);
     // Stale forces: the period's first step evaluates them at its start too, an evaluation
     // whose drag is not the step's impulse.
     sim.grains().invalidate_forces();
-    const double before = sim.drag_impulse_to_grains();
+    const double to_grains = sim.drag_impulse_to_grains();
+    const double from_fluid = sim.drag_impulse_from_fluid();
     const std::size_t sorts = sim.grains().neighbor_list().sort_count();
     const auto steps =
         static_cast<std::size_t>(std::llround(c.coupling_period / sim.grains().time_step()));
-    sim.advance_period(every_step ? steps : 0);
     Run r;
+    for (int k = 0; k < periods; ++k) {
+      // The last period records a few steps, for the contact stress of the profile.
+      sim.advance_period(every_step && k == 0 ? steps : k + 1 == periods ? 4 : 0);
+      if (k == 0) {
+        const double slab = c.length_x * c.length_y * sim.grid().dz();
+        for (const auto& sample : sim.samples())
+          for (const double drag : sample.profile.drag)
+            r.from_steps += drag * slab * sim.grains().time_step();
+        r.impulse = sim.drag_impulse_to_grains() - to_grains;  // the first period's
+      }
+    }
     const auto& p = sim.grains().particles();
     r.x = p.position.x;
     r.z = p.position.z;
     r.vx = p.velocity.x;
-    r.impulse = sim.drag_impulse_to_grains() - before;
+    r.wy = p.angular_velocity.y;
+    r.fluid.assign(sim.column().velocity().begin(), sim.column().velocity().end());
+    r.profile = sim.profile();
+    if (periods > 1) r.impulse = sim.drag_impulse_to_grains() - to_grains;
+    r.lost = sim.drag_impulse_from_fluid() - from_fluid;
     r.sorts = sim.grains().neighbor_list().sort_count() - sorts;
-    const double slab = c.length_x * c.length_y * sim.grid().dz();
-    for (const auto& sample : sim.samples())
-      for (const double drag : sample.profile.drag)
-        r.from_steps += drag * slab * sim.grains().time_step();
     return r;
   };
-  const Run one = run(1, false);
+  // Six periods, on one, two and three threads: the same bits everywhere, grains, fluid and
+  // profiles (stress included).
+  const Run one = run(1, 6, false);
   for (const int threads : {2, 3}) {
-    const Run many = run(threads, false);
-    REQUIRE(many.x == one.x);  // the DEM step does not depend on the thread count
+    INFO(threads << " threads");
+    const Run many = run(threads, 6, false);
+    REQUIRE(many.x == one.x);
     REQUIRE(many.z == one.z);
     REQUIRE(many.vx == one.vx);
-    // The fluid cells' shares are summed per thread: the same total to round-off.
-    REQUIRE(many.impulse == Approx(one.impulse).epsilon(1e-12));
+    REQUIRE(many.wy == one.wy);
+    REQUIRE(many.fluid == one.fluid);
+    bedload_test::require_same_grain_fields(many.profile, one.profile);
+    REQUIRE(many.profile.contact_stress == one.profile.contact_stress);
+    REQUIRE(many.impulse == one.impulse);
+    REQUIRE(many.lost == one.lost);
   }
-  // Every step recorded: its drag is each grain's drag of that step, which the period's impulse
-  // must count exactly once per step (the profiles' slabs hold each grain's whole drag).
-  const Run recorded = run(2, true);
-  parallel::set_thread_count(threads_before);
-  REQUIRE(recorded.x == one.x);
-  REQUIRE(recorded.impulse == Approx(one.impulse).epsilon(1e-12));
   REQUIRE(one.impulse > 0.0);
   REQUIRE(one.sorts > 0);
+  REQUIRE(one.lost == Approx(one.impulse).epsilon(1e-12));
+  // Every step of one period recorded: its drag is each grain's drag of that step, which the
+  // period's impulse must count exactly once per step (the profiles' slabs hold each grain's
+  // whole drag), and recording changes no bit of the state.
+  const Run single = run(1, 1, false);
+  const Run recorded = run(2, 1, true);
+  parallel::set_thread_count(threads_before);
+  REQUIRE(recorded.x == single.x);
+  REQUIRE(recorded.fluid == single.fluid);
+  REQUIRE(recorded.impulse == single.impulse);
   REQUIRE(recorded.from_steps == Approx(recorded.impulse).epsilon(1e-9));
   std::filesystem::remove_all(dir);
 }

@@ -126,53 +126,62 @@ class ProfileSampler {
     const std::size_t n = m_grid.size();
     const double slab_volume = m_area * m_grid.dz();
     check_coverage(grains);
-    // Each thread sums a contiguous block of grains (then of contacts) into its own fields;
-    // the blocks are added in thread order, so a given thread count always gives the same bits.
-    const int threads = parallel::threads_for(grains.size());
-    m_parts.resize(static_cast<std::size_t>(threads));
-    int team_used = 1;
-    BEDLOAD_OMP(parallel num_threads(threads)) {
+    // The grains (then the contacts) are cut into chunks, a number set by the grain count alone
+    // (parallel::reduction_chunks()); each chunk sums into fields of its own and the chunks are
+    // added in chunk order, so any thread count gives the same bits. The threads take whole
+    // chunks.
+    const int chunks = parallel::reduction_chunks(grains.size());
+    const int threads = std::min(parallel::threads_for(grains.size()), chunks);
+    m_parts.resize(static_cast<std::size_t>(chunks));
+    const auto chunk_count = static_cast<std::size_t>(chunks);
+    // Calls chunk(c) for the chunks of the calling thread.
+    auto for_own_chunks = [&](auto&& chunk) {
       const int t = parallel::thread_index();
       const int team = parallel::team_size();
-      if (t == 0) team_used = team;
-      Profile& part = m_parts[t].profile;
-      part.reset(n);
-      std::vector<Weight>& weights = m_parts[t].weights;
-      weights.clear();
-      const std::size_t end = parallel::block_begin(grains.size(), t + 1, team);
-      for (std::size_t i = parallel::block_begin(grains.size(), t, team); i < end; ++i) {
-        if (grains.fixed[i] && !m_include_fixed) continue;
-        const double z = grains.position.z[i];
-        const double r = grains.radius[i];
-        const double reach = m_kernel.reach(r);
-        const Vec3 v = grains.velocity[i];
-        // The grain's drag per unit of its volume, shared by the volume in each slab.
-        const double f = drag_x.empty() ? 0.0 : drag_x[i] / constants::sphere_volume(r);
-        part.centres[m_grid.index(z)] += 1.0;
-        const std::size_t k_first = m_grid.index(z - reach);
-        double below = cumulative_volume(z, r, m_grid.lower(k_first));
-        for (std::size_t k = k_first; k <= m_grid.index(z + reach); ++k) {
-          double w;
-          if constexpr (has_cumulative_volume) {
-            // Walk the boundaries once: the weight is the difference of the cumulative volumes.
-            const double next = m_kernel.volume_below(z, r, m_grid.lower(k) + m_grid.dz());
-            w = next - below;
-            below = next;
-          } else {
-            w = m_kernel.volume(z, r, m_grid.lower(k), m_grid.lower(k) + m_grid.dz());
+      const auto last = static_cast<int>(parallel::block_begin(chunk_count, t + 1, team));
+      for (auto c = static_cast<int>(parallel::block_begin(chunk_count, t, team)); c < last; ++c)
+        chunk(c);
+    };
+    BEDLOAD_OMP(parallel num_threads(threads)) {
+      for_own_chunks([&](int c) {
+        Profile& part = m_parts[static_cast<std::size_t>(c)].profile;
+        part.reset(n);
+        std::vector<Weight>& weights = m_parts[static_cast<std::size_t>(c)].weights;
+        weights.clear();
+        const std::size_t end = parallel::block_begin(grains.size(), c + 1, chunks);
+        for (std::size_t i = parallel::block_begin(grains.size(), c, chunks); i < end; ++i) {
+          if (grains.fixed[i] && !m_include_fixed) continue;
+          const double z = grains.position.z[i];
+          const double r = grains.radius[i];
+          const double reach = m_kernel.reach(r);
+          const Vec3 v = grains.velocity[i];
+          // The grain's drag per unit of its volume, shared by the volume in each slab.
+          const double f = drag_x.empty() ? 0.0 : drag_x[i] / constants::sphere_volume(r);
+          part.centres[m_grid.index(z)] += 1.0;
+          const std::size_t k_first = m_grid.index(z - reach);
+          double below = cumulative_volume(z, r, m_grid.lower(k_first));
+          for (std::size_t k = k_first; k <= m_grid.index(z + reach); ++k) {
+            double w;
+            if constexpr (has_cumulative_volume) {
+              // Walk the boundaries once: the weight is the difference of the cumulative volumes.
+              const double next = m_kernel.volume_below(z, r, m_grid.lower(k) + m_grid.dz());
+              w = next - below;
+              below = next;
+            } else {
+              w = m_kernel.volume(z, r, m_grid.lower(k), m_grid.lower(k) + m_grid.dz());
+            }
+            if (w == 0.0) continue;
+            weights.push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(k), w});
+            part.volume[k] += w;
+            part.velocity[k] += w * v;
+            part.drag[k] += w * f;
           }
-          if (w == 0.0) continue;
-          weights.push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(k), w});
-          part.volume[k] += w;
-          part.velocity[k] += w * v;
-          part.drag[k] += w * f;
         }
-      }
+      });
     }
-    const int team = team_used;
     Profile out(n);
-    for (int t = 0; t < team; ++t) {
-      const Profile& part = m_parts[t].profile;
+    for (const ChunkPart& chunk : m_parts) {
+      const Profile& part = chunk.profile;
       for (std::size_t k = 0; k < n; ++k) {
         out.centres[k] += part.centres[k];
         out.volume[k] += part.volume[k];
@@ -185,33 +194,37 @@ class ProfileSampler {
       out.drag[k] /= slab_volume;
       if (out.volume[k] > 0.0) out.velocity[k] /= out.volume[k];
     }
-    // Fluctuations about the mean velocity at each grain's height, and the contact stress.
+    // Fluctuations about the mean velocity at each grain's height, and the contact stress (the
+    // records cut into as many chunks, each added to the fields of the grains' chunk of its
+    // index).
     const std::size_t records = contacts ? contacts->records().size() : 0;
-    BEDLOAD_OMP(parallel num_threads(team)) {
-      const int t = parallel::thread_index();
-      Profile& part = m_parts[t].profile;
-      // A grain's weights are consecutive: its v′ ⊗ v′ and m/(V_p V_slab) are formed once.
-      std::size_t grain = std::numeric_limits<std::size_t>::max();
-      Tensor vv = Tensor::Zero();
-      double kinetic_scale = 0.0;
-      for (const auto& [i, k, w] : m_parts[t].weights) {
-        if (i != grain) {
-          grain = i;
-          const Vec3 vp = grains.velocity[i] - mean_velocity_at(out, grains.position.z[i]);
-          vv = vp * vp.transpose();
-          kinetic_scale =
-              grains.mass[i] / (constants::sphere_volume(grains.radius[i]) * slab_volume);
+    BEDLOAD_OMP(parallel num_threads(threads)) {
+      for_own_chunks([&](int c) {
+        ChunkPart& chunk = m_parts[static_cast<std::size_t>(c)];
+        Profile& part = chunk.profile;
+        // A grain's weights are consecutive: its v′ ⊗ v′ and m/(V_p V_slab) are formed once.
+        std::size_t grain = std::numeric_limits<std::size_t>::max();
+        Tensor vv = Tensor::Zero();
+        double kinetic_scale = 0.0;
+        for (const auto& [i, k, w] : chunk.weights) {
+          if (i != grain) {
+            grain = i;
+            const Vec3 vp = grains.velocity[i] - mean_velocity_at(out, grains.position.z[i]);
+            vv = vp * vp.transpose();
+            kinetic_scale =
+                grains.mass[i] / (constants::sphere_volume(grains.radius[i]) * slab_volume);
+          }
+          part.fluctuation[k] += w * vv;
+          part.kinetic_stress[k] -= (w * kinetic_scale) * vv;
         }
-        part.fluctuation[k] += w * vv;
-        part.kinetic_stress[k] -= (w * kinetic_scale) * vv;
-      }
-      if (contacts) {
-        add_contact_stress(*contacts, parallel::block_begin(records, t, team),
-                           parallel::block_begin(records, t + 1, team), part, slab_volume);
-      }
+        if (contacts) {
+          add_contact_stress(*contacts, parallel::block_begin(records, c, chunks),
+                             parallel::block_begin(records, c + 1, chunks), part, slab_volume);
+        }
+      });
     }
-    for (int t = 0; t < team; ++t) {
-      const Profile& part = m_parts[t].profile;
+    for (const ChunkPart& chunk : m_parts) {
+      const Profile& part = chunk.profile;
       for (std::size_t k = 0; k < n; ++k) {
         out.fluctuation[k] += part.fluctuation[k];
         out.kinetic_stress[k] += part.kinetic_stress[k];
@@ -232,12 +245,12 @@ class ProfileSampler {
     double volume;
   };
 
-  // One thread's share of a sample, on cache lines of its own: each push_back of a thread's
+  // One chunk's share of a sample, on cache lines of its own: each push_back of a chunk's
   // weights writes the vector's end pointer, and with the threads' vectors side by side in one
-  // array the two cores took that line from each other at every slab (a sample of the steady
-  // paper bed without contact stress took 4.4 ms at two threads against 4.0 ms at one, and
-  // 2.0 ms at two threads once apart).
-  struct alignas(64) ThreadPart {
+  // array two cores take that line from each other at every slab (a sample of the steady paper
+  // bed without contact stress took 4.4 ms at two threads against 4.0 ms at one, and 2.0 ms at
+  // two threads once apart).
+  struct alignas(64) ChunkPart {
     Profile profile;
     std::vector<Weight> weights;
   };
@@ -403,7 +416,7 @@ class ProfileSampler {
   Kernel m_kernel;
   bool m_include_fixed;
   ContactSharing m_sharing;
-  mutable std::vector<ThreadPart> m_parts;
+  mutable std::vector<ChunkPart> m_parts;
 };
 
 }  // namespace bedload::averaging

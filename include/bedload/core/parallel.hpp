@@ -4,9 +4,10 @@
 /// results either way.
 ///
 /// The library's loops are split into contiguous blocks of grains (or pairs), one block per
-/// thread. The DEM step does not depend on the thread count: every sum is taken in an order
-/// fixed by the grain and pair indices, never by the threads. The averaging reduces
-/// thread-private accumulators in thread order, which is reproducible for a given thread count.
+/// thread. No result depends on the thread count: the DEM step takes every sum in an order
+/// fixed by the grain and pair indices, never by the threads, and the reductions over grains
+/// (the averaging, the spreading of the drag over the fluid cells) sum fixed chunks of grains
+/// into accumulators of their own and add those in chunk order (reduction_chunks()).
 
 #include <algorithm>
 #include <atomic>
@@ -86,6 +87,19 @@ inline constexpr std::ptrdiff_t min_parallel_items = 4096;
 /// \brief Threads worth using for \p items items: thread_count(), or 1 for a small loop.
 [[nodiscard]] inline int threads_for(std::size_t items) noexcept {
   return items >= static_cast<std::size_t>(min_parallel_items) ? thread_count() : 1;
+}
+
+/// \brief Most chunks a reduction is cut into (reduction_chunks()).
+inline constexpr int max_reduction_chunks = 8;
+
+/// \brief The chunks a reduction over \p items items is cut into: one per 2048 items, at least
+/// one and at most max_reduction_chunks, a number set by \p items alone. Each chunk (the equal
+/// blocks of block_begin()) sums its items into accumulators of its own and the chunks' sums are
+/// added in chunk order, so the result has the same bits for any thread count: the threads take
+/// whole chunks, and a reduction uses at most that many threads.
+[[nodiscard]] constexpr int reduction_chunks(std::size_t items) noexcept {
+  return static_cast<int>(
+      std::clamp<std::size_t>(items / 2048, 1, static_cast<std::size_t>(max_reduction_chunks)));
 }
 
 /// \brief First index of block \p block of \p blocks equal blocks of [0, n).

@@ -415,73 +415,87 @@ class DragAccumulator {
   /// costs a few additions, not a cap volume per cell it spans (30 at dz = d/30). The cubics
   /// are written about the bottom of runs of faces one to two diameters of the largest grain
   /// tall, so that no large heights cancel; a grain less than half a run tall (a small one among
-  /// large ones) spans few cells and has its exact shares added cell by cell. The grains are shared
-  /// among the threads: each sums its block into coefficients of its own, added in thread order, so
-  /// the bits are the same for a given thread count.
+  /// large ones) spans few cells and has its exact shares added cell by cell. The grains are cut
+  /// into parallel::reduction_chunks() chunks, each summed into coefficients of its own and added
+  /// in chunk order; the threads take whole chunks, so the bits are the same for any thread
+  /// count.
   void spread(const dem::ParticleStore& grains, std::span<double> impulse) {
     const std::size_t n = grains.size();
     if (impulse.size() != n) {
       throw ParameterError("impulse.size", std::to_string(impulse.size()),
                            "= number of grains " + std::to_string(n));
     }
-    const int threads = parallel::threads_for(n);
+    const int chunks = parallel::reduction_chunks(n);
+    const int threads = std::min(parallel::threads_for(n), chunks);
     const std::size_t faces = m_impulse.size() + 1;
-    // Per thread: the cubics' terms, 32-byte aligned, then the cells' direct shares.
+    // Per chunk: the cubics' terms, 32-byte aligned, then the cells' direct shares.
     const std::size_t stride = (terms_per_face * faces + m_impulse.size() + 3) / 4 * 4;
     const std::size_t run = faces_per_run(grains.max_radius());
-    // Each thread clears its own terms (no value is read before it is written).
-    m_partial.resize(static_cast<std::size_t>(threads) * stride + 3);
+    // Each chunk clears its own terms (no value is read before it is written).
+    m_partial.resize(static_cast<std::size_t>(chunks) * stride + 3);
     double* const partial =
         m_partial.data() + (4 - reinterpret_cast<std::uintptr_t>(m_partial.data()) / 8 % 4) % 4;
     const std::size_t width = simd::dispatch_width();
-    auto add_block = [&](double* terms, std::size_t begin, std::size_t end) noexcept {
-      // A chunk's divisions in lanes of the CPU's widest target, then grain by grain.
+    auto add_chunk = [&](int k) noexcept {
+      double* const terms = partial + static_cast<std::size_t>(k) * stride;
+      std::fill(terms, terms + stride, 0.0);
+      const std::size_t begin = parallel::block_begin(n, k, chunks);
+      const std::size_t end = parallel::block_begin(n, k + 1, chunks);
+      // A batch's divisions in lanes of the CPU's widest target, then grain by grain.
       simd::dispatch(width, [&]<class T>() noexcept {
         constexpr std::size_t w = simd::width_of<T>;
         const double* z = grains.position.z.data();
         const double* r = grains.radius.data();
         double* j = impulse.data();
-        alignas(64) double bottom[chunk], top[chunk], scale[chunk];
-        for (std::size_t first = begin; first < end; first += chunk) {
-          const std::size_t m = std::min(chunk, end - first);
-          std::size_t k = 0;
-          for (; k + w <= m; k += w)
-            quotients<T>(z + first + k, r + first + k, j + first + k, bottom + k, top + k,
-                         scale + k);
-          for (; k < m; ++k)
-            quotients<double>(z + first + k, r + first + k, j + first + k, bottom + k, top + k,
-                              scale + k);
-          for (k = 0; k < m; ++k) {
-            const std::size_t i = first + k;
+        alignas(64) double bottom[batch], top[batch], scale[batch];
+        for (std::size_t first = begin; first < end; first += batch) {
+          const std::size_t m = std::min(batch, end - first);
+          std::size_t q = 0;
+          for (; q + w <= m; q += w)
+            quotients<T>(z + first + q, r + first + q, j + first + q, bottom + q, top + q,
+                         scale + q);
+          for (; q < m; ++q)
+            quotients<double>(z + first + q, r + first + q, j + first + q, bottom + q, top + q,
+                              scale + q);
+          for (q = 0; q < m; ++q) {
+            const std::size_t i = first + q;
             if (j[i] != 0.0) {
-              add_terms<T>(terms, terms + terms_per_face * faces, run, z[i], r[i], j[i], bottom[k],
-                           top[k], scale[k]);
+              add_terms<T>(terms, terms + terms_per_face * faces, run, z[i], r[i], j[i], bottom[q],
+                           top[q], scale[q]);
               j[i] = 0.0;
             }
           }
         }
       });
     };
+    // The chunks' terms, added to the first chunk's in chunk order, for entries [begin, end).
+    auto sum_chunks = [&](std::size_t begin, std::size_t end) noexcept {
+      for (int u = 1; u < chunks; ++u) {
+        const double* part = partial + static_cast<std::size_t>(u) * stride;
+        for (std::size_t k = begin; k < end; ++k)
+          partial[k] += part[k];
+      }
+    };
     if (threads == 1) {
-      std::fill(partial, partial + stride, 0.0);
-      add_block(partial, 0, n);
+      for (int k = 0; k < chunks; ++k)
+        add_chunk(k);
+      sum_chunks(0, stride);
     } else {
-      // The threads' terms are summed in thread order, each thread summing a slice of them:
-      // the bits of a sum of the blocks one after the other, with no serial pass left.
+      // Each thread sums whole chunks, then, after a barrier, a slice of every chunk's terms:
+      // each entry's sum has the chunk order whatever the team, with no serial pass left.
       parallel::TeamBarrier barrier;
       BEDLOAD_OMP(parallel num_threads(threads)) {
         const int t = parallel::thread_index();
         const int team = parallel::team_size();
-        double* const own = partial + static_cast<std::size_t>(t) * stride;
-        std::fill(own, own + stride, 0.0);
-        add_block(own, parallel::block_begin(n, t, team), parallel::block_begin(n, t + 1, team));
+        const auto last_chunk =
+            static_cast<int>(parallel::block_begin(static_cast<std::size_t>(chunks), t + 1, team));
+        for (auto k =
+                 static_cast<int>(parallel::block_begin(static_cast<std::size_t>(chunks), t, team));
+             k < last_chunk; ++k)
+          add_chunk(k);
         barrier.wait(team);
-        const std::size_t last = parallel::block_begin(stride, t + 1, team);
-        for (int u = 1; u < team; ++u) {
-          const double* part = partial + static_cast<std::size_t>(u) * stride;
-          for (std::size_t k = parallel::block_begin(stride, t, team); k < last; ++k)
-            partial[k] += part[k];
-        }
+        sum_chunks(parallel::block_begin(stride, t, team),
+                   parallel::block_begin(stride, t + 1, team));
       }
     }
     add_cells(partial, partial + terms_per_face * faces, run);
@@ -546,8 +560,8 @@ class DragAccumulator {
   // spread()'s terms per face: the four coefficients of the running cubic (the grains whose
   // last face inside lies below a cell's top face hand the cell their whole impulse directly).
   static constexpr std::size_t terms_per_face = 4;
-  // Grains per chunk of spread(): their quotients are formed in lanes, then their terms.
-  static constexpr std::size_t chunk = 64;
+  // Grains per batch of spread(): their quotients are formed in lanes, then their terms.
+  static constexpr std::size_t batch = 64;
 
   // Faces per run of spread(), a power of two (runs start at multiples of it, found with a
   // mask): a grain of radius \p largest or less lies across two runs at most, and a run is one
@@ -638,7 +652,7 @@ class DragAccumulator {
   double m_dz;
   double m_area;
   std::vector<double> m_impulse;
-  std::vector<double> m_partial;  // the threads' terms and cells during spread()
+  std::vector<double> m_partial;  // the chunks' terms and cells during spread()
   std::vector<double> m_below;    // spread(): the grains' impulse below each face, inside them
 };
 
