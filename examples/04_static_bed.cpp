@@ -4,10 +4,14 @@
 // below its friction angle, lets it rest again and averages over a short window. Prints CSV
 // `z,phi,p_p,tau_p_xz` (m, -, Pa, Pa), one row per slab: in equilibrium the granular pressure
 // is the weight of the grains above, p_p(z) = ∫_z ρ_p φ g cos α dz', and τ_xz the same with
-// sin α.
+// sin α. The check goes to stderr: inside the bed (above the fixed grains' centres, which lie
+// within d/2 of z = 0, by d, and 1.5 d below the surface), the largest difference of p_p and τ_xz
+// from the weight of the mobile grains whose centres lie above each plane (g cos α and g sin α per
+// unit area, averaged over the slab and the window like the stress), relative to that weight.
 //
 //   static_bed --layers 5 --length 10 --width 10 --slope 0.2 --kernel slab > stress.csv
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <bedload/averaging/contact_recorder.hpp>
 #include <bedload/averaging/gaussian_kernel.hpp>
 #include <bedload/averaging/profiles.hpp>
@@ -62,6 +66,37 @@ void average_and_print(bedload::dem::System<bedload::contact::LinearSpringDashpo
   for (std::size_t k = 0; k < grid.size(); ++k) {
     std::printf("%.8g,%.8g,%.8g,%.8g\n", grid.centre(k), result.mean.phi[k],
                 result.mean.pressure(k), result.mean.shear_stress(k));
+  }
+  // The weight above each slab from the grains themselves (the bed rests: their last positions
+  // stand for the window's): the mobile grains whose centres lie above a plane press on it.
+  const auto& g = sys.particles();
+  const double alpha = in.slope;
+  double worst = 0.0;
+  std::size_t compared = 0;
+  for (std::size_t k = 0; k < grid.size(); ++k) {
+    const double z = grid.centre(k);
+    if (z < d || z > top - 1.5 * d) continue;
+    ++compared;
+    double weight = 0.0;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      if (g.fixed[i]) continue;
+      const double below = (g.position.z[i] - grid.lower(k)) / grid.dz();
+      weight += g.mass[i] * sys.domain().gravity_magnitude() * std::clamp(below, 0.0, 1.0) /
+                sys.domain().area();
+    }
+    worst = std::max(worst, std::abs(result.mean.pressure(k) / (weight * std::cos(alpha)) - 1));
+    if (alpha > 0.0) {
+      worst =
+          std::max(worst, std::abs(result.mean.shear_stress(k) / (weight * std::sin(alpha)) - 1));
+    }
+  }
+  if (compared == 0) {
+    std::fprintf(stderr, "static_bed: the bed is too thin for a slab inside it\n");
+  } else {
+    std::fprintf(stderr,
+                 "static_bed: against the weight above, over %zu slabs, max_relative_difference = "
+                 "%.3e\n",
+                 compared, worst);
   }
 }
 

@@ -8,7 +8,8 @@
 // mixing length, averaging, the exact momentum exchange) is the paper's.
 //
 // The program runs the same small bed with the paper's closure and with this one and prints, as
-// JSON, the mean transport rate and Shields number of each over the same flow time:
+// JSON, the mean transport rate and Shields number of each over the same flow time, and the drag
+// impulse the grains received against the one the fluid lost (equal to round-off):
 //
 //   custom_drag_policy --exponent 3.1 --duration 1.0
 #include <CLI/CLI.hpp>
@@ -62,10 +63,13 @@ nlohmann::json run(Sim& sim, double duration) {
     theta += s.shields_number();
     ++n;
   });
+  const double to_grains = sim.drag_impulse_to_grains();
+  const double from_fluid = sim.drag_impulse_from_fluid();
   return {{"transport_rate", q / n},
           {"shields", theta / n},
-          {"drag_impulse_to_grains", sim.drag_impulse_to_grains()},
-          {"drag_impulse_from_fluid", sim.drag_impulse_from_fluid()}};
+          {"drag_impulse_to_grains", to_grains},
+          {"drag_impulse_from_fluid", from_fluid},
+          {"drag_impulse_relative_difference", (from_fluid - to_grains) / to_grains}};
 }
 
 }  // namespace

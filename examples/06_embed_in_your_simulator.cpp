@@ -37,9 +37,16 @@ int main(int argc, char** argv) {
     const auto& grid = bed.grid();
     for (int step = 0; step < steps; ++step) {
       // Advance the bed by the host's step, in whole coupling periods.
+      // The transport rate a host integrates over its step is the mean over the step's periods:
+      // one instant's rate is a sum over the grains' velocities, which bounce.
       const double t_end = bed.time() + host_dt;
-      while (bed.time() + 0.5 * c.coupling_period < t_end)
+      double rate = 0.0;
+      int periods = 0;
+      while (bed.time() + 0.5 * c.coupling_period < t_end) {
         bed.advance_period();
+        rate += bed.transport_rate();
+        ++periods;
+      }
       // Read the profiles of the last period.
       const auto& profile = bed.profile();
       double phi_bed = 0.0;
@@ -53,7 +60,7 @@ int main(int argc, char** argv) {
       double mean_u = 0.0;
       for (double v : u)
         mean_u += v / static_cast<double>(u.size());
-      std::printf("%.3f,%.3f,%.6f,%.6f,%.4f,%.6f\n", bed.time(), c.slope, bed.transport_rate(),
+      std::printf("%.3f,%.3f,%.6g,%.6f,%.4f,%.6f\n", bed.time(), c.slope, rate / periods,
                   bed.shields_number(), surface / d, mean_u);
     }
   } catch (const bedload::Error& e) {

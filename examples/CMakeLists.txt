@@ -17,52 +17,84 @@ bedload_add_example(bedload_rheometer bedload_rheometer.cpp)
 bedload_add_example(bedload_fit bedload_fit.cpp)
 
 if(BEDLOAD_BUILD_TESTS)
-  # Each example runs in CTest: once as a user would, and with bad input that must fail cleanly.
-  add_test(NAME example_binary_collision COMMAND binary_collision --restitution 0.5 --impact-angle 30)
-  set_tests_properties(example_binary_collision PROPERTIES
-    PASS_REGULAR_EXPRESSION "\"restitution_normal\": 0\\.49[5-9]|\"restitution_normal\": 0\\.50[0-5]")
-  add_test(NAME example_binary_collision_bad_restitution COMMAND binary_collision --restitution 1.5)
-  set_tests_properties(example_binary_collision_bad_restitution PROPERTIES WILL_FAIL ON)
-  add_test(NAME example_binary_collision_bad_restitution_message COMMAND binary_collision --restitution 1.5)
-  set_tests_properties(example_binary_collision_bad_restitution_message PROPERTIES
-    PASS_REGULAR_EXPRESSION "parameter 'restitution' = 1.5 is invalid; allowed: \\(0, 1\\]")
-  add_test(NAME example_binary_collision_bad_flag COMMAND binary_collision --no-such-flag)
-  set_tests_properties(example_binary_collision_bad_flag PROPERTIES WILL_FAIL ON)
+  # Each example runs in CTest: once as a user would, with a physical check of what it printed,
+  # and with bad input, which must end with a message naming it and a non-zero exit status (2
+  # for a parameter the library refuses).
+  bedload_check_run(example_binary_collision
+    COMMAND $<TARGET_FILE:binary_collision> --restitution 0.5 --impact-angle 30
+    BOUNDS "restitution_normal:0.495:0.505")
+  bedload_check_run(example_binary_collision_bad_restitution
+    COMMAND $<TARGET_FILE:binary_collision> --restitution 1.5 EXIT 2
+    MATCH "parameter 'restitution' = 1.5 is invalid. allowed: \\(0, 1\\]")
+  bedload_check_run(example_binary_collision_bad_flag
+    COMMAND $<TARGET_FILE:binary_collision> --no-such-flag EXIT nonzero MATCH "--no-such-flag")
 
-  add_test(NAME example_settling_grain COMMAND settling_grain --drag di-felice --phi 0.2)
-  set_tests_properties(example_settling_grain PROPERTIES
-    PASS_REGULAR_EXPRESSION "\"relative_difference\": -?[0-9.]+e-(0[7-9]|1[0-9])")
-  add_test(NAME example_settling_grain_bad_drag COMMAND settling_grain --drag unknown)
-  set_tests_properties(example_settling_grain_bad_drag PROPERTIES WILL_FAIL ON)
-  add_test(NAME example_settling_grain_bad_phi COMMAND settling_grain --phi 1.0)
-  set_tests_properties(example_settling_grain_bad_phi PROPERTIES PASS_REGULAR_EXPRESSION "parameter 'phi' = 1")
+  # The settled speed agrees with the closure's force balance to 1e-6 (tests/drag says why).
+  bedload_check_run(example_settling_grain
+    COMMAND $<TARGET_FILE:settling_grain> --drag di-felice --phi 0.2
+    BOUNDS "relative_difference:-1e-6:1e-6")
+  bedload_check_run(example_settling_grain_bad_drag
+    COMMAND $<TARGET_FILE:settling_grain> --drag unknown EXIT nonzero MATCH "--drag.*unknown")
+  bedload_check_run(example_settling_grain_bad_phi
+    COMMAND $<TARGET_FILE:settling_grain> --phi 1.0 EXIT 2 MATCH "parameter 'phi' = 1")
 
-  add_test(NAME example_open_channel COMMAND open_channel --mixing-length laminar --depth 0.002 --cells 100)
-  set_tests_properties(example_open_channel PROPERTIES PASS_REGULAR_EXPRESSION "^z,u\n0,0\n")
-  add_test(NAME example_static_bed COMMAND static_bed --layers 3 --length 6 --width 6 --kernel gaussian)
-  set_tests_properties(example_static_bed PROPERTIES PASS_REGULAR_EXPRESSION "settled at t = [0-9.]+ s.*\nz,phi,p_p,tau_p_xz\n")
+  # The laminar column against the half-Poiseuille profile: the scheme is second order, so at
+  # 100 cells the difference is of order (1/100)^2 / 4 of the surface velocity.
+  bedload_check_run(example_open_channel
+    COMMAND $<TARGET_FILE:open_channel> --mixing-length laminar --depth 0.002 --cells 100
+    BOUNDS "max_relative_difference:0:1e-4" MATCH "^z,u\n0,0\n")
+  bedload_check_run(example_open_channel_coarse_warning
+    COMMAND $<TARGET_FILE:open_channel> --mixing-length prandtl --cells 50
+    MATCH "viscous sublayer is not resolved")
+  bedload_check_run(example_open_channel_bad_cells
+    COMMAND $<TARGET_FILE:open_channel> --cells 1 EXIT 2 MATCH "parameter 'cells' = 1")
+
+  # A bed at rest carries on each plane the weight of the grains above it: with the step kernel
+  # only the bed's residual motion separates the two (1e-6 measured, 1e-4 allowed); the
+  # Gaussian kernel smooths the layered packing over its width (6% measured, 10% allowed).
+  bedload_check_run(example_static_bed
+    COMMAND $<TARGET_FILE:static_bed> --layers 5 --length 6 --width 6 --kernel slab
+    BOUNDS "max_relative_difference:0:1e-4" MATCH "^z,phi,p_p,tau_p_xz\n")
+  bedload_check_run(example_static_bed_gaussian
+    COMMAND $<TARGET_FILE:static_bed> --layers 5 --length 6 --width 6 --kernel gaussian
+    BOUNDS "max_relative_difference:0:0.1")
+  bedload_check_run(example_static_bed_too_steep
+    COMMAND $<TARGET_FILE:static_bed> --slope 0.5 EXIT 2 MATCH "parameter 'slope' = 0.5")
+
   # Tutorial 5: both closures move the bed and exchange momentum exactly.
-  add_test(NAME example_custom_drag_policy COMMAND custom_drag_policy --duration 0.6)
-  set_tests_properties(example_custom_drag_policy PROPERTIES
-    PASS_REGULAR_EXPRESSION "\"paper_closure\".*\"transport_rate\": [0-9].*\"user_closure\".*\"transport_rate\": [0-9]")
-  add_test(NAME example_custom_drag_policy_bad_exponent COMMAND custom_drag_policy --exponent 20)
-  set_tests_properties(example_custom_drag_policy_bad_exponent PROPERTIES
-    PASS_REGULAR_EXPRESSION "parameter 'exponent' = 20")
-  # Tutorial 6: an outside loop, one CSV row per host step.
-  add_test(NAME example_embed_in_your_simulator COMMAND embed_in_your_simulator --steps 3)
-  set_tests_properties(example_embed_in_your_simulator PROPERTIES
-    PASS_REGULAR_EXPRESSION "^t,slope,transport_rate,shields,bed_surface_over_d,mean_fluid_velocity\n[0-9.]+,0\\.100,-?[0-9.e-]+,[0-9.e-]+,[0-9.]+,[0-9.e-]+\n[0-9.]+,0\\.100,-?[0-9.e-]+,[0-9.e-]+,[0-9.]+,[0-9.e-]+\n[0-9.]+,0\\.100,-?[0-9.e-]+,[0-9.e-]+,[0-9.]+,[0-9.e-]+\n$")
-  add_test(NAME example_static_bed_too_steep COMMAND static_bed --slope 0.5)
-  set_tests_properties(example_static_bed_too_steep PROPERTIES PASS_REGULAR_EXPRESSION "parameter 'slope' = 0.5")
+  bedload_check_run(example_custom_drag_policy
+    COMMAND $<TARGET_FILE:custom_drag_policy> --duration 0.6
+    BOUNDS "transport_rate:1e-4:1#drag_impulse_relative_difference:-1e-12:1e-12")
+  bedload_check_run(example_custom_drag_policy_bad_exponent
+    COMMAND $<TARGET_FILE:custom_drag_policy> --exponent 20 EXIT 2 MATCH "parameter 'exponent' = 20")
+
+  # Tutorial 6: an outside loop, one CSV row per host step. From rest the flow spins up: the
+  # fluid velocity and the Shields number rise at every step; the bed, still at first (its
+  # grains' jiggle is below 1e-4 in q*), moves by the last step.
+  bedload_check_run(example_embed_in_your_simulator
+    COMMAND $<TARGET_FILE:embed_in_your_simulator> --steps 12
+    MATCH "^t,slope,transport_rate,shields,bed_surface_over_d,mean_fluid_velocity\n"
+    COLUMNS "slope:0.1:0.1#transport_rate:-1e-4:#bed_surface_over_d:3:4"
+    LAST "transport_rate:0.01:"
+    INCREASING "t#shields#mean_fluid_velocity")
   add_test(NAME rheometer_quick_run
     COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick
             -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_quick_run.cmake)
   set_tests_properties(rheometer_quick_run PROPERTIES TIMEOUT 2400 FIXTURES_SETUP quick_run)
+  # An independent run of the quick case (another seed), for the combined fits.
+  bedload_check_run(rheometer_quick_run_seed_2
+    COMMAND $<TARGET_FILE:bedload_rheometer> --preset quick --seed 2
+            --out ${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick_seed_2
+    CLEAN ${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick_seed_2
+    FILE ${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick_seed_2/summary.json
+    BOUNDS "transport_rate:0.1:10#seed:2:2")
+  set_tests_properties(rheometer_quick_run_seed_2 PROPERTIES FIXTURES_SETUP quick_run)
   # The fits and figures of that run: bedload_fit and examples/plot_results.py.
   add_test(NAME bedload_fit_quick_run
     COMMAND ${CMAKE_COMMAND} -DFIT=$<TARGET_FILE:bedload_fit>
             -DQUICK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick
+            -DQUICK_DIR_2=${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick_seed_2
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/fit_check
             -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_fit.cmake)
   set_tests_properties(bedload_fit_quick_run PROPERTIES FIXTURES_REQUIRED quick_run)
@@ -87,9 +119,4 @@ if(BEDLOAD_BUILD_TESTS)
     COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_bad
             -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_bad_flags.cmake)
-  add_test(NAME example_open_channel_coarse_warning COMMAND open_channel --mixing-length prandtl --cells 50)
-  set_tests_properties(example_open_channel_coarse_warning PROPERTIES
-    PASS_REGULAR_EXPRESSION "viscous sublayer is not resolved")
-  add_test(NAME example_open_channel_bad_cells COMMAND open_channel --cells 1)
-  set_tests_properties(example_open_channel_bad_cells PROPERTIES PASS_REGULAR_EXPRESSION "parameter 'cells' = 1")
 endif()

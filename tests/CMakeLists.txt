@@ -16,16 +16,65 @@ else()
 endif()
 include(Catch)
 
-# bedload_add_test(NAME source...): one executable; each TEST_CASE becomes its own CTest test.
-function(bedload_add_test name)
-  add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE bedload_test_support)
-  catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES TIMEOUT 600)
+# bedload_check_run(NAME COMMAND program args... [CLEAN dir] [FILE path] [EXIT code|nonzero]
+#                   [MATCH regex] [BOUNDS checks] [COLUMNS checks] [LAST checks]
+#                   [INCREASING columns]):
+# a CTest test that runs the program and checks its exit status and what it printed
+# (support/check_run.cmake says how). Every bad-input test names its exit status: a message
+# followed by exit 0 must fail.
+function(bedload_check_run name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "CLEAN;FILE;EXIT;MATCH;BOUNDS;COLUMNS;LAST;INCREASING"
+                        "COMMAND")
+  set(definitions)
+  foreach(key CLEAN FILE EXIT MATCH BOUNDS COLUMNS LAST INCREASING)
+    if(DEFINED arg_${key})
+      list(APPEND definitions "-D${key}=${arg_${key}}")
+    endif()
+  endforeach()
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} ${definitions}
+           -P ${PROJECT_SOURCE_DIR}/tests/support/check_run.cmake -- ${arg_COMMAND})
 endfunction()
 
-bedload_add_test(test_core core/test_error.cpp core/test_version.cpp core/test_parallel_blocks.cpp
+# The tsan preset sets BEDLOAD_THREADED_TESTS_ONLY: then only the executables marked THREADED
+# are built, only their test cases tagged [threads] (those that run on several threads) are
+# registered, and nothing else is; the test threaded_tests_registered fails if one of those
+# executables registers no test case (a tag lost, a spec that matches nothing) or is not built.
+option(BEDLOAD_THREADED_TESTS_ONLY "Register only the test cases tagged [threads]" OFF)
+set(bedload_threaded_targets)
+
+# bedload_add_test(NAME [THREADED] source...): one executable; each TEST_CASE becomes its own
+# CTest test. THREADED: it holds test cases tagged [threads].
+function(bedload_add_test name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "THREADED" "" "")
+  if(BEDLOAD_THREADED_TESTS_ONLY AND NOT arg_THREADED)
+    return()
+  endif()
+  add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE bedload_test_support)
+  if(BEDLOAD_THREADED_TESTS_ONLY)
+    catch_discover_tests(${name} TEST_SPEC "[threads]" TEST_PREFIX "${name}: "
+                         PROPERTIES TIMEOUT 1800)
+    set(bedload_threaded_targets ${bedload_threaded_targets} ${name} PARENT_SCOPE)
+  else()
+    catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES TIMEOUT 600)
+  endif()
+endfunction()
+
+bedload_add_test(test_core THREADED core/test_error.cpp core/test_version.cpp core/test_parallel_blocks.cpp
   core/test_simd.cpp)
 target_compile_definitions(test_core PRIVATE BEDLOAD_EXPECTED_VERSION="${PROJECT_VERSION}")
+bedload_add_test(test_dem THREADED dem/test_neighbor_list.cpp dem/test_system.cpp dem/test_bed.cpp
+  dem/test_parallel.cpp)
+bedload_add_test(test_fluid THREADED fluid/test_column.cpp fluid/test_coupling.cpp)
+bedload_add_test(test_simulation THREADED simulation/test_simulation.cpp)
+if(BEDLOAD_THREADED_TESTS_ONLY)
+  string(REPLACE ";" "#" threaded "${bedload_threaded_targets}")
+  add_test(NAME threaded_tests_registered
+    COMMAND ${CMAKE_COMMAND} -DCTEST=${CMAKE_CTEST_COMMAND} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+            -DTARGETS=${threaded}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/support/check_registered.cmake)
+  return()
+endif()
 
 # Every public header must compile on its own (and twice in one unit, for the include guard).
 file(GLOB_RECURSE bedload_public_headers CONFIGURE_DEPENDS
@@ -83,12 +132,8 @@ if(BEDLOAD_CLANG_FORMAT)
 endif()
 
 bedload_add_test(test_contact contact/test_linear_spring_dashpot.cpp)
-bedload_add_test(test_dem dem/test_neighbor_list.cpp dem/test_system.cpp dem/test_bed.cpp
-  dem/test_parallel.cpp)
-bedload_add_test(test_fluid fluid/test_column.cpp fluid/test_coupling.cpp)
 bedload_add_test(test_drag drag/test_drag.cpp)
 bedload_add_test(test_averaging averaging/test_averaging.cpp)
-bedload_add_test(test_simulation simulation/test_simulation.cpp)
 bedload_add_test(test_analysis analysis/test_rheology.cpp)
 # 10⁶ DEM steps of the quick preset, about two minutes: its own executable, so that CTest runs it
 # beside the others.
@@ -97,10 +142,9 @@ bedload_add_test(test_soak simulation/test_soak.cpp)
 # A policy that lacks a required member must fail to compile, with the concept's message.
 add_executable(compile_fail_missing_member EXCLUDE_FROM_ALL simulation/compile_fail_missing_member.cpp)
 target_link_libraries(compile_fail_missing_member PRIVATE bedload_project_options)
-add_test(NAME compile_fail_missing_member
-  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target compile_fail_missing_member)
-set_tests_properties(compile_fail_missing_member PROPERTIES
-  PASS_REGULAR_EXPRESSION "Model::drag must satisfy bedload::DragClosure")
+bedload_check_run(compile_fail_missing_member
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target compile_fail_missing_member
+  EXIT nonzero MATCH "Model::drag must satisfy bedload::DragClosure")
 
 # libFuzzer targets (clang only; `cmake --workflow --preset fuzz`): damaged and crafted
 # checkpoints fed to Simulation::load_checkpoint under AddressSanitizer and UBSan, for a bounded

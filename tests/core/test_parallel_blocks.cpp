@@ -196,7 +196,8 @@ TEST_CASE("the fastest of three ways is timed in turn, kept for the period, and 
   REQUIRE(tie.way() == 1);
 }
 
-TEST_CASE("the team barrier lets no thread past before all arrive, and shows each its writes") {
+TEST_CASE("the team barrier lets no thread past before all arrive, and shows each its writes",
+          "[threads]") {
   // Each phase, every thread writes its slot, waits, reads every slot (all must hold this
   // phase's values), and waits again before the next phase's writes. Four threads on the
   // development VM's two cores: waiting threads also have to yield for the others to run.

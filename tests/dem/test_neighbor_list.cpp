@@ -189,7 +189,8 @@ TEST_CASE("contact history is carried over rebuilds for the pairs that stay list
   REQUIRE(kept > 100);
 }
 
-TEST_CASE("a parallel build lists the brute-force pairs, and its buffers stay bounded") {
+TEST_CASE("a parallel build lists the brute-force pairs, and its buffers stay bounded",
+          "[threads]") {
   // Enough grains for the build to run on every thread (parallel::min_parallel_items).
   bedload_test::GasParameters g;
   g.seed = 3;
@@ -328,7 +329,8 @@ TEST_CASE("a saved neighbor list whose row names a partner of larger index is re
   std::filesystem::remove(file);
 }
 
-TEST_CASE("a list rebuilt as it shrinks and grows, on several threads, is a new list's") {
+TEST_CASE("a list rebuilt as it shrinks and grows, on several threads, is a new list's",
+          "[threads]") {
   // A build writes over the entries the list's buffers held before and lengthens them only
   // where it lists more: after each build of a bed that changes from dense to dilute and back,
   // every array must be what a new list of the same grains holds, and every history the
