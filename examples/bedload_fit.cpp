@@ -10,6 +10,11 @@
 // changed here without rerunning. Writes OUT/fit.csv (one row per run, law and parameter; the
 // run "combined" fits every run's dense points together) and OUT/fit.json (the same with the
 // covariances, each run's momentum balance and split).
+//
+// The combined fit's errors count each run's points as independent of the other runs'. A run
+// whose averaged profiles are those of an earlier one (the same directory given twice, a copy,
+// or a rerun with the same seed and parameters) holds no new information: it is reported, but
+// its points enter the combined fit once, and fit.json names it under "duplicate_of".
 #include <CLI/CLI.hpp>
 #include <bedload/analysis/rheology.hpp>
 #include <bedload/analysis/rheology_fit.hpp>
@@ -93,7 +98,16 @@ struct Run {
   analysis::MeanProfiles profiles;
   analysis::RheologySettings settings;
   nlohmann::json summary;
+  std::string duplicate_of;  // the earlier run with the same averaged profiles, if any
 };
+
+// Whether two runs hold the same averaged columns, value for value.
+bool same_data(const analysis::MeanProfiles& a, const analysis::MeanProfiles& b) {
+  return a.z == b.z && a.phi == b.phi && a.velocity == b.velocity &&
+         a.particle_shear_stress == b.particle_shear_stress &&
+         a.particle_pressure == b.particle_pressure &&
+         a.fluid_viscous_stress == b.fluid_viscous_stress && a.reynolds_stress == b.reynolds_stress;
+}
 
 Run read_run(const fs::path& dir, std::optional<double> window_over_d) {
   if (!fs::is_directory(dir)) {
@@ -178,6 +192,12 @@ int main(int argc, char** argv) {
       for (const auto& other : runs)
         same += other.name.rfind(runs.back().name, 0) == 0;
       if (same > 1) runs.back().name += "-" + std::to_string(same);
+      for (std::size_t k = 0; k + 1 < runs.size(); ++k) {
+        if (runs[k].duplicate_of.empty() && same_data(runs[k].profiles, runs.back().profiles)) {
+          runs.back().duplicate_of = runs[k].name;
+          break;
+        }
+      }
     }
   } catch (const bedload::Error& e) {
     std::cerr << "bedload_fit: " << e.what() << '\n';
@@ -190,11 +210,16 @@ int main(int argc, char** argv) {
   for (const auto& run : runs) {
     const auto r = analysis::analyse(run.profiles, run.settings);
     const auto dense = analysis::dense_points(run.profiles, r, min_inertial);
-    all.insert(all.end(), dense.begin(), dense.end());
+    if (run.duplicate_of.empty()) all.insert(all.end(), dense.begin(), dense.end());
     const auto fits = bedload_report::fit_all(dense);
     auto& j = report["runs"][run.name];
     j = bedload_report::balance_json(r, run.settings);
     j["fits"] = bedload_report::fits_json(fits);
+    if (!run.duplicate_of.empty()) {
+      j["duplicate_of"] = run.duplicate_of;
+      std::cerr << "bedload_fit: warning: " << run.name << " has the averaged profiles of "
+                << run.duplicate_of << "; its points enter the combined fit once\n";
+    }
     for (const char* key :
          {"preset", "seed", "shields", "transport_rate", "transport_rate_standard_error",
           "wall_time", "particle_steps_per_second", "grains"}) {
