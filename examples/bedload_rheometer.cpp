@@ -355,6 +355,9 @@ int main(int argc, char** argv) {
     summary["rheology"]["fits"] = bedload_report::fits_json(fits);
     summary["drag_impulse_to_grains"] = sim.drag_impulse_to_grains();
     summary["drag_impulse_from_fluid"] = sim.drag_impulse_from_fluid();
+    summary["drag_impulse_relative_difference"] =
+        (sim.drag_impulse_from_fluid() - sim.drag_impulse_to_grains()) /
+        sim.drag_impulse_to_grains();
     summary["wall_time"] = wall();
     summary["particle_steps_per_second"] = steps_per_second();
     write_atomically(out / "profiles.csv", profiles);

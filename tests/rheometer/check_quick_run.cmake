@@ -17,31 +17,32 @@ endforeach()
 file(READ ${WORK_DIR}/summary.json summary)
 string(JSON q GET "${summary}" transport_rate)
 string(JSON residual GET "${summary}" momentum_balance_max_residual_over_bed_shear_stress)
-string(JSON to_grains GET "${summary}" drag_impulse_to_grains)
-string(JSON from_fluid GET "${summary}" drag_impulse_from_fluid)
+string(JSON exchange GET "${summary}" drag_impulse_relative_difference)
 string(JSON seed GET "${summary}" seed)
-message(STATUS "q* = ${q}, max residual / tau_b = ${residual}, drag ${to_grains} vs ${from_fluid}, seed ${seed}")
-# CMake has no floating-point comparison: test the numbers as text, q* > 0.1 and residual < 0.05.
-if(q MATCHES "^0\\.0" OR q MATCHES "^-" OR q MATCHES "e-")
-  message(FATAL_ERROR "the bed did not move: q* = ${q}")
-endif()
-if(NOT (residual MATCHES "^0\\.0[0-4]" OR residual MATCHES "e-"))
-  message(FATAL_ERROR "mixture momentum balance residual ${residual} of the bed shear stress exceeds 5%")
-endif()
-# The drag exchanged: equal to 12 significant digits.
-string(SUBSTRING "${to_grains}" 0 13 a)
-string(SUBSTRING "${from_fluid}" 0 13 b)
-if(NOT a STREQUAL b)
-  message(FATAL_ERROR "momentum exchange differs: grains ${to_grains}, fluid ${from_fluid}")
-endif()
+message(STATUS "q* = ${q}, max residual / tau_b = ${residual}, drag exchange ${exchange}, seed ${seed}")
+# Fails unless \p value is a finite number in [lo, hi] (a NaN is written as null, and fails).
+function(require_between what value lo hi)
+  if(NOT value MATCHES "^-?[0-9]+(\\.[0-9]*)?([eE][-+]?[0-9]+)?$" OR value LESS lo
+     OR value GREATER hi)
+    message(FATAL_ERROR "${what} = ${value}, expected a number in [${lo}, ${hi}]")
+  endif()
+endfunction()
+# The quick case (θ ≈ 0.25): the transport laws of the literature (Meyer-Peter & Müller,
+# Wong & Parker) give q* = 0.5-1.5 there; an order of magnitude either way is a defect.
+require_between("transport rate q*" "${q}" 0.1 10)
+# Paper Eq. 12 averaged: the mixture momentum balance closes within 5% of the bed shear stress.
+require_between("momentum balance residual / tau_b" "${residual}" 0 0.05)
+# The drag the grains received against the drag the fluid lost: equal to round-off.
+require_between("drag exchange relative difference" "${exchange}" -1e-12 1e-12)
+require_between("seed" "${seed}" 1 1)
 # The rheology: both laws fitted on the dense part, with errors, in summary.json and fit.csv.
 string(JSON dense GET "${summary}" rheology fits dense_points)
 string(JSON mu1 GET "${summary}" rheology fits mu_of_I parameters mu1 value)
 string(JSON phi_max GET "${summary}" rheology fits phi_of_I parameters phi_max value)
 message(STATUS "${dense} dense points: mu1 = ${mu1}, phi_max = ${phi_max}")
-if(dense LESS 20 OR NOT mu1 MATCHES "^0\\.[2-4]" OR NOT phi_max MATCHES "^0\\.[4-6]")
-  message(FATAL_ERROR "implausible rheology fit: ${dense} points, mu1 = ${mu1}, phi_max = ${phi_max}")
-endif()
+require_between("dense points" "${dense}" 20 100000)
+require_between("mu1" "${mu1}" 0.2 0.5)
+require_between("phi_max" "${phi_max}" 0.4 0.7)
 file(STRINGS ${WORK_DIR}/fit.csv fit_rows)
 list(LENGTH fit_rows fit_count)
 if(NOT fit_count EQUAL 6)
@@ -52,25 +53,27 @@ if(NOT header MATCHES "^z,z_over_d,phi,vp_x,uf_x,tau_p_xz,p_p,tau_f_xz,reynolds_
   message(FATAL_ERROR "profiles.csv header: ${header}")
 endif()
 
-# Kill a second run half-way through (by the first run's wall time, so that it works on slow
-# machines and under sanitizers too), then restart it from its last checkpoint.
+# Kill a second run part-way through (by the first run's wall time, so that it works on slow
+# machines and under sanitizers too), then restart it from its last checkpoint. The kill must
+# land between the first checkpoint and the end: a run that finished, or left no checkpoint,
+# is retried with another timeout, and the test fails if none lands.
 string(JSON wall GET "${summary}" wall_time)
 string(REGEX REPLACE "\\..*" "" wall_seconds "${wall}")
-math(EXPR half "${wall_seconds} / 2 + 1")
 set(killed ${WORK_DIR}-killed)
-file(REMOVE_RECURSE ${killed})
-foreach(seconds ${half} ${wall_seconds})
+set(landed FALSE)
+foreach(percent 50 70 35 85 20)
+  math(EXPR seconds "(${wall_seconds} * ${percent}) / 100 + 1")
+  file(REMOVE_RECURSE ${killed})
   execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 --out ${killed}
                   TIMEOUT ${seconds} RESULT_VARIABLE rc ERROR_QUIET)
-  if(EXISTS ${killed}/checkpoint.bin)
+  if(EXISTS ${killed}/checkpoint.bin AND NOT EXISTS ${killed}/summary.json)
+    set(landed TRUE)
+    message(STATUS "killed after ${seconds} s (${rc})")
     break()
   endif()
 endforeach()
-if(NOT EXISTS ${killed}/checkpoint.bin)
-  message(FATAL_ERROR "the killed run left no checkpoint")
-endif()
-if(EXISTS ${killed}/summary.json)
-  message(STATUS "the second run finished before it was killed; restarting from its last checkpoint anyway")
+if(NOT landed)
+  message(FATAL_ERROR "no kill landed between the first checkpoint and the end of the run")
 endif()
 execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 --out ${killed}
                         --restart ${killed}/checkpoint.bin
