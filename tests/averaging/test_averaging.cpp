@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <bedload/averaging/contact_recorder.hpp>
 #include <bedload/averaging/gaussian_kernel.hpp>
 #include <bedload/averaging/profiles.hpp>
@@ -203,6 +204,32 @@ TEST_CASE("in a settled bed on a slope the contact stress carries the weight abo
   REQUIRE(top > 6 * d);
   REQUIRE(worst_p < 0.02);
   REQUIRE(worst_t < 0.02);
+  // An independent weight, from the grains and not from the sampler: a horizontal plane at
+  // height z carries the weight of the mobile grains whose centres lie above it (the fixed
+  // grains hold themselves), so the slab's mean over its planes is Σ m_i g cos α s_i / A with s_i
+  // the fraction of the slab below the centre. Branch-length sharing gives the contact stress
+  // of exactly those planes, so only the bed's residual motion separates the two: at rest
+  // (speeds below 1e-6 m/s) its accelerations are below 1e-4 g, hence a bound of 1e-3.
+  const auto& grains = sys.particles();
+  double worst_plane = 0.0;
+  for (std::size_t k = 0; k < grid.size(); ++k) {
+    const double z = grid.centre(k);
+    if (z < 2 * d || z > top - 2 * d) continue;
+    double weight = 0.0;
+    for (std::size_t i = 0; i < grains.size(); ++i) {
+      if (grains.fixed[i]) continue;
+      const double below = (grains.position.z[i] - grid.lower(k)) / grid.dz();
+      weight += grains.mass[i] * g * std::clamp(below, 0.0, 1.0);
+    }
+    const double area = sys.domain().area();
+    worst_plane = std::max(worst_plane,
+                           std::abs(profile.pressure(k) / (weight * std::cos(alpha) / area) - 1.0));
+    worst_plane = std::max(
+        worst_plane, std::abs(profile.shear_stress(k) / (weight * std::sin(alpha) / area) - 1.0));
+  }
+  INFO("against the weight of the grains above each plane: largest relative deviation "
+       << worst_plane);
+  REQUIRE(worst_plane < 1e-3);
   // Contacts shared by the volume of the sphere sliding along the branch (as Simulation does)
   // walk the slabs in SIMD lanes: the same bits at every width, and the same weight carried.
   const averaging::ProfileSampler<averaging::Slab> by_volume(

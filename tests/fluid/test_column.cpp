@@ -278,6 +278,8 @@ TEST_CASE("the error of the fluid time step is first order and small at 1 ms") {
   const double e1 = error(1e-3);
   const double e2 = error(2e-3);
   INFO("relative error " << e1 << " at 1 ms, " << e2 << " at 2 ms");
-  REQUIRE(e1 < 2e-3);  // 1.8e-3 measured against a 1e-6 s reference (docs/fluid.md)
+  // 1.75e-3 against this 1e-5 s reference; 1.8e-3 against the 1e-6 s one of docs/fluid.md (the
+  // reference's own error, 1.6e-5, is what separates the two).
+  REQUIRE(e1 < 2e-3);
   REQUIRE(e2 / e1 == Approx(2.0).epsilon(0.05));
 }
