@@ -13,9 +13,11 @@
 #include <bedload/core/watchdog.hpp>
 #include <bedload/dem/bed_builder.hpp>
 #include <bedload/dem/system.hpp>
+#include <bedload/drag/dallavalle_richardson_zaki.hpp>
 #include <bedload/fluid/column.hpp>
 #include <bedload/fluid/fluid_forces.hpp>
 #include <bedload/fluid/laminar.hpp>
+#include <bedload/fluid/li_sawamoto.hpp>
 #include <bedload/io/binary.hpp>
 #include <bedload/model.hpp>
 #include <cmath>
@@ -23,6 +25,7 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <span>
 #include <string>
 #include <type_traits>
@@ -30,6 +33,26 @@
 #include <vector>
 
 namespace bedload {
+
+/// \brief How the rigid-grain rule gives the contact stiffness (SimulationConfig::stiffness_rule).
+enum class StiffnessRule : std::uint64_t {
+  /// \brief A pair's k_n is 10⁴ P_max d.
+  pair = 0,
+  /// \brief Each grain's k_n is 10⁴ P_max d and a pair's the two in series, half of it.
+  grains_in_series = 1
+};
+
+/// \brief A flat floor under the rough bed (SimulationConfig::floor).
+enum class BedFloor : std::uint64_t {
+  /// \brief None: a mobile grain may sink into any pocket between the fixed grains.
+  none = 0,
+  /// \brief The plane z = 0 (the mean height of the fixed grains' centres), a frictional wall
+  /// of infinite mass met through the contact law (dem::Floor, mass factor 1).
+  wall = 1,
+  /// \brief The same plane with Yade's damping: its ViscElMat gives the massless box the
+  /// grain's own mass, so the effective mass is m/2 (mass factor 0.5).
+  wall_half_mass = 2
+};
 
 /// \brief Every physical and numerical parameter of a bedload run, SI units.
 struct SimulationConfig {
@@ -47,8 +70,33 @@ struct SimulationConfig {
   double normal_stiffness = 0.0;
   /// \brief Mobile layers N: N φ_max l_x l_y d/(π d³/6) mobile grains.
   double layers = 10.0;
-  /// \brief φ_max, for the grain count and the Li & Sawamoto length.
+  /// \brief φ_max, the packing fraction that counts the grains and sets P_max of the stiffness
+  /// rule (and the Li & Sawamoto length unless mixing_phi_max is set).
   double phi_max = 0.61;
+  /// \brief φ_max of the mixing length (Eq. 5), in (0, 1), for a mixing-length policy that has
+  /// one; NaN (the default): phi_max. The published Yade runs count the grains with 0.61 and
+  /// leave HydroForceEngine's φ_max at 0.64 (docs/validation.md, "Side by side with Yade").
+  double mixing_phi_max = std::numeric_limits<double>::quiet_NaN();
+  /// \brief Where the Li & Sawamoto integral starts (fluid::LiSawamoto::Start).
+  fluid::LiSawamoto::Start mixing_start = fluid::LiSawamoto::Start::wall;
+  /// \brief Inertial constant a of Eq. 7, C_D = (a + b/Re_p)(1 − φ)^−n, for the
+  /// DallavalleRichardsonZaki drag (the paper's 0.4; Yade's code has 0.44).
+  double drag_inertial = 0.4;
+  /// \brief Viscous constant b of Eq. 7.
+  double drag_viscous = 24.4;
+  /// \brief Hindrance exponent n of Eq. 7.
+  double drag_exponent = 3.1;
+  /// \brief How the rigid-grain rule sets k_n when normal_stiffness is 0: `pair` gives the
+  /// pair k_n = 10⁴ P_max d (the paper); `grains_in_series` gives each grain that stiffness and
+  /// a pair the two in series, k_n/2 (Yade's ViscElMat).
+  StiffnessRule stiffness_rule = StiffnessRule::pair;
+  /// \brief The fluid velocity at a grain: 0 (false) u(z) at its centre, linear between the
+  /// column's nodes; 1 (true) the value of the cell holding the centre, as Yade's
+  /// HydroForceEngine (a 64-bit flag, so that the configuration has no padding bytes).
+  std::uint64_t cell_velocity = 0;
+  /// \brief A flat floor at z = 0 under the rough bed (none by default; Yade's scripts put a
+  /// box there).
+  BedFloor floor = BedFloor::none;
   /// \brief Periodic length l_x, m.
   double length_x = 30 * 0.006;
   /// \brief Periodic width l_y, m.
@@ -72,7 +120,7 @@ struct SimulationConfig {
   double coupling_period = 0.01;
   /// \brief DEM time step, s; 0 chooses contact time / steps_per_contact.
   double time_step = 0.0;
-  /// \brief DEM steps per contact when time_step is 0.
+  /// \brief DEM steps per contact when time_step is 0 (≥ min_steps_per_contact).
   double steps_per_contact = 10.0;
   /// \brief Verlet skin of the neighbor list, m: the pairs closer than contact + skin are
   /// listed, and the list is rebuilt once a grain has moved half the skin. 0 chooses
@@ -93,6 +141,11 @@ struct SimulationConfig {
   /// (at 10 steps, below 1e-2 d for grains slower than 1 m/s at dt = 5e-6 s).
   std::size_t drag_spread_interval = 10;
 
+  /// \brief Fewest DEM steps per binary contact a run accepts. A dense bed is stiffer than a
+  /// pair (several contacts per grain): the paper bed of 10 layers at 5 steps settles in 3.4 s
+  /// of deposition, at 3.9 it never does, although a lone pair is stable down to about 2.
+  static constexpr double min_steps_per_contact = 5.0;
+
   /// \brief The free-surface height (layers + water_depth) d, m.
   [[nodiscard]] double surface_height() const noexcept { return (layers + water_depth) * diameter; }
 
@@ -112,6 +165,26 @@ struct SimulationConfig {
     require_non_negative("normal_stiffness", normal_stiffness);
     require_positive("layers", layers);
     require_in_range("phi_max", phi_max, 0.0, 1.0, Bounds::open);
+    if (!std::isnan(mixing_phi_max)) {
+      require_in_range("mixing_phi_max", mixing_phi_max, 0.0, 1.0, Bounds::open);
+    }
+    if (mixing_start != fluid::LiSawamoto::Start::wall &&
+        mixing_start != fluid::LiSawamoto::Start::above_packed) {
+      throw_parameter_error("mixing_start", static_cast<double>(mixing_start),
+                            "wall (0) or above_packed (1)");
+    }
+    drag::DallavalleRichardsonZaki{drag_inertial, drag_viscous, drag_exponent}.validate();
+    if (stiffness_rule != StiffnessRule::pair &&
+        stiffness_rule != StiffnessRule::grains_in_series) {
+      throw_parameter_error("stiffness_rule", static_cast<double>(stiffness_rule),
+                            "pair (0) or grains_in_series (1)");
+    }
+    if (cell_velocity > 1)
+      throw_parameter_error("cell_velocity", static_cast<double>(cell_velocity), "0 or 1");
+    if (floor != BedFloor::none && floor != BedFloor::wall && floor != BedFloor::wall_half_mass) {
+      throw_parameter_error("floor", static_cast<double>(floor),
+                            "none (0), wall (1) or wall_half_mass (2)");
+    }
     require_in_range("roughness", roughness, 0.0, 0.5);
     // The free surface must stand clear of the bed: at least one diameter of water above it.
     require_in_range("water_depth", water_depth, 1.0, 1e6);
@@ -125,7 +198,7 @@ struct SimulationConfig {
     }
     require_positive("coupling_period", coupling_period);
     require_non_negative("time_step", time_step);
-    require_positive("steps_per_contact", steps_per_contact);
+    require_in_range("steps_per_contact", steps_per_contact, min_steps_per_contact, 1e6);
     if (!(skin >= 0.0 && skin <= diameter)) {
       throw_parameter_error(
           "skin", skin,
@@ -148,6 +221,11 @@ struct SimulationConfig {
     const std::string rule = ">= 2 (diameter + skin) = " + detail::format_value(least) + " m";
     if (length_x < least) throw_parameter_error("length_x", length_x, rule);
     if (length_y < least) throw_parameter_error("length_y", length_y, rule);
+  }
+
+  /// \brief The mixing length's φ_max: mixing_phi_max, or phi_max if it is NaN.
+  [[nodiscard]] double resolved_mixing_phi_max() const noexcept {
+    return std::isnan(mixing_phi_max) ? phi_max : mixing_phi_max;
   }
 
   /// \brief The skin the neighbor list uses: skin, or 0.25 × diameter if skin is 0.
@@ -209,13 +287,26 @@ class Simulation {
               dem::Domain(config.length_x, config.length_y, config.slope, config.gravity), law,
               dem_parameters(config)),
         m_column(column_parameters(config), mixing_for(config, mixing)),
-        m_forces(drag, {.fluid = config.fluid}),
+        m_forces(drag_for(config, drag),
+                 {.fluid = config.fluid, .cell_velocity = config.cell_velocity != 0}),
         m_drag(m_column.cells(), m_column.cell_size(), config.length_x * config.length_y),
         m_grid(make_grid(config, kernel)),
         m_sampler(m_grid, config.length_x * config.length_y, kernel, true,
                   averaging::ContactSharing::grain_volume),
         m_contacts(m_dem.particles()) {
     m_first_fluid_slab = static_cast<std::size_t>(std::llround(-m_grid.bottom() / m_grid.dz()));
+    // A given time step must resolve the contact (SimulationConfig::min_steps_per_contact).
+    const double steps = m_dem.contact_time() / m_dem.time_step();
+    if (config.time_step > 0.0 && steps < SimulationConfig::min_steps_per_contact) {
+      throw_parameter_error(
+          "time_step", config.time_step,
+          "<= contact time / " + detail::format_value(SimulationConfig::min_steps_per_contact) +
+              " = " +
+              detail::format_value(m_dem.contact_time() / SimulationConfig::min_steps_per_contact) +
+              " s (this step gives " + detail::format_value(steps) + " steps per contact of " +
+              detail::format_value(m_dem.contact_time()) + " s; the least is " +
+              detail::format_value(SimulationConfig::min_steps_per_contact) + ")");
+    }
     // The DEM step chosen from the contact time must fit a coupling period.
     if (m_dem.time_step() > config.coupling_period) {
       throw_parameter_error(
@@ -230,6 +321,8 @@ class Simulation {
   [[nodiscard]] dem::System<ContactLawType>& grains() noexcept { return m_dem; }
   /// \brief The grain phase.
   [[nodiscard]] const dem::System<ContactLawType>& grains() const noexcept { return m_dem; }
+  /// \brief The drag closure the fluid forces use (with the configuration's constants).
+  [[nodiscard]] const DragType& drag() const noexcept { return m_forces.drag(); }
   /// \brief The fluid column.
   [[nodiscard]] fluid::Column<MixingLengthType>& column() noexcept { return m_column; }
   /// \brief The fluid column.
@@ -267,6 +360,36 @@ class Simulation {
     return report;
   }
 
+  /// \brief Advance the fluid alone for \p duration s with the grains held where they are, as the
+  /// published Yade scripts do once after the deposition (one second there): each grain's
+  /// momentum-exchange coefficient β is taken from its velocity relative to the fluid now and
+  /// frozen, and the column feels Σ β (u − v_x) per unit volume, shared among the cells by the
+  /// grains' volumes, implicitly. The grains receive nothing and do not move, so this is no
+  /// exchange of momentum: the drag impulses are not counted. Returns the column's budget.
+  fluid::MomentumBudget spin_up_fluid(double duration) {
+    require_positive("duration", duration);
+    const auto& g = m_dem.particles();
+    const double area = m_config.length_x * m_config.length_y;
+    fluid::DragAccumulator beta(m_column.cells(), m_column.cell_size(), area);
+    fluid::DragAccumulator beta_v(m_column.cells(), m_column.cell_size(), area);
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      const double z = g.position.z[i];
+      if (!(z <= m_column.height())) continue;  // no fluid force above the free surface
+      const Vec3 w(velocity_at_grain(z) - g.velocity.x[i], -g.velocity.y[i], -g.velocity.z[i]);
+      const double b = drag::momentum_exchange(m_forces.drag(), w.norm(), 2.0 * g.radius[i],
+                                               m_column.solid_fraction_at(z), m_config.fluid);
+      beta.add_impulse(z, g.radius[i], b);
+      beta_v.add_impulse(z, g.radius[i], b * g.velocity.x[i]);
+    }
+    std::vector<double> implicit(m_column.cells()), sink(m_column.cells());
+    const double volume = area * m_column.cell_size();
+    for (std::size_t c = 0; c < m_column.cells(); ++c) {
+      implicit[c] = beta.impulse()[c] / volume;
+      sink[c] = -beta_v.impulse()[c] / volume;
+    }
+    return m_column.advance(duration, m_config.fluid_time_step, sink, implicit);
+  }
+
   /// \brief One coupling period: DEM with the fluid frozen, averaging, fluid. With \p samples
   /// > 0, that many evenly spaced DEM steps of the period are recorded (contacts included) and
   /// averaged into samples(), for time averages of the stress; profile() is always the state at
@@ -289,6 +412,11 @@ class Simulation {
   }
 
  private:
+  // The fluid velocity a grain at height \p z feels (SimulationConfig::cell_velocity).
+  [[nodiscard]] double velocity_at_grain(double z) const noexcept {
+    return m_config.cell_velocity ? m_column.cell_velocity_at(z) : m_column.velocity_at(z);
+  }
+
   void advance_period_unchecked(std::size_t samples) {
     const double period = m_config.coupling_period;
     const double end = m_dem.time() + period;
@@ -497,9 +625,9 @@ class Simulation {
                                  m_config.diameter);
   }
 
-  /// \brief Format version of checkpoints. 4 (2026-12-18): each row of the neighbor list names
-  /// partners of smaller index (before, partners of larger id), so older files are refused.
-  static constexpr std::uint32_t checkpoint_version = 4;
+  /// \brief Format version of checkpoints. 5: the configuration holds the mixing length's own
+  /// φ_max and start, the drag constants and the stiffness rule; older files are refused.
+  static constexpr std::uint32_t checkpoint_version = 5;
 
   /// \brief Write the whole state at a period boundary to \p path (atomically, checksummed);
   /// \p extra, if given, is called with the writer to append the caller's own state.
@@ -617,14 +745,18 @@ class Simulation {
       lp.restitution = c.restitution;
       lp.friction = c.friction;
       lp.tangential_stiffness_ratio = c.tangential_stiffness_ratio;
-      lp.normal_stiffness = c.normal_stiffness > 0.0
-                                ? c.normal_stiffness
-                                : dem::default_normal_stiffness(bed_parameters(c), c.fluid.density,
-                                                                c.gravity, c.slope);
+      lp.normal_stiffness = c.normal_stiffness > 0.0 ? c.normal_stiffness : rule_stiffness(c);
       return ContactLawType(lp);
     } else {
       return ContactLawType{};
     }
+  }
+
+  // k_n of the rigid-grain rule, for a pair (SimulationConfig::stiffness_rule).
+  static double rule_stiffness(const SimulationConfig& c) {
+    const double k =
+        dem::default_normal_stiffness(bed_parameters(c), c.fluid.density, c.gravity, c.slope);
+    return c.stiffness_rule == StiffnessRule::grains_in_series ? 0.5 * k : k;
   }
 
   static dem::BedParameters bed_parameters(const SimulationConfig& c) {
@@ -660,6 +792,11 @@ class Simulation {
     sp.steps_per_contact = c.steps_per_contact;
     sp.sort_interval = c.sort_interval;
     sp.skin = c.resolved_skin();
+    if (c.floor != BedFloor::none) {
+      sp.floor = {.enabled = true,
+                  .height = 0.0,
+                  .mass_factor = c.floor == BedFloor::wall_half_mass ? 0.5 : 1.0};
+    }
     return sp;
   }
 
@@ -675,8 +812,20 @@ class Simulation {
   }
 
   static MixingLengthType mixing_for(const SimulationConfig& c, MixingLengthType m) {
-    if constexpr (std::is_same_v<MixingLengthType, fluid::LiSawamoto>) m.phi_max = c.phi_max;
+    if constexpr (std::is_same_v<MixingLengthType, fluid::LiSawamoto>) {
+      m.phi_max = c.resolved_mixing_phi_max();
+      m.start = c.mixing_start;
+    }
     return m;
+  }
+
+  static DragType drag_for(const SimulationConfig& c, DragType d) {
+    if constexpr (std::is_same_v<DragType, drag::DallavalleRichardsonZaki>) {
+      d.inertial = c.drag_inertial;
+      d.viscous = c.drag_viscous;
+      d.exponent = c.drag_exponent;
+    }
+    return d;
   }
 
   // Slabs aligned with the fluid cells, from below the deepest fixed grain's reach to well

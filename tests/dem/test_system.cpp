@@ -356,3 +356,76 @@ TEST_CASE("bad inputs throw errors that name the parameter") {
   sys.particles().position.x[0] = nan;
   REQUIRE_THROWS_AS(sys.step(), StateError);
 }
+
+namespace {
+
+// One grain of d = 6 mm above a floor at z = 0, moving at \p v0 with spin \p w0, in a box whose
+// gravity is \p g (m/s², along −z).
+dem::System<Law> grain_over_floor(const Vec3& x0, const Vec3& v0, double mass_factor, double g,
+                                  const Law& law, double steps_per_contact = 10.0) {
+  dem::ParticleStore p;
+  p.add(x0, 0.003, 2500.0, false, v0);
+  dem::SystemParameters sp;
+  sp.steps_per_contact = steps_per_contact;
+  sp.floor = {.enabled = true, .height = 0.0, .mass_factor = mass_factor};
+  return dem::System<Law>(std::move(p), dem::Domain(0.1, 0.1, 0.0, g), law, sp);
+}
+
+}  // namespace
+
+TEST_CASE("a grain bounces off the floor with the law's restitution for its effective mass") {
+  // Head-on at 0.5 m/s without gravity: the rebound speed over the impact speed is the law's
+  // delivered restitution for the damping ratio the contact actually has. With the floor's
+  // effective mass m (mass factor 1) that is e_n; with m/2 (Yade's convention) the dashpot,
+  // sized for m/2, damps a grain of mass m with the ratio ζ/√2. At 100 steps per contact the
+  // discrete collision delivers the continuous value to well below the 0.5% allowed (the law's
+  // correction for coarser steps assumes the mass it is given, m/2 with the second factor).
+  Law law({.normal_stiffness = 5e4, .restitution = 0.5});
+  for (const double factor : {1.0, 0.5}) {
+    INFO("mass factor " << factor);
+    auto sys =
+        grain_over_floor(Vec3(0.05, 0.05, 0.0035), Vec3(0, 0, -0.5), factor, 0.0, law, 100.0);
+    while (sys.time() < 0.01)
+      sys.step();
+    const double expected =
+        contact::delivered_restitution(law.normal_damping_ratio() * std::sqrt(factor));
+    REQUIRE(sys.particles().velocity.z[0] / 0.5 == Approx(expected).epsilon(5e-3));
+    REQUIRE(sys.floor()->touching() == 0);  // it left the floor: its history is cleared
+  }
+}
+
+TEST_CASE("a grain sliding on the floor ends up rolling at 5/7 of its speed, resting on it") {
+  // As on a large fixed grain (above): friction turns sliding into rolling at 5/7 v0. At rest
+  // the grain's weight sits on the spring: overlap m g / k_n.
+  Law law({.normal_stiffness = 5e4, .friction = 0.4});
+  const double r = 0.003;
+  const double m = 2500.0 * constants::sphere_volume(r);
+  const double sag = m * 9.81 / 5e4;
+  const double v0 = 0.1;
+  auto sys = grain_over_floor(Vec3(0.05, 0.05, r - sag), Vec3(v0, 0, 0), 1.0, 9.81, law);
+  while (sys.time() < 0.012)
+    sys.step();
+  double v = 0.0, spin = 0.0, z = 0.0;
+  int samples = 0;
+  while (sys.time() < 0.020) {
+    sys.step();
+    v += sys.particles().velocity.x[0];
+    spin += sys.particles().angular_velocity.y[0] * r;
+    z += sys.particles().position.z[0];
+    ++samples;
+  }
+  REQUIRE(v / samples == Approx(5.0 / 7.0 * v0).epsilon(0.01));
+  REQUIRE(spin / samples == Approx(v / samples).epsilon(0.01));
+  REQUIRE(r - z / samples == Approx(sag).epsilon(0.01));
+  REQUIRE(sys.floor()->touching() == 1);
+  // Bad parameters are refused by name.
+  dem::ParticleStore p;
+  p.add(Vec3(0.05, 0.05, 0.01), r, 2500.0);
+  dem::SystemParameters sp;
+  sp.floor = {.enabled = true, .height = 0.0, .mass_factor = 0.0};
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(p, dem::Domain(0.1, 0.1), law, sp),
+                                "floor_mass_factor");
+  sp.floor = {.enabled = true, .height = std::nan(""), .mass_factor = 1.0};
+  BEDLOAD_REQUIRE_THROWS_NAMING(dem::System<Law>(p, dem::Domain(0.1, 0.1), law, sp),
+                                "floor_height");
+}

@@ -180,6 +180,57 @@ TEST_CASE("the Li & Sawamoto length equals an independent quadrature of Eq. 5") 
   REQUIRE(faces[1] == Approx(0.41 * dz * (0.61 - 0.3) / 0.61));
 }
 
+TEST_CASE("the Li & Sawamoto length from above the packed cell is Yade's, cell for cell") {
+  // Yade 2023.02a's HydroForceEngine (ilm = 2, phiMax = 0.64) read back on three synthetic
+  // profiles of its r2d6s2 grid (825 cells of 27.5 d / 824, d = 6 mm): a bed at 0.61 up to
+  // 10.5 d, the same with one cell at 0.65 at 5 d, and a bed at 0.64. l_m / d at some nodes,
+  // printed by Yade to 7 digits (docs/validation.md, "Side by side with Yade").
+  const double d = 0.006;
+  const std::size_t n = 825;
+  const double dz = 27.5 * d / 824;
+  struct Node {
+    std::size_t node;
+    double bed, one_cell, packed;
+  };
+  constexpr Node yade[] = {{50, 3.207012e-02, 0.0, 0.0},
+                           {150, 9.621037e-02, 0.0, 0.0},
+                           {200, 1.282805e-01, 3.121492e-02, 0.0},
+                           {300, 1.924207e-01, 9.535517e-02, 0.0},
+                           {315, 2.020418e-01, 1.049762e-01, 0.0},
+                           {350, 6.809556e-01, 5.838900e-01, 4.789138e-01},
+                           {500, 2.733443e+00, 2.636378e+00, 2.531402e+00},
+                           {824, 7.166817e+00, 7.069752e+00, 6.964775e+00}};
+  auto profile = [&](double bed, bool one_cell) {
+    std::vector<double> phi(n, 0.0);
+    for (std::size_t c = 0; c < n; ++c)
+      if ((c + 0.5) * dz < 10.5 * d) phi[c] = bed;
+    if (one_cell) phi[150] = 0.65;  // the cell whose centre lies just above 5 d
+    return phi;
+  };
+  const fluid::LiSawamoto model{
+      .kappa = 0.41, .phi_max = 0.64, .start = fluid::LiSawamoto::Start::above_packed};
+  std::vector<double> bed(n + 1), one_cell(n + 1), packed(n + 1);
+  model.lengths(dz, 27.5 * d, profile(0.61, false), bed);
+  model.lengths(dz, 27.5 * d, profile(0.61, true), one_cell);
+  model.lengths(dz, 27.5 * d, profile(0.64, false), packed);
+  // One cell's length in the bed, κ (0.64 − 0.61)/0.64 dz: Yade starts the integral a third of
+  // it higher just above the packed cell (its own detail at the threshold), so that profile
+  // agrees to half a cell's length; the others to Yade's printed digits.
+  const double cell = 0.41 * 0.03 / 0.64 * dz / d;
+  for (const Node& y : yade) {
+    INFO("node " << y.node);
+    REQUIRE(bed[y.node] / d == Approx(y.bed).epsilon(2e-6));
+    REQUIRE(std::abs(one_cell[y.node] / d - y.one_cell) <= 0.5 * cell);
+    REQUIRE(packed[y.node] / d == Approx(y.packed).epsilon(2e-6).margin(1e-12));
+  }
+  // The wall reading counts the deficit of every cell below the packed one (the paper's).
+  std::vector<double> wall(n + 1);
+  fluid::LiSawamoto{.kappa = 0.41, .phi_max = 0.64}.lengths(dz, 27.5 * d, profile(0.61, true),
+                                                            wall);
+  REQUIRE(wall[200] / d == Approx(199 * cell).epsilon(1e-12));
+  REQUIRE(one_cell[200] / d == Approx(49 * cell).epsilon(1e-12));
+}
+
 TEST_CASE("bad column input throws errors that name the parameter") {
   auto make = [](auto change) {
     fluid::ColumnParameters p;

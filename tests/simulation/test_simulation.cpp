@@ -303,6 +303,109 @@ TEST_CASE("a run restarted from a checkpoint continues bit for bit") {
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE(
+    "the grain count's phi_max and the mixing length's are apart; the drag constants, the "
+    "stiffness rule and the time step's floor reach their parts") {
+  SimulationConfig c = small_config();
+  c.phi_max = 0.61;
+  c.mixing_phi_max = 0.64;
+  Simulation<PaperModel> split(c);
+  SimulationConfig one = c;
+  one.mixing_phi_max = std::nan("");  // both from phi_max
+  Simulation<PaperModel> joint(one);
+  SimulationConfig dense = one;
+  dense.phi_max = 0.64;
+  Simulation<PaperModel> both(dense);
+  // The grains are counted with phi_max alone.
+  REQUIRE(split.grains().particles().mobile_count() == joint.grains().particles().mobile_count());
+  REQUIRE(split.grains().particles().mobile_count() < both.grains().particles().mobile_count());
+  // The column's mixing length is Li & Sawamoto's with the mixing phi_max, on its own phi.
+  split.deposit();
+  const auto& column = split.column();
+  std::vector<double> expected(column.cells() + 1);
+  fluid::LiSawamoto{.phi_max = 0.64}.lengths(column.cell_size(), column.height(),
+                                             column.solid_fraction(), expected);
+  REQUIRE(std::vector<double>(column.mixing_length().begin(), column.mixing_length().end()) ==
+          expected);
+  fluid::LiSawamoto{.phi_max = 0.61}.lengths(column.cell_size(), column.height(),
+                                             column.solid_fraction(), expected);
+  REQUIRE(column.mixing_length().back() > expected.back());  // 0.64 gives a longer length
+  // The drag constants and the stiffness rule.
+  SimulationConfig yade = c;
+  yade.drag_inertial = 0.44;
+  yade.drag_viscous = 24.0;
+  yade.drag_exponent = 3.0;
+  yade.stiffness_rule = StiffnessRule::grains_in_series;
+  Simulation<PaperModel> y(yade);
+  REQUIRE(y.drag().inertial == 0.44);
+  REQUIRE(y.drag().viscous == 24.0);
+  REQUIRE(y.drag().exponent == 3.0);
+  REQUIRE(y.grains().law().parameters().normal_stiffness ==
+          0.5 * joint.grains().law().parameters().normal_stiffness);
+  // Refused, by name: a mixing phi_max outside (0, 1), negative drag constants, a time step
+  // that resolves a contact in fewer than min_steps_per_contact steps.
+  auto refused = [&](auto&& change, const char* name) {
+    SimulationConfig bad = c;
+    change(bad);
+    BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<PaperModel>{bad}, name);
+  };
+  refused([](auto& b) { b.mixing_phi_max = 0.0; }, "mixing_phi_max");
+  refused([](auto& b) { b.mixing_phi_max = -0.64; }, "mixing_phi_max");
+  refused([](auto& b) { b.mixing_phi_max = 1.0; }, "mixing_phi_max");
+  refused([](auto& b) { b.drag_inertial = -0.4; }, "drag_inertial");
+  refused([](auto& b) { b.drag_viscous = -24.4; }, "drag_viscous");
+  refused([](auto& b) { b.drag_exponent = -3.1; }, "drag_exponent");
+  refused([](auto& b) { b.steps_per_contact = 4.9; }, "steps_per_contact");
+  const double contact = joint.grains().contact_time();
+  refused([&](auto& b) { b.time_step = contact / 4.0; }, "time_step");
+  SimulationConfig coarse = c;
+  coarse.time_step = contact / 4.0;
+  REQUIRE_THROWS_WITH(Simulation<PaperModel>(coarse),
+                      bedload_test::contains("gives 4 steps per contact") &&
+                          bedload_test::contains("the least is 5"));
+  SimulationConfig fine = c;
+  fine.time_step = contact / 5.0;
+  REQUIRE_NOTHROW(Simulation<PaperModel>(fine));
+}
+
+TEST_CASE("a run on a floor, its grains re-sorted, restarts from a checkpoint bit for bit") {
+  // The floor's tangential springs are one per grain: they must follow the grains through the
+  // spatial sort and the checkpoint, or a grain resting on the floor continues differently.
+  SimulationConfig c = small_config();
+  c.length_x = c.length_y = 12 * c.diameter;
+  c.floor = BedFloor::wall_half_mass;
+  c.sort_interval = 1;
+  const auto dir = std::filesystem::temp_directory_path() / "bedload_test_floor";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "state.bin";
+  Simulation<PaperModel> a(c);
+  a.deposit();
+  const dem::Floor<contact::LinearSpringDashpot>* floor = a.grains().floor();
+  REQUIRE(floor != nullptr);
+  REQUIRE(floor->parameters().mass_factor == 0.5);
+  for (int k = 0; k < 10; ++k)
+    a.advance_period();
+  REQUIRE(floor->touching() > 0);  // some grains rest on it between the fixed ones
+  a.save_checkpoint(file);
+  const std::size_t sorts = a.grains().neighbor_list().sort_count();
+  for (int k = 0; k < 15; ++k)
+    a.advance_period();
+  REQUIRE(a.grains().neighbor_list().sort_count() > sorts);
+  Simulation<PaperModel> b(c);
+  b.load_checkpoint(file);
+  for (int k = 0; k < 15; ++k)
+    b.advance_period();
+  REQUIRE(a.grains().particles().position.x == b.grains().particles().position.x);
+  REQUIRE(a.grains().particles().velocity.x == b.grains().particles().velocity.x);
+  REQUIRE(a.grains().particles().angular_velocity.y == b.grains().particles().angular_velocity.y);
+  // No grain's centre sinks below the floor's plane by more than its overlap allows.
+  for (std::size_t i = 0; i < a.grains().particles().size(); ++i) {
+    const auto& p = a.grains().particles();
+    if (!p.fixed[i]) REQUIRE(p.position.z[i] - p.radius[i] > -0.01 * p.radius[i]);
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("a crafted checkpoint with a valid checksum is refused and changes nothing") {
   // What the fuzzer (tests/fuzz/fuzz_checkpoint.cpp) does at random, here on purpose: real
   // payloads edited and re-wrapped with a correct checksum, so only the structural checks of

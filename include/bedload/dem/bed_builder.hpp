@@ -163,6 +163,11 @@ struct DepositionParameters {
   double max_time = 10.0;
   /// \brief Simulated time between two checks of the kinetic energy, s.
   double check_interval = 0.01;
+  /// \brief > 0: the damped phase lasts exactly this long, s, and no settling is waited for
+  /// (no undamped phase): the protocol of the published Yade scripts, whose grains fall with
+  /// damping 0.2 for √(2H/(g cos α)), H the fluid height, before the flow starts on a bed not
+  /// yet at rest. 0 (the default): each phase lasts until the bed has settled.
+  double damped_duration = 0.0;
 };
 
 /// \brief What deposit() did.
@@ -186,6 +191,7 @@ DepositionReport deposit(System& system, const DepositionParameters& p = {},
   require_positive("kinetic_energy_threshold", p.kinetic_energy_threshold);
   require_positive("max_time", p.max_time);
   require_positive("check_interval", p.check_interval);
+  require_non_negative("damped_duration", p.damped_duration);
   const ParticleStore& grains = system.particles();
   const std::size_t n_mobile = std::max<std::size_t>(1, grains.mobile_count());
   double mass = 0.0;
@@ -220,6 +226,17 @@ DepositionReport deposit(System& system, const DepositionParameters& p = {},
   };
   const double previous = system.local_damping();
   system.set_local_damping(p.damping);
+  if (p.damped_duration > 0.0) {
+    const double start = system.time();
+    const auto steps =
+        static_cast<std::size_t>(std::llround(p.damped_duration / system.time_step()));
+    system.run(std::max<std::size_t>(1, steps), external);
+    system.check_state();
+    system.set_local_damping(previous);
+    report.damped_time = system.time() - start;
+    report.final_kinetic_energy = system.particles().kinetic_energy() / n_mobile;
+    return report;
+  }
   settle(report.damped_time);
   system.set_local_damping(0.0);
   settle(report.undamped_time);

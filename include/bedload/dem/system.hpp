@@ -10,6 +10,7 @@
 #include <bedload/core/parallel.hpp>
 #include <bedload/core/simd.hpp>
 #include <bedload/dem/domain.hpp>
+#include <bedload/dem/floor.hpp>
 #include <bedload/dem/neighbor_list.hpp>
 #include <bedload/dem/particle_store.hpp>
 #include <bit>
@@ -19,6 +20,7 @@
 #include <cstring>
 #include <exception>
 #include <limits>
+#include <optional>
 #include <span>
 #include <string>
 #include <type_traits>
@@ -66,6 +68,8 @@ struct SystemParameters {
   enum class Prefetch : std::uint8_t { automatic, always, never, histories };
   /// \brief See Prefetch.
   Prefetch prefetch = Prefetch::automatic;
+  /// \brief A flat frictional floor under the grains (none by default; see Floor).
+  FloorParameters floor{};
 };
 
 /// \brief Adds no force: the default external-force callable of System::step().
@@ -131,6 +135,8 @@ class System {
     require_non_negative("max_initial_overlap", parameters.max_initial_overlap);
     require_non_negative("time_step", parameters.time_step);
     require_prefetch(parameters.prefetch);
+    parameters.floor.validate();
+    if (parameters.floor.enabled) m_floor.emplace(parameters.floor, m_particles.size());
     if (m_particles.size() == 0) throw_parameter_error("particle_count", 0, ">= 1");
     if (m_particles.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
       throw_parameter_error("particle_count", m_particles.size(), "<= 2^31 - 1");
@@ -221,6 +227,8 @@ class System {
   [[nodiscard]] const Domain& domain() const noexcept { return m_domain; }
   /// \brief The contact law.
   [[nodiscard]] const Law& law() const noexcept { return m_law; }
+  /// \brief The floor (SystemParameters::floor), or null if there is none.
+  [[nodiscard]] const Floor<Law>* floor() const noexcept { return m_floor ? &*m_floor : nullptr; }
   /// \brief The neighbor list.
   [[nodiscard]] const NeighborList<History>& neighbor_list() const noexcept { return m_list; }
   /// \brief Time step, s.
@@ -332,6 +340,7 @@ class System {
     w.put(static_cast<std::uint8_t>(m_forces_valid));
     w.put(m_parameters.local_damping);
     m_list.save(w);
+    if (m_floor) m_floor->save(w);
   }
   /// \brief Restore what save() wrote; the grains must be as many as now and the time step the
   /// same. Every per-grain array and the neighbor list are checked against the grain count, so
@@ -388,6 +397,10 @@ class System {
       throw Error("bedload: checkpoint is malformed (the neighbor list holds " +
                   std::to_string(m_list.reference_count()) + " grains, this run " +
                   std::to_string(grains) + ")");
+    }
+    if (m_floor) {
+      m_floor->load(r);
+      m_floor_sorts = m_list.sort_count();
     }
     refresh_cuts();
     reset_pair_buffers();
@@ -516,6 +529,10 @@ class System {
 
   void rebuild_list() {
     m_list.build(m_particles, m_domain);
+    if (m_floor && m_list.sort_count() != m_floor_sorts) {  // the grains were reordered
+      m_floor->permute(m_list.permutation());
+      m_floor_sorts = m_list.sort_count();
+    }
     refresh_cuts();  // the rows' weights changed
     reset_pair_buffers();
   }
@@ -1279,6 +1296,7 @@ class System {
     const auto start = std::chrono::steady_clock::now();
     const auto [begin, end] = grain_block(t, team);
     gather_rows(begin, end, t);
+    if (m_floor) m_floor->apply(m_particles, m_law, m_dt, begin, end);
     if (finish) {
       if constexpr (!std::is_same_v<Block, NoExternalForce>) {
         external->apply_block(m_particles, begin, end);
@@ -1517,8 +1535,10 @@ class System {
   std::vector<std::size_t> m_grain_cuts;     // and their blocks of grains, see grain_block()
   std::vector<double> m_grain_seconds;       // per thread, its time in them this step
   std::vector<std::uint8_t> m_was_touching;
-  int m_pass_team = 1;              // how many threads the last contact pass had
-  parallel::TeamBarrier m_barrier;  // the barriers inside the step's parallel region
+  std::optional<Floor<Law>> m_floor;  // with SystemParameters::floor
+  std::size_t m_floor_sorts = 0;      // the list's sort count its histories follow
+  int m_pass_team = 1;                // how many threads the last contact pass had
+  parallel::TeamBarrier m_barrier;    // the barriers inside the step's parallel region
   std::vector<int> m_moved;  // per thread: whether a grain of its block moved beyond the skin
   double m_dt = 0.0;
   double m_time = 0.0;

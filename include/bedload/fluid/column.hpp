@@ -284,6 +284,12 @@ class Column {
     return m_u[c] + t * (m_u[c + 1] - m_u[c]);
   }
 
+  /// \brief Velocity of the cell holding height \p z: 0 below the wall, the top cell's above
+  /// the surface, m/s (no interpolation, as Yade's HydroForceEngine reads it).
+  [[nodiscard]] double cell_velocity_at(double z) const noexcept {
+    return z <= 0.0 ? 0.0 : m_u[cell_of(z)];
+  }
+
   /// \brief Solid fraction of the cell holding height \p z (the bottom cell below z = 0, the
   /// top cell above the surface).
   [[nodiscard]] double solid_fraction_at(double z) const noexcept { return m_phi[cell_of(z)]; }

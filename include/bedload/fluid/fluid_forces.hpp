@@ -58,14 +58,20 @@ struct FluidForceParameters {
   /// velocity relative to the grain at its top (z + r) and bottom (z − r) (Wiberg & Smith
   /// 1985, who used C_L = 0.2).
   double lift_coefficient = 0.0;
+  /// \brief The fluid velocity at a grain: false (default) u(z) at its centre, linear between
+  /// the field's nodes; true the value of the cell holding the centre, as Yade's
+  /// HydroForceEngine takes it (for a field with cells, one with cell_velocity_at(z); others
+  /// have only u(z)).
+  bool cell_velocity = false;
 };
 
 /// \brief Drag, buoyancy and lift on every grain whose centre is below the free surface.
 ///
 /// The fluid velocity at a grain is the field's u(z) at the grain's centre — for a Column,
 /// linear between the wall node, the cell centres and the surface node, so a grain feels a
-/// velocity that varies continuously with its height (the published runs used the value of
-/// the cell holding the centre) — with zero spanwise and normal components. The drag uses the
+/// velocity that varies continuously with its height; FluidForceParameters::cell_velocity
+/// takes the value of the cell holding the centre instead, as the published runs did — with
+/// zero spanwise and normal components. The drag uses the
 /// full 3D relative velocity w = u_f − v_p and the solid fraction of the field at the grain's
 /// centre. Fixed grains receive the forces too (they do not move, but the drag on them is
 /// momentum the fluid gives to the bed).
@@ -286,6 +292,9 @@ class FluidForces {
         } else {
           u[k] = field.velocity_at(zi);
           s[k] = local(zi, 0.0);
+        }
+        if constexpr (requires { field.cell_velocity_at(zi); }) {
+          if (m_p.cell_velocity) u[k] = field.cell_velocity_at(zi);
         }
         if (lift) {
           // F_L = ½ ρ_f C_L (π d²/4)(w_top² − w_bottom²), w the streamwise relative velocity.
