@@ -115,6 +115,16 @@ if(BEDLOAD_BUILD_TESTS)
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_robustness
             -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_robustness.cmake)
   set_tests_properties(rheometer_robustness PROPERTIES TIMEOUT 2400)
+  # The Yade conventions on the r2d6s2 preset (shrunk to a few seconds): summary.json records
+  # every convention the switch set, and the time step of 5.6 steps per contact.
+  bedload_check_run(rheometer_yade_conventions
+    COMMAND $<TARGET_FILE:bedload_rheometer> --preset maurin2016-r2d6s2 --conventions yade
+            --length 6 --width 6 --layers 3 --water-depth 5 --spinup 0.05 --duration 0.1
+            --batches 2 --out ${CMAKE_CURRENT_BINARY_DIR}/rheometer_yade
+    CLEAN ${CMAKE_CURRENT_BINARY_DIR}/rheometer_yade
+    FILE ${CMAKE_CURRENT_BINARY_DIR}/rheometer_yade/summary.json
+    MATCH "\"conventions\": \"yade\".*\"deposition\": \"yade\".*\"drag_inertial\": 0.44,.*\"floor\": \"wall-half-mass\".*\"fluid_velocity_at_grain\": \"cell\".*\"mixing_phi_max\": 0.64,.*\"mixing_start\": \"above-packed\".*\"phi_max\": 0.61,.*\"steps_per_contact\": 5.6,.*\"stiffness_rule\": \"grains-in-series\""
+    BOUNDS "slope:0.05:0.05#seed:3:3")
   add_test(NAME rheometer_bad_flags
     COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_bad

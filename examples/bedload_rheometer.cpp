@@ -171,9 +171,19 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "restarted from %s at t = %.3f s\n", restart->c_str(),
                    sim.time() - flow_start);
     } else {
-      const auto deposition = sim.deposit();
+      bedload::dem::DepositionParameters how;
+      if (p.deposition == "yade") {
+        how.damped_duration = std::sqrt(2.0 * c.surface_height() / (c.gravity * std::cos(c.slope)));
+      }
+      const auto deposition = sim.deposit(how);
       deposition_time = deposition.damped_time + deposition.undamped_time;
       std::fprintf(stderr, "deposited in %.2f s of simulated time\n", sim.time());
+      if (p.deposition == "yade") {
+        // Yade's scripts then solve the fluid alone for 1 s over the bed held still.
+        sim.spin_up_fluid(1.0);
+        std::fprintf(stderr, "fluid spun up for 1 s over the grains held still: theta = %.4f\n",
+                     sim.shields_number());
+      }
       flow_start = sim.time();
       next_vtk = sim.time();
       state.spin_end = sim.time() + p.spinup;
@@ -308,37 +318,52 @@ int main(int argc, char** argv) {
 
     nlohmann::json summary;
     summary["preset"] = preset;
+    summary["conventions"] = options.conventions;
     summary["seed"] = c.seed;
-    summary["parameters"] = {{"diameter", c.diameter},
-                             {"particle_density", c.particle_density},
-                             {"fluid_density", c.fluid.density},
-                             {"viscosity", c.fluid.kinematic_viscosity},
-                             {"restitution", c.restitution},
-                             {"friction", c.friction},
-                             {"tangential_stiffness_ratio", c.tangential_stiffness_ratio},
-                             {"normal_stiffness", sim.grains().law().parameters().normal_stiffness},
-                             {"slope", c.slope},
-                             {"length_x", c.length_x},
-                             {"length_y", c.length_y},
-                             {"layers", c.layers},
-                             {"phi_max", c.phi_max},
-                             {"water_depth_over_d", c.water_depth},
-                             {"free_surface_height", c.surface_height()},
-                             {"dz", c.dz},
-                             {"coupling_period", c.coupling_period},
-                             {"time_step", sim.grains().time_step()},
-                             {"steps_per_contact", c.steps_per_contact},
-                             {"skin", sim.grains().neighbor_list().skin()},
-                             {"fluid_time_step", c.fluid_time_step},
-                             {"spinup", p.spinup},
-                             {"duration", p.duration},
-                             {"steady_window", p.steady_window},
-                             {"max_steady_wait", p.max_steady_wait},
-                             {"batches", p.batches},
-                             {"threads", p.threads},
-                             {"gravity", c.gravity},
-                             {"shear_rate_window_over_d", p.shear_rate_window},
-                             {"min_inertial_number", p.min_inertial_number}};
+    summary["parameters"] = {
+        {"diameter", c.diameter},
+        {"particle_density", c.particle_density},
+        {"fluid_density", c.fluid.density},
+        {"viscosity", c.fluid.kinematic_viscosity},
+        {"restitution", c.restitution},
+        {"friction", c.friction},
+        {"tangential_stiffness_ratio", c.tangential_stiffness_ratio},
+        {"normal_stiffness", sim.grains().law().parameters().normal_stiffness},
+        {"slope", c.slope},
+        {"length_x", c.length_x},
+        {"length_y", c.length_y},
+        {"layers", c.layers},
+        {"phi_max", c.phi_max},
+        {"mixing_phi_max", c.resolved_mixing_phi_max()},
+        {"mixing_start",
+         c.mixing_start == bedload::fluid::LiSawamoto::Start::wall ? "wall" : "above-packed"},
+        {"drag_inertial", c.drag_inertial},
+        {"drag_viscous", c.drag_viscous},
+        {"drag_exponent", c.drag_exponent},
+        {"floor", c.floor == bedload::BedFloor::none   ? "none"
+                  : c.floor == bedload::BedFloor::wall ? "wall"
+                                                       : "wall-half-mass"},
+        {"fluid_velocity_at_grain", c.cell_velocity ? "cell" : "interpolated"},
+        {"deposition", p.deposition},
+        {"stiffness_rule",
+         c.stiffness_rule == bedload::StiffnessRule::pair ? "pair" : "grains-in-series"},
+        {"water_depth_over_d", c.water_depth},
+        {"free_surface_height", c.surface_height()},
+        {"dz", c.dz},
+        {"coupling_period", c.coupling_period},
+        {"time_step", sim.grains().time_step()},
+        {"steps_per_contact", c.steps_per_contact},
+        {"skin", sim.grains().neighbor_list().skin()},
+        {"fluid_time_step", c.fluid_time_step},
+        {"spinup", p.spinup},
+        {"duration", p.duration},
+        {"steady_window", p.steady_window},
+        {"max_steady_wait", p.max_steady_wait},
+        {"batches", p.batches},
+        {"threads", p.threads},
+        {"gravity", c.gravity},
+        {"shear_rate_window_over_d", p.shear_rate_window},
+        {"min_inertial_number", p.min_inertial_number}};
     summary["grains"] = sim.grains().particles().size();
     summary["mobile_grains"] = sim.grains().particles().mobile_count();
     summary["deposition_time"] = deposition_time;

@@ -35,8 +35,29 @@ struct Protocol {
   double shear_rate_window = 1.0 / 6.0;  // half-width of the γ̇ regression, in d
   double min_inertial_number = 1e-3;     // smallest I of a dense point in the fits
   double inject_nan_at = -1.0;           // testing aid for the watchdog (< 0: never)
+  // How the bed is laid before the flow: "settle" (damped, then undamped, each until the bed
+  // rests) or "yade" (damped 0.2 for sqrt(2 H / (g cos alpha)), H the fluid height, then the
+  // flow starts on a bed not yet at rest, as the published Yade scripts).
+  std::string deposition = "settle";
   std::string out = "bedload-output";
 };
+
+// The conventions of the published Yade runs (Yade 2023.02a's HydroForceEngine and ViscElMat,
+// docs/validation.md, "Side by side with Yade"), on top of a preset: the mixing length's
+// phi_max 0.64 and its integral from above the highest packed cell, the drag constant 0.44,
+// grains in series (half the pair stiffness), Yade's time step (contact time / 5.6), the
+// floor box at z = 0 with its m/2 damping, the fluid velocity of the cell holding a grain's
+// centre and the timed deposition.
+inline void apply_yade_conventions(SimulationConfig& c, Protocol& p) {
+  c.mixing_phi_max = 0.64;
+  c.mixing_start = bedload::fluid::LiSawamoto::Start::above_packed;
+  c.drag_inertial = 0.44;
+  c.stiffness_rule = bedload::StiffnessRule::grains_in_series;
+  c.steps_per_contact = 5.6;
+  c.floor = bedload::BedFloor::wall_half_mass;
+  c.cell_velocity = 1;
+  p.deposition = "yade";
+}
 
 // The presets: the paper's configuration (§3) and a quick case. Lengths in d where the flags
 // take d.
@@ -65,14 +86,30 @@ inline void apply_preset(const std::string& name, SimulationConfig& c, Protocol&
     p.duration = 100.0;
     p.steady_window = 5.0;
     p.max_steady_wait = 100.0;
+  } else if (name == "maurin2016-r2d6s2") {
+    // Maurin, Chauchat & Frey (2016, J. Fluid Mech. 804, 490), case r2d6s2: 20 d x 20 d, 10
+    // layers, slope 0.05, 17.5 d of water, their grid (825 nodes to the free surface), 10 s of
+    // spin-up; they averaged from 50 s to 300 s.
+    c.length_x = c.length_y = 20 * d;
+    c.layers = 10;
+    c.slope = 0.05;
+    c.water_depth = 17.5;
+    c.dz = (c.layers + c.water_depth) * d / 824;
+    c.seed = 3;
+    p.spinup = 10.0;
+    p.duration = 20.0;
+    p.steady_window = 5.0;
+    p.max_steady_wait = 0.0;
   } else {
-    throw bedload::ParameterError("preset", name, "quick, paper-theta-0.25 or paper-theta-0.5");
+    throw bedload::ParameterError("preset", name,
+                                  "quick, paper-theta-0.25, paper-theta-0.5 or maurin2016-r2d6s2");
   }
 }
 
 /// Everything the command line decides.
 struct Options {
   std::string preset;
+  std::string conventions;
   SimulationConfig c;
   Protocol p;
   std::optional<std::string> restart;
@@ -99,7 +136,11 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
       {"length", "periodic length l_x, in d"},
       {"width", "periodic width l_y, in d"},
       {"layers", "mobile layers"},
-      {"phi-max", "maximum solid fraction (grain count, mixing length)"},
+      {"phi-max", "packing fraction that counts the grains (and sets P_max of the stiffness rule)"},
+      {"mixing-phi-max", "phi_max of the Li & Sawamoto mixing length (default: --phi-max)"},
+      {"drag-inertial", "inertial constant a of the drag, C_D = (a + b/Re)(1 - phi)^-n"},
+      {"drag-viscous", "viscous constant b of the drag"},
+      {"drag-exponent", "hindrance exponent n of the drag"},
       {"water-depth", "water depth above the mobile layers, in d"},
       {"dz", "fluid cells and averaging slabs, in d"},
       {"coupling-period", "coupling period, s"},
@@ -122,10 +163,43 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
        "testing aid: at this flow time (s) set one grain's velocity to NaN, so that the watchdog "
        "stops the run (DIR/diagnostic.json)"}};
   app.add_option("--preset", preset,
-                 "quick, paper-theta-0.25 or paper-theta-0.5; later flags override it")
+                 "quick, paper-theta-0.25, paper-theta-0.5 or maurin2016-r2d6s2; later flags "
+                 "override it")
       ->capture_default_str();
+  std::string conventions = "paper";
+  app.add_option("--conventions", conventions,
+                 "paper, or yade: those of the published Yade runs (docs/validation.md), on top "
+                 "of the preset; later flags override them")
+      ->check(CLI::IsMember({"paper", "yade"}))
+      ->capture_default_str();
+  std::optional<std::string> floor;
+  app.add_option("--floor", floor,
+                 "a flat floor at z = 0 under the rough bed: none, wall, or wall-half-mass "
+                 "(Yade's damping, effective mass m/2)")
+      ->check(CLI::IsMember({"none", "wall", "wall-half-mass"}));
+  std::optional<std::string> velocity_at_grain;
+  app.add_option("--fluid-velocity-at-grain", velocity_at_grain,
+                 "interpolated (linear between the column's nodes) or cell (the cell holding "
+                 "the centre, as Yade)")
+      ->check(CLI::IsMember({"interpolated", "cell"}));
+  std::optional<std::string> deposition;
+  app.add_option("--deposition", deposition,
+                 "settle (until the bed rests) or yade (damped for sqrt(2 H/(g cos alpha)), then "
+                 "the flow)")
+      ->check(CLI::IsMember({"settle", "yade"}));
   for (const auto& [name, help] : numeric)
     app.add_option("--" + name, value[name], help);
+  std::optional<std::string> mixing_start;
+  app.add_option("--mixing-start", mixing_start,
+                 "where the Li & Sawamoto integral starts: wall (each cell denser than phi_max "
+                 "adds nothing) or above-packed (above the highest cell with phi >= phi_max, as "
+                 "Yade)")
+      ->check(CLI::IsMember({"wall", "above-packed"}));
+  std::optional<std::string> stiffness_rule;
+  app.add_option("--stiffness-rule", stiffness_rule,
+                 "with --stiffness 0: pair (a pair's k_n = 1e4 P_max d) or grains-in-series "
+                 "(each grain's, a pair half of it, as Yade's ViscElMat)")
+      ->check(CLI::IsMember({"pair", "grains-in-series"}));
   std::optional<std::int64_t> seed;  // signed, so that a negative seed is refused, not wrapped
   std::optional<int> threads;
   std::optional<int> batches;
@@ -148,6 +222,7 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
   Protocol p;
   try {
     apply_preset(preset, c, p);
+    if (conventions == "yade") apply_yade_conventions(c, p);
     const double d0 = value["diameter"].value_or(c.diameter);
     auto set = [&](const char* name, double& target, double scale = 1.0) {
       if (value[name]) target = *value[name] * scale;
@@ -168,6 +243,25 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
     set("width", c.length_y, d0);
     set("layers", c.layers);
     set("phi-max", c.phi_max);
+    set("mixing-phi-max", c.mixing_phi_max);
+    set("drag-inertial", c.drag_inertial);
+    set("drag-viscous", c.drag_viscous);
+    set("drag-exponent", c.drag_exponent);
+    if (mixing_start) {
+      c.mixing_start = *mixing_start == "wall" ? bedload::fluid::LiSawamoto::Start::wall
+                                               : bedload::fluid::LiSawamoto::Start::above_packed;
+    }
+    if (floor) {
+      c.floor = *floor == "none"   ? bedload::BedFloor::none
+                : *floor == "wall" ? bedload::BedFloor::wall
+                                   : bedload::BedFloor::wall_half_mass;
+    }
+    if (velocity_at_grain) c.cell_velocity = *velocity_at_grain == "cell" ? 1 : 0;
+    if (deposition) p.deposition = *deposition;
+    if (stiffness_rule) {
+      c.stiffness_rule = *stiffness_rule == "pair" ? bedload::StiffnessRule::pair
+                                                   : bedload::StiffnessRule::grains_in_series;
+    }
     set("water-depth", c.water_depth);
     set("dz", c.dz, d0);
     set("coupling-period", c.coupling_period);
@@ -227,7 +321,7 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
     err << "bedload_rheometer: " << e.what() << '\n';
     return 2;
   }
-  return Options{preset, c, p, restart};
+  return Options{preset, conventions, c, p, restart};
 }
 
 }  // namespace bedload_rheometer

@@ -38,7 +38,22 @@ set(cases
   "--duration=0.05|duration"
   "--steady-window=0|steady-window"
   "--seed=-1|seed"
-  "--preset=paper-theta-1|preset")
+  "--preset=paper-theta-1|preset"
+  "--preset=maurin2016|preset"
+  "--mixing-phi-max=0|mixing_phi_max"
+  "--mixing-phi-max=-0.64|mixing_phi_max"
+  "--mixing-phi-max=1|mixing_phi_max"
+  "--drag-inertial=-0.44|drag_inertial"
+  "--drag-viscous=-24.4|drag_viscous"
+  "--drag-exponent=-3.1|drag_exponent"
+  "--dt=7e-5|steps per contact"
+  "--steps-per-contact=4.5|steps_per_contact"
+  "--conventions=gadget|conventions"
+  "--mixing-start=top|mixing-start"
+  "--stiffness-rule=rigid|stiffness-rule"
+  "--floor=roof|floor"
+  "--fluid-velocity-at-grain=mean|fluid-velocity-at-grain"
+  "--deposition=fast|deposition")
 set(index 0)
 foreach(case IN LISTS cases)
   string(REPLACE "|" ";" parts "${case}")
