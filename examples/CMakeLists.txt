@@ -125,6 +125,13 @@ if(BEDLOAD_BUILD_TESTS)
     FILE ${CMAKE_CURRENT_BINARY_DIR}/rheometer_yade/summary.json
     MATCH "\"conventions\": \"yade\".*\"deposition\": \"yade\".*\"drag_inertial\": 0.44,.*\"floor\": \"wall-half-mass\".*\"fluid_velocity_at_grain\": \"cell\".*\"mixing_phi_max\": 0.64,.*\"mixing_start\": \"above-packed\".*\"phi_max\": 0.61,.*\"steps_per_contact\": 5.6,.*\"stiffness_rule\": \"grains-in-series\""
     BOUNDS "slope:0.05:0.05#seed:3:3")
+  # Runs a user can trust and repeat: unwritable outputs, restarts that check their flags,
+  # SIGTERM, --overwrite, the version and the command line in the outputs.
+  add_test(NAME rheometer_trust
+    COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
+            -DFIT=$<TARGET_FILE:bedload_fit> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_trust
+            -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_trust.cmake)
+  set_tests_properties(rheometer_trust PROPERTIES TIMEOUT 2400)
   add_test(NAME rheometer_bad_flags
     COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_bad

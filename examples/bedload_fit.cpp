@@ -26,6 +26,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "rheology_report.hpp"
@@ -176,7 +177,16 @@ int main(int argc, char** argv) {
                  "half-width of the shear-rate regression, in d (default: each run's own)");
   app.add_option("--min-inertial-number", min_inertial, "smallest I of a dense point in the fits")
       ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  app.footer(
+      "Exit status: 0 done; 2 bad input (nothing written); 3 an output could not be written.");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
 
   std::vector<Run> runs;
   try {
@@ -238,19 +248,31 @@ int main(int argc, char** argv) {
     csv += bedload_report::fit_csv_rows("combined", combined);
   }
   report["min_inertial_number"] = min_inertial;
-  fs::create_directories(out);
-  for (const auto& [name, text] :
-       std::map<std::string, std::string>{{"fit.csv", csv}, {"fit.json", report.dump(2) + "\n"}}) {
-    const fs::path tmp = fs::path(out) / (name + ".tmp");
-    {
-      std::ofstream f(tmp);
-      f << text;
-      if (!f) {
-        std::cerr << "bedload_fit: cannot write " << tmp << '\n';
+  try {
+    fs::create_directories(out);
+    for (const auto& [name, text] : std::map<std::string, std::string>{
+             {"fit.csv", csv}, {"fit.json", report.dump(2) + "\n"}}) {
+      const fs::path tmp = fs::path(out) / (name + ".tmp");
+      {
+        std::ofstream f(tmp);
+        f << text;
+        f.close();
+        if (!f) {
+          std::cerr << "bedload_fit: cannot write " << tmp << '\n';
+          return 3;
+        }
+      }
+      std::error_code ec;
+      fs::rename(tmp, fs::path(out) / name, ec);
+      if (ec) {
+        std::cerr << "bedload_fit: cannot rename " << tmp << " into place (" << ec.message()
+                  << "); it is kept\n";
         return 3;
       }
     }
-    fs::rename(tmp, fs::path(out) / name);
+  } catch (const fs::filesystem_error& e) {
+    std::cerr << "bedload_fit: cannot write the outputs: " << e.what() << '\n';
+    return 3;
   }
   std::cout << csv;
   return 0;

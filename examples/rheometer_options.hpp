@@ -1,5 +1,5 @@
-// The command line of bedload_rheometer: its presets, flags and every check made before
-// anything runs or is written. In a header of its own so that the libFuzzer target
+// The command line of bedload_rheometer: its presets, flags, exit statuses and every check made
+// before anything runs or is written. In a header of its own so that the libFuzzer target
 // tests/fuzz/fuzz_cli.cpp can drive exactly the parser the program uses.
 #pragma once
 
@@ -22,6 +22,35 @@ namespace bedload_rheometer {
 using bedload::SimulationConfig;
 namespace fs = std::filesystem;
 
+/// The exit statuses of bedload_rheometer (and, 0 to 3, of bedload_fit); docs/simulation.md
+/// holds the same table.
+enum ExitStatus : int {
+  exit_done = 0,         // finished: every output written
+  exit_internal = 1,     // an unexpected error inside the program (a defect: please report it)
+  exit_bad_input = 2,    // a flag, value, combination or restart file refused: nothing written
+  exit_output = 3,       // an output could not be written; finished outputs kept, named
+  exit_watchdog = 4,     // the watchdog stopped the run: diagnostic.json, last good checkpoint
+  exit_interrupted = 5,  // SIGINT or SIGTERM: checkpoint and outputs so far, marked incomplete
+  exit_failed = 6        // the run could not go on (the bed did not settle, say)
+};
+
+/// The table above, for --help.
+inline constexpr const char* exit_status_help =
+    "Exit status: 0 done; 1 internal error; 2 bad input (nothing written); 3 an output could "
+    "not be written (finished outputs kept under the names the message gives); 4 stopped by the "
+    "watchdog (DIR/diagnostic.json, last good checkpoint); 5 interrupted by SIGINT/SIGTERM "
+    "(checkpoint and outputs so far, marked incomplete; --restart continues); 6 the run failed "
+    "(the bed did not settle, say).";
+
+/// The files this program writes in its output directory (and its vtk/ folder): what
+/// --overwrite clears, and nothing else.
+inline const std::vector<std::string>& output_files() {
+  static const std::vector<std::string> names = {
+      "profiles.csv", "timeseries.csv", "fit.csv",         "summary.json",
+      "command.txt",  "checkpoint.bin", "diagnostic.json", "vtk"};
+  return names;
+}
+
 struct Protocol {
   double spinup = 1.0;            // s of coupled flow before looking for a steady state
   double duration = 5.0;          // s of averaging
@@ -30,7 +59,7 @@ struct Protocol {
   int batches = 10;
   int threads = bedload::parallel::thread_count();  // OMP_NUM_THREADS, else every core
   double vtk_every = 0.0;
-  double samples_per_period = 1;  // per preset below; see docs/simulation.md
+  int samples_per_period = 1;  // per preset below; see docs/simulation.md
   double checkpoint_every = 0.0;
   double shear_rate_window = 1.0 / 6.0;  // half-width of the γ̇ regression, in d
   double min_inertial_number = 1e-3;     // smallest I of a dense point in the fits
@@ -106,6 +135,161 @@ inline void apply_preset(const std::string& name, SimulationConfig& c, Protocol&
   }
 }
 
+/// A flag whose value is a number: its name, its help, where the value lives (in the flag's
+/// unit: lengths in d are scaled by the diameter when applied), and the name the library's
+/// checks give the quantity, so that a refusal names the flag the user typed.
+struct NumericFlag {
+  const char* name;
+  const char* help;
+  const char* parameter;  // SimulationConfig's or the protocol's name of the quantity
+  bool in_d;              // given in grain diameters
+  double* (*field)(SimulationConfig&, Protocol&);
+};
+
+/// Every numeric flag.
+inline const std::vector<NumericFlag>& numeric_flags() {
+  using C = SimulationConfig;
+  using P = Protocol;
+  static const std::vector<NumericFlag> flags = {
+      {"diameter", "grain diameter d, m", "diameter", false, [](C& c, P&) { return &c.diameter; }},
+      {"particle-density", "grain density, kg/m^3", "particle_density", false,
+       [](C& c, P&) { return &c.particle_density; }},
+      {"fluid-density", "fluid density, kg/m^3", "fluid_density", false,
+       [](C& c, P&) { return &c.fluid.density; }},
+      {"viscosity", "kinematic viscosity, m^2/s", "kinematic_viscosity", false,
+       [](C& c, P&) { return &c.fluid.kinematic_viscosity; }},
+      {"restitution", "normal restitution e_n, (0, 1]", "restitution", false,
+       [](C& c, P&) { return &c.restitution; }},
+      {"friction", "Coulomb friction coefficient", "friction", false,
+       [](C& c, P&) { return &c.friction; }},
+      {"stiffness", "normal stiffness k_n, N/m (0: the rigid-grain rule, see --stiffness-rule)",
+       "normal_stiffness", false, [](C& c, P&) { return &c.normal_stiffness; }},
+      {"slope", "slope angle, rad", "slope", false, [](C& c, P&) { return &c.slope; }},
+      {"length", "periodic length l_x, in d", "length_x", true,
+       [](C& c, P&) { return &c.length_x; }},
+      {"width", "periodic width l_y, in d", "length_y", true, [](C& c, P&) { return &c.length_y; }},
+      {"layers", "mobile layers", "layers", false, [](C& c, P&) { return &c.layers; }},
+      {"phi-max", "packing fraction that counts the grains (and sets P_max of the stiffness rule)",
+       "phi_max", false, [](C& c, P&) { return &c.phi_max; }},
+      {"mixing-phi-max", "phi_max of the Li & Sawamoto mixing length (default: --phi-max)",
+       "mixing_phi_max", false, [](C& c, P&) { return &c.mixing_phi_max; }},
+      {"drag-inertial", "inertial constant a of the drag, C_D = (a + b/Re)(1 - phi)^-n",
+       "drag_inertial", false, [](C& c, P&) { return &c.drag_inertial; }},
+      {"drag-viscous", "viscous constant b of the drag", "drag_viscous", false,
+       [](C& c, P&) { return &c.drag_viscous; }},
+      {"drag-exponent", "hindrance exponent n of the drag", "drag_exponent", false,
+       [](C& c, P&) { return &c.drag_exponent; }},
+      {"water-depth", "water depth above the mobile layers, in d", "water_depth", false,
+       [](C& c, P&) { return &c.water_depth; }},
+      {"dz", "fluid cells and averaging slabs, in d", "dz", true, [](C& c, P&) { return &c.dz; }},
+      {"coupling-period", "coupling period, s", "coupling_period", false,
+       [](C& c, P&) { return &c.coupling_period; }},
+      {"dt", "DEM time step, s (0: contact time / steps-per-contact)", "time_step", false,
+       [](C& c, P&) { return &c.time_step; }},
+      {"steps-per-contact", "DEM steps per contact (>= 5)", "steps_per_contact", false,
+       [](C& c, P&) { return &c.steps_per_contact; }},
+      {"skin", "Verlet skin of the neighbor list, in d (0: 0.25)", "skin", true,
+       [](C& c, P&) { return &c.skin; }},
+      {"fluid-dt", "fluid time step, s", "fluid_time_step", false,
+       [](C& c, P&) { return &c.fluid_time_step; }},
+      {"spinup", "coupled flow before the steady-state search, s", "spinup", false,
+       [](C&, P& p) { return &p.spinup; }},
+      {"duration", "averaging time, s", "duration", false, [](C&, P& p) { return &p.duration; }},
+      {"steady-window", "windows compared to detect a steady transport rate, s", "steady-window",
+       false, [](C&, P& p) { return &p.steady_window; }},
+      {"max-steady-wait", "longest wait for a steady state after the spin-up, s (0: none)",
+       "max-steady-wait", false, [](C&, P& p) { return &p.max_steady_wait; }},
+      {"vtk-every", "interval of VTK particle snapshots, s (0: none)", "vtk-every", false,
+       [](C&, P& p) { return &p.vtk_every; }},
+      {"checkpoint-every", "interval of checkpoints (DIR/checkpoint.bin), s (0: none)",
+       "checkpoint-every", false, [](C&, P& p) { return &p.checkpoint_every; }},
+      {"shear-rate-window",
+       "half-width of the local linear regression giving the shear rate, in d (0: central "
+       "differences)",
+       "shear-rate-window", false, [](C&, P& p) { return &p.shear_rate_window; }},
+      {"min-inertial-number", "smallest I of a dense point in the mu(I) and phi(I) fits",
+       "min-inertial-number", false, [](C&, P& p) { return &p.min_inertial_number; }},
+      {"inject-nan-at",
+       "testing aid: at this flow time (s) set one grain's velocity to NaN, so that the watchdog "
+       "stops the run (DIR/diagnostic.json)",
+       "inject-nan-at", false, [](C&, P& p) { return &p.inject_nan_at; }}};
+  return flags;
+}
+
+/// The value of \p flag in \p c and \p p, in the flag's unit.
+inline double flag_value(const NumericFlag& flag, const SimulationConfig& c, const Protocol& p) {
+  auto cc = c;
+  auto pp = p;
+  const double v = *flag.field(cc, pp);
+  return flag.in_d ? v / c.diameter : v;
+}
+
+/// A flag whose value is one of a few words.
+struct ChoiceFlag {
+  const char* name;
+  const char* help;
+  std::vector<std::string> choices;
+  std::string (*get)(const SimulationConfig&, const Protocol&);
+  void (*set)(SimulationConfig&, Protocol&, const std::string&);
+};
+
+/// Every such flag but --preset and --conventions.
+inline const std::vector<ChoiceFlag>& choice_flags() {
+  using C = SimulationConfig;
+  using P = Protocol;
+  using Start = bedload::fluid::LiSawamoto::Start;
+  static const std::vector<ChoiceFlag> flags = {
+      {"mixing-start",
+       "where the Li & Sawamoto integral starts: wall (each cell denser than phi_max adds "
+       "nothing) or above-packed (above the highest cell with phi >= phi_max, as Yade)",
+       {"wall", "above-packed"},
+       [](const C& c, const P&) {
+         return std::string(c.mixing_start == Start::wall ? "wall" : "above-packed");
+       },
+       [](C& c, P&, const std::string& v) {
+         c.mixing_start = v == "wall" ? Start::wall : Start::above_packed;
+       }},
+      {"stiffness-rule",
+       "with --stiffness 0: pair (a pair's k_n = 1e4 P_max d) or grains-in-series (each "
+       "grain's, a pair half of it, as Yade's ViscElMat)",
+       {"pair", "grains-in-series"},
+       [](const C& c, const P&) {
+         return std::string(c.stiffness_rule == bedload::StiffnessRule::pair ? "pair"
+                                                                             : "grains-in-series");
+       },
+       [](C& c, P&, const std::string& v) {
+         c.stiffness_rule =
+             v == "pair" ? bedload::StiffnessRule::pair : bedload::StiffnessRule::grains_in_series;
+       }},
+      {"floor",
+       "a flat floor at z = 0 under the rough bed: none, wall, or wall-half-mass (Yade's "
+       "damping, effective mass m/2)",
+       {"none", "wall", "wall-half-mass"},
+       [](const C& c, const P&) {
+         return std::string(c.floor == bedload::BedFloor::none   ? "none"
+                            : c.floor == bedload::BedFloor::wall ? "wall"
+                                                                 : "wall-half-mass");
+       },
+       [](C& c, P&, const std::string& v) {
+         c.floor = v == "none"   ? bedload::BedFloor::none
+                   : v == "wall" ? bedload::BedFloor::wall
+                                 : bedload::BedFloor::wall_half_mass;
+       }},
+      {"fluid-velocity-at-grain",
+       "interpolated (linear between the column's nodes) or cell (the cell holding the centre, "
+       "as Yade)",
+       {"interpolated", "cell"},
+       [](const C& c, const P&) { return std::string(c.cell_velocity ? "cell" : "interpolated"); },
+       [](C& c, P&, const std::string& v) { c.cell_velocity = v == "cell" ? 1 : 0; }},
+      {"deposition",
+       "settle (until the bed rests) or yade (damped for sqrt(2 H/(g cos alpha)), then 1 s of "
+       "fluid alone, then the flow)",
+       {"settle", "yade"},
+       [](const C&, const P& p) { return p.deposition; },
+       [](C&, P& p, const std::string& v) { p.deposition = v; }}};
+  return flags;
+}
+
 /// Everything the command line decides.
 struct Options {
   std::string preset;
@@ -113,55 +297,204 @@ struct Options {
   SimulationConfig c;
   Protocol p;
   std::optional<std::string> restart;
+  bool overwrite = false;
+  // The flags given, as typed (name without "--" -> value), for a restart's checks.
+  std::map<std::string, std::string> given;
+  std::string command_line;  // the arguments, each quoted where the shell would need it
 };
 
+namespace detail {
+
+// The argument \p a as a shell would need it written.
+inline std::string quoted(const std::string& a) {
+  if (!a.empty() && a.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                        "0123456789-_=./:+,") == std::string::npos) {
+    return a;
+  }
+  std::string q = "'";
+  for (char ch : a)
+    q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+
+// An integer flag's text as an integer in [lo, hi], or a refusal naming the flag.
+inline long long integer(const std::string& flag, const std::string& text, long long lo,
+                         long long hi) {
+  std::size_t used = 0;
+  long long v = 0;
+  bool ok = !text.empty() && text.find_first_of(" \t\n") == std::string::npos;
+  if (ok) {
+    try {
+      v = std::stoll(text, &used, 10);
+    } catch (const std::exception&) {
+      ok = false;
+    }
+  }
+  if (!ok || used != text.size() || v < lo || v > hi) {
+    throw bedload::ParameterError(
+        "--" + flag, text,
+        "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  }
+  return v;
+}
+
+}  // namespace detail
+
+/// The message for a refused parameter: the flag the user typed and its unit when the
+/// parameter has one, then the library's own words.
+inline std::string describe(const bedload::ParameterError& e, const Options* o = nullptr) {
+  for (const auto& flag : numeric_flags()) {
+    if (e.parameter() != flag.parameter && e.parameter() != flag.name) continue;
+    std::string text = "--" + std::string(flag.name);
+    if (o != nullptr) {
+      const auto typed = o->given.find(flag.name);
+      if (typed != o->given.end()) text += " " + typed->second;
+      if (flag.in_d) text += " (in d)";
+    }
+    return text + ": " + e.what();
+  }
+  if (e.parameter() == "seed" || e.parameter() == "threads" || e.parameter() == "batches" ||
+      e.parameter() == "samples-per-period" || e.parameter() == "out" ||
+      e.parameter() == "restart" || e.parameter() == "preset") {
+    return "--" + e.parameter() + ": " + e.what();
+  }
+  return e.what();
+}
+
+/// Every check of \p o that needs no file written: the configuration, the protocol and their
+/// combinations, the restart file, and the output directory (a directory or nothing at that
+/// path, under a directory; empty unless --overwrite or --restart). Throws ParameterError
+/// naming the flag.
+inline void validate(const Options& o) {
+  const SimulationConfig& c = o.c;
+  const Protocol& p = o.p;
+  c.validate();
+  bedload::require_non_negative("spinup", p.spinup);
+  bedload::require_positive("duration", p.duration);
+  bedload::require_positive("steady-window", p.steady_window);
+  bedload::require_non_negative("max-steady-wait", p.max_steady_wait);
+  bedload::require_non_negative("vtk-every", p.vtk_every);
+  bedload::require_in_range("threads", p.threads, 1, 1024);
+  bedload::require_in_range("batches", p.batches, 2, 100000);
+  bedload::require_in_range("samples-per-period", p.samples_per_period, 1, 100000);
+  bedload::require_non_negative("checkpoint-every", p.checkpoint_every);
+  bedload::require_in_range("shear-rate-window", p.shear_rate_window, 0.0, 10.0);
+  bedload::require_in_range("min-inertial-number", p.min_inertial_number, 0.0, 10.0,
+                            bedload::Bounds::left_open);
+  if (o.given.count("inject-nan-at"))
+    bedload::require_non_negative("inject-nan-at", p.inject_nan_at);
+  if (o.restart && !fs::is_regular_file(*o.restart))
+    throw bedload::ParameterError("restart", *o.restart, "an existing checkpoint file");
+  if (p.duration < p.batches * c.coupling_period) {
+    bedload::throw_parameter_error(
+        "duration", p.duration,
+        ">= batches x coupling-period = " +
+            bedload::detail::format_value(p.batches * c.coupling_period) + " s");
+  }
+  if (p.out.empty()) throw bedload::ParameterError("out", "''", "a directory path");
+  const fs::path out(p.out);
+  if (fs::exists(out)) {
+    if (!fs::is_directory(out))
+      throw bedload::ParameterError("out", p.out, "a directory (a file of that name exists)");
+    if (!o.overwrite && !o.restart && !fs::is_empty(out)) {
+      throw bedload::ParameterError(
+          "out", p.out,
+          "a new or empty directory (this one holds files: give --overwrite to replace this "
+          "program's outputs there, or another directory)");
+    }
+  } else {
+    // The directory will be made under its nearest existing ancestor, which must be one.
+    fs::path above = fs::absolute(out).parent_path();
+    while (!above.empty() && !fs::exists(above) && above != above.root_path())
+      above = above.parent_path();
+    if (!fs::is_directory(above)) {
+      throw bedload::ParameterError(
+          "out", p.out, "a path under a directory ('" + above.string() + "' is not one)");
+    }
+  }
+}
+
+/// A restart continues the checkpoint's run: the configuration and protocol are the saved
+/// ones (\p saved_c, \p saved_p, made from \p saved_preset and \p saved_conventions), and a
+/// flag of \p o that would change them is refused by name, but for those safe to change: the
+/// threads, the checkpoint and VTK intervals, the output directory, the testing aid
+/// --inject-nan-at, and, while the checkpoint is before the averaging (\p averaging false), a
+/// longer --duration with any --batches. Once the averaging has begun its samples are binned
+/// into batches cut from the duration, so neither may change. Returns the options to run.
+inline Options merge_restart(const Options& o, const SimulationConfig& saved_c,
+                             const Protocol& saved_p, const std::string& saved_preset,
+                             const std::string& saved_conventions, bool averaging) {
+  Options m = o;
+  m.c = saved_c;
+  m.p = saved_p;
+  m.preset = saved_preset;
+  m.conventions = saved_conventions;
+  m.p.threads = o.p.threads;
+  m.p.out = o.p.out;
+  m.p.checkpoint_every = o.p.checkpoint_every;
+  m.p.vtk_every = o.p.vtk_every;
+  m.p.inject_nan_at = o.p.inject_nan_at;
+  auto refuse = [](const std::string& flag, const std::string& given, const std::string& saved) {
+    throw bedload::ParameterError("--" + flag, given,
+                                  saved + ", the checkpoint's (a restart continues its run)");
+  };
+  const auto given = [&](const char* name) { return o.given.count(name) != 0; };
+  if (given("preset") && o.preset != saved_preset) refuse("preset", o.preset, saved_preset);
+  if (given("conventions") && o.conventions != saved_conventions)
+    refuse("conventions", o.conventions, saved_conventions);
+  for (const auto& flag : numeric_flags()) {
+    const std::string name = flag.name;
+    if (!given(flag.name) || name == "checkpoint-every" || name == "vtk-every" ||
+        name == "inject-nan-at" || name == "duration")
+      continue;
+    const double typed = flag_value(flag, o.c, o.p);
+    const double saved = flag_value(flag, saved_c, saved_p);
+    if (!(typed == saved || (std::isnan(typed) && std::isnan(saved))))
+      refuse(name, o.given.at(name), bedload::detail::format_value(saved));
+  }
+  for (const auto& flag : choice_flags()) {
+    if (given(flag.name) && flag.get(o.c, o.p) != flag.get(saved_c, saved_p))
+      refuse(flag.name, o.given.at(flag.name), flag.get(saved_c, saved_p));
+  }
+  if (given("seed") && o.c.seed != saved_c.seed)
+    refuse("seed", o.given.at("seed"), std::to_string(saved_c.seed));
+  if (given("samples-per-period") && o.p.samples_per_period != saved_p.samples_per_period)
+    refuse("samples-per-period", o.given.at("samples-per-period"),
+           std::to_string(saved_p.samples_per_period));
+  // The duration and the batches: the checkpoint's, or before the averaging a longer duration.
+  const bool duration = given("duration") && o.p.duration != saved_p.duration;
+  const bool batches = given("batches") && o.p.batches != saved_p.batches;
+  if (duration || batches) {
+    const std::string flag = duration ? "duration" : "batches";
+    if (averaging) {
+      refuse(flag, o.given.at(flag),
+             (duration ? bedload::detail::format_value(saved_p.duration)
+                       : std::to_string(saved_p.batches)) +
+                 " (the averaging has begun: its batches are cut)");
+    }
+    if (duration && !(o.p.duration > saved_p.duration)) {
+      refuse("duration", o.given.at("duration"),
+             "> " + bedload::detail::format_value(saved_p.duration) + " (only a longer one)");
+    }
+    m.p.duration = duration ? o.p.duration : saved_p.duration;
+    m.p.batches = batches ? o.p.batches : saved_p.batches;
+  }
+  validate(m);
+  return m;
+}
+
 /// Parse and check the command line: the options, or the exit status to end with after the
-/// messages written to \p out and \p err (0 after --help, 2 for a bad flag or value). Throws
-/// nothing.
+/// messages written to \p out and \p err (0 after --help or --version, exit_bad_input for any
+/// bad flag, value or combination). Writes no file. Throws nothing.
 inline std::variant<Options, int> parse_options(int argc, const char* const* argv,
                                                 std::ostream& out, std::ostream& err) {
   CLI::App app{
-      "Run the bedload rheometer: DEM grains under a 1D turbulent flow, averaged depth profiles"};
+      "Run the bedload rheometer: DEM grains under a 1D turbulent flow, averaged depth profiles. "
+      "Defaults shown are the quick preset's; another preset or --conventions yade sets its "
+      "own, and every flag given overrides them."};
+  app.footer(exit_status_help);
+  app.set_version_flag("--version", std::string("bedload_rheometer ") + bedload::version_string);
   std::string preset = "quick";
-  std::map<std::string, std::optional<double>> value;  // every numeric flag, to override the preset
-  const std::vector<std::pair<std::string, std::string>> numeric = {
-      {"diameter", "grain diameter d, m"},
-      {"particle-density", "grain density, kg/m^3"},
-      {"fluid-density", "fluid density, kg/m^3"},
-      {"viscosity", "kinematic viscosity, m^2/s"},
-      {"restitution", "normal restitution e_n, (0, 1]"},
-      {"friction", "Coulomb friction coefficient"},
-      {"stiffness", "normal stiffness k_n, N/m (0: rigid-grain rule 1e4 P_max d)"},
-      {"slope", "slope angle, rad"},
-      {"length", "periodic length l_x, in d"},
-      {"width", "periodic width l_y, in d"},
-      {"layers", "mobile layers"},
-      {"phi-max", "packing fraction that counts the grains (and sets P_max of the stiffness rule)"},
-      {"mixing-phi-max", "phi_max of the Li & Sawamoto mixing length (default: --phi-max)"},
-      {"drag-inertial", "inertial constant a of the drag, C_D = (a + b/Re)(1 - phi)^-n"},
-      {"drag-viscous", "viscous constant b of the drag"},
-      {"drag-exponent", "hindrance exponent n of the drag"},
-      {"water-depth", "water depth above the mobile layers, in d"},
-      {"dz", "fluid cells and averaging slabs, in d"},
-      {"coupling-period", "coupling period, s"},
-      {"dt", "DEM time step, s (default: contact time / steps-per-contact)"},
-      {"steps-per-contact", "DEM steps per contact"},
-      {"skin", "Verlet skin of the neighbor list, in d (0: 0.25)"},
-      {"fluid-dt", "fluid time step, s"},
-      {"spinup", "coupled flow before the steady-state search, s"},
-      {"duration", "averaging time, s"},
-      {"steady-window", "windows compared to detect a steady transport rate, s"},
-      {"max-steady-wait", "longest wait for a steady state after the spin-up, s"},
-      {"vtk-every", "interval of VTK particle snapshots, s (0: none)"},
-      {"samples-per-period", "DEM steps recorded per coupling period for the averages"},
-      {"checkpoint-every", "interval of checkpoints (DIR/checkpoint.bin), s (0: none)"},
-      {"shear-rate-window",
-       "half-width of the local linear regression giving the shear rate, in d (0: central "
-       "differences)"},
-      {"min-inertial-number", "smallest I of a dense point in the mu(I) and phi(I) fits"},
-      {"inject-nan-at",
-       "testing aid: at this flow time (s) set one grain's velocity to NaN, so that the watchdog "
-       "stops the run (DIR/diagnostic.json)"}};
   app.add_option("--preset", preset,
                  "quick, paper-theta-0.25, paper-theta-0.5 or maurin2016-r2d6s2; later flags "
                  "override it")
@@ -172,156 +505,113 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
                  "of the preset; later flags override them")
       ->check(CLI::IsMember({"paper", "yade"}))
       ->capture_default_str();
-  std::optional<std::string> floor;
-  app.add_option("--floor", floor,
-                 "a flat floor at z = 0 under the rough bed: none, wall, or wall-half-mass "
-                 "(Yade's damping, effective mass m/2)")
-      ->check(CLI::IsMember({"none", "wall", "wall-half-mass"}));
-  std::optional<std::string> velocity_at_grain;
-  app.add_option("--fluid-velocity-at-grain", velocity_at_grain,
-                 "interpolated (linear between the column's nodes) or cell (the cell holding "
-                 "the centre, as Yade)")
-      ->check(CLI::IsMember({"interpolated", "cell"}));
-  std::optional<std::string> deposition;
-  app.add_option("--deposition", deposition,
-                 "settle (until the bed rests) or yade (damped for sqrt(2 H/(g cos alpha)), then "
-                 "the flow)")
-      ->check(CLI::IsMember({"settle", "yade"}));
-  for (const auto& [name, help] : numeric)
-    app.add_option("--" + name, value[name], help);
-  std::optional<std::string> mixing_start;
-  app.add_option("--mixing-start", mixing_start,
-                 "where the Li & Sawamoto integral starts: wall (each cell denser than phi_max "
-                 "adds nothing) or above-packed (above the highest cell with phi >= phi_max, as "
-                 "Yade)")
-      ->check(CLI::IsMember({"wall", "above-packed"}));
-  std::optional<std::string> stiffness_rule;
-  app.add_option("--stiffness-rule", stiffness_rule,
-                 "with --stiffness 0: pair (a pair's k_n = 1e4 P_max d) or grains-in-series "
-                 "(each grain's, a pair half of it, as Yade's ViscElMat)")
-      ->check(CLI::IsMember({"pair", "grains-in-series"}));
-  std::optional<std::int64_t> seed;  // signed, so that a negative seed is refused, not wrapped
-  std::optional<int> threads;
-  std::optional<int> batches;
-  std::optional<std::string> out_dir;
-  app.add_option("--seed", seed, "random seed of the bed, 0 to 2^63 - 1");
+  SimulationConfig quick_c;
+  Protocol quick_p;
+  apply_preset("quick", quick_c, quick_p);
+  std::map<std::string, std::optional<double>> value;
+  for (const auto& flag : numeric_flags()) {
+    auto* option = app.add_option("--" + std::string(flag.name), value[flag.name], flag.help);
+    const double v = flag_value(flag, quick_c, quick_p);
+    option->default_str(std::isnan(v) ? std::string("unset") : bedload::detail::format_value(v));
+  }
+  std::map<std::string, std::optional<std::string>> choice;
+  for (const auto& flag : choice_flags()) {
+    app.add_option("--" + std::string(flag.name), choice[flag.name], flag.help)
+        ->check(CLI::IsMember(flag.choices))
+        ->default_str(flag.get(quick_c, quick_p));
+  }
+  std::optional<std::string> seed, threads, batches, samples;
+  app.add_option("--seed", seed, "random seed of the bed, an integer in [0, 2^63 - 1]")
+      ->default_str(std::to_string(quick_c.seed));
   app.add_option("--threads", threads,
-                 "threads (OpenMP; default OMP_NUM_THREADS or every core); the DEM step gives "
-                 "the same bits for any count");
-  app.add_option("--batches", batches, "batches for the standard errors, >= 2");
-  app.add_option("--out", out_dir, "output directory");
+                 "threads (OpenMP; default OMP_NUM_THREADS or every core); a run gives the same "
+                 "bits for any count")
+      ->default_str(std::to_string(quick_p.threads));
+  app.add_option("--batches", batches, "batches for the standard errors, an integer >= 2")
+      ->default_str(std::to_string(quick_p.batches));
+  app.add_option("--samples-per-period", samples,
+                 "DEM steps recorded per coupling period for the averages, an integer >= 1")
+      ->default_str(std::to_string(quick_p.samples_per_period));
+  std::optional<std::string> out_dir;
+  app.add_option("--out", out_dir, "output directory (new or empty, or see --overwrite)")
+      ->default_str(quick_p.out);
+  bool overwrite = false;
+  app.add_flag("--overwrite", overwrite,
+               "replace this program's files in a non-empty --out (and nothing else there)");
   std::optional<std::string> restart;
-  app.add_option("--restart", restart, "continue the run saved in this checkpoint (same flags)");
+  app.add_option("--restart", restart,
+                 "continue the run saved in this checkpoint: its configuration is the "
+                 "checkpoint's; only --threads, --checkpoint-every, --vtk-every, --out, "
+                 "--inject-nan-at and a longer --duration with --batches in proportion may "
+                 "differ");
   try {
     app.parse(argc, argv);
+  } catch (const CLI::Success& e) {
+    return app.exit(e, out, err);  // --help, --version: exit 0
   } catch (const CLI::ParseError& e) {
-    return app.exit(e, out, err);
+    app.exit(e, out, err);
+    return exit_bad_input;
   }
 
-  SimulationConfig c;
-  Protocol p;
+  Options o;
+  for (int k = 1; k < argc; ++k)
+    o.command_line += (k > 1 ? " " : "") + detail::quoted(argv[k]);
+  for (const auto& [name, v] : value)
+    if (v) o.given[name] = bedload::detail::format_value(*v);
+  for (const auto& [name, v] : choice)
+    if (v) o.given[name] = *v;
+  for (const auto& [name, v] :
+       std::map<std::string, const std::optional<std::string>*>{{"seed", &seed},
+                                                                {"threads", &threads},
+                                                                {"batches", &batches},
+                                                                {"samples-per-period", &samples},
+                                                                {"out", &out_dir},
+                                                                {"restart", &restart}})
+    if (*v) o.given[name] = **v;
+  if (app.count("--preset")) o.given["preset"] = preset;
+  if (app.count("--conventions")) o.given["conventions"] = conventions;
+  SimulationConfig& c = o.c;
+  Protocol& p = o.p;
   try {
     apply_preset(preset, c, p);
     if (conventions == "yade") apply_yade_conventions(c, p);
-    const double d0 = value["diameter"].value_or(c.diameter);
-    auto set = [&](const char* name, double& target, double scale = 1.0) {
-      if (value[name]) target = *value[name] * scale;
-    };
     // Lengths given in d follow the (possibly changed) diameter.
+    const double d0 = value["diameter"].value_or(c.diameter);
     c.length_x = c.length_x / c.diameter * d0;
     c.length_y = c.length_y / c.diameter * d0;
     c.dz = c.dz / c.diameter * d0;
+    c.skin = c.skin / c.diameter * d0;
     c.diameter = d0;
-    set("particle-density", c.particle_density);
-    set("fluid-density", c.fluid.density);
-    set("viscosity", c.fluid.kinematic_viscosity);
-    set("restitution", c.restitution);
-    set("friction", c.friction);
-    set("stiffness", c.normal_stiffness);
-    set("slope", c.slope);
-    set("length", c.length_x, d0);
-    set("width", c.length_y, d0);
-    set("layers", c.layers);
-    set("phi-max", c.phi_max);
-    set("mixing-phi-max", c.mixing_phi_max);
-    set("drag-inertial", c.drag_inertial);
-    set("drag-viscous", c.drag_viscous);
-    set("drag-exponent", c.drag_exponent);
-    if (mixing_start) {
-      c.mixing_start = *mixing_start == "wall" ? bedload::fluid::LiSawamoto::Start::wall
-                                               : bedload::fluid::LiSawamoto::Start::above_packed;
+    for (const auto& flag : numeric_flags()) {
+      if (value[flag.name]) *flag.field(c, p) = *value[flag.name] * (flag.in_d ? d0 : 1.0);
     }
-    if (floor) {
-      c.floor = *floor == "none"   ? bedload::BedFloor::none
-                : *floor == "wall" ? bedload::BedFloor::wall
-                                   : bedload::BedFloor::wall_half_mass;
+    for (const auto& flag : choice_flags()) {
+      if (choice[flag.name]) flag.set(c, p, *choice[flag.name]);
     }
-    if (velocity_at_grain) c.cell_velocity = *velocity_at_grain == "cell" ? 1 : 0;
-    if (deposition) p.deposition = *deposition;
-    if (stiffness_rule) {
-      c.stiffness_rule = *stiffness_rule == "pair" ? bedload::StiffnessRule::pair
-                                                   : bedload::StiffnessRule::grains_in_series;
+    if (seed) c.seed = static_cast<std::uint64_t>(detail::integer("seed", *seed, 0, INT64_MAX));
+    if (threads) p.threads = static_cast<int>(detail::integer("threads", *threads, 1, 1024));
+    if (batches) p.batches = static_cast<int>(detail::integer("batches", *batches, 2, 100000));
+    if (samples) {
+      p.samples_per_period =
+          static_cast<int>(detail::integer("samples-per-period", *samples, 1, 100000));
     }
-    set("water-depth", c.water_depth);
-    set("dz", c.dz, d0);
-    set("coupling-period", c.coupling_period);
-    set("dt", c.time_step);
-    set("steps-per-contact", c.steps_per_contact);
-    set("skin", c.skin, d0);
-    set("fluid-dt", c.fluid_time_step);
-    set("spinup", p.spinup);
-    set("duration", p.duration);
-    set("steady-window", p.steady_window);
-    set("max-steady-wait", p.max_steady_wait);
-    set("vtk-every", p.vtk_every);
-    set("samples-per-period", p.samples_per_period);
-    set("checkpoint-every", p.checkpoint_every);
-    set("shear-rate-window", p.shear_rate_window);
-    set("min-inertial-number", p.min_inertial_number);
-    set("inject-nan-at", p.inject_nan_at);
-    if (seed) {
-      if (*seed < 0) {
-        throw bedload::ParameterError("seed", std::to_string(*seed), "[0, 2^63 - 1]");
-      }
-      c.seed = static_cast<std::uint64_t>(*seed);
-    }
-    if (threads) p.threads = *threads;
-    if (batches) p.batches = *batches;
     if (out_dir) p.out = *out_dir;
-    // Everything is checked before anything is written.
-    c.validate();
-    bedload::require_non_negative("spinup", p.spinup);
-    bedload::require_positive("duration", p.duration);
-    bedload::require_positive("steady-window", p.steady_window);
-    bedload::require_non_negative("max-steady-wait", p.max_steady_wait);
-    bedload::require_non_negative("vtk-every", p.vtk_every);
-    bedload::require_in_range("threads", p.threads, 1, 1024);
-    bedload::require_in_range("batches", p.batches, 2, 100000);
-    bedload::require_in_range("samples-per-period", p.samples_per_period, 1, 100000);
-    bedload::require_non_negative("checkpoint-every", p.checkpoint_every);
-    bedload::require_in_range("shear-rate-window", p.shear_rate_window, 0.0, 10.0);
-    bedload::require_in_range("min-inertial-number", p.min_inertial_number, 0.0, 10.0,
-                              bedload::Bounds::left_open);
-    if (value["inject-nan-at"]) bedload::require_non_negative("inject-nan-at", p.inject_nan_at);
-    if (restart && !fs::is_regular_file(*restart))
-      throw bedload::ParameterError("restart", *restart, "an existing checkpoint file");
-    if (p.duration < p.batches * c.coupling_period) {
-      bedload::throw_parameter_error(
-          "duration", p.duration,
-          ">= batches x coupling-period = " +
-              bedload::detail::format_value(p.batches * c.coupling_period) + " s");
-    }
-    if (fs::exists(p.out) && !fs::is_directory(p.out)) {
-      throw bedload::ParameterError("out", p.out, "a directory (a file of that name exists)");
-    }
+    o.preset = preset;
+    o.conventions = conventions;
+    o.restart = restart;
+    o.overwrite = overwrite;
+    validate(o);
+  } catch (const bedload::ParameterError& e) {
+    err << "bedload_rheometer: " << describe(e, &o) << '\n';
+    return exit_bad_input;
   } catch (const bedload::Error& e) {
     err << "bedload_rheometer: " << e.what() << '\n';
-    return 2;
+    return exit_bad_input;
   } catch (const std::exception& e) {  // a path the file system cannot even look at, say
     err << "bedload_rheometer: " << e.what() << '\n';
-    return 2;
+    return exit_bad_input;
   }
-  return Options{preset, conventions, c, p, restart};
+  return o;
 }
 
 }  // namespace bedload_rheometer

@@ -295,6 +295,7 @@ class Simulation {
                   averaging::ContactSharing::grain_volume),
         m_contacts(m_dem.particles()) {
     m_first_fluid_slab = static_cast<std::size_t>(std::llround(-m_grid.bottom() / m_grid.dz()));
+    m_grain_drag.assign(m_dem.particles().size(), 0.0);  // no drag before the first period
     // A given time step must resolve the contact (SimulationConfig::min_steps_per_contact).
     const double steps = m_dem.contact_time() / m_dem.time_step();
     if (config.time_step > 0.0 && steps < SimulationConfig::min_steps_per_contact) {
@@ -645,6 +646,16 @@ class Simulation {
     w.put(m_drag_from_fluid);
     if constexpr (!std::is_same_v<std::decay_t<Extra>, std::nullptr_t>) extra(w);
     w.write_file(path, checkpoint_version);
+  }
+
+  /// \brief The configuration a checkpoint was written for, read from its head alone (the file
+  /// is checked whole: its format, length and checksum). Throws Error for a file that is not a
+  /// checkpoint of this version, or is damaged.
+  [[nodiscard]] static SimulationConfig checkpoint_config(const std::filesystem::path& path) {
+    io::BinaryReader r(path, checkpoint_version);
+    SimulationConfig saved;
+    r.get(saved);
+    return saved;
   }
 
   /// \brief Restore a state written by save_checkpoint() for the same configuration; \p extra,

@@ -114,8 +114,8 @@ set(cases
   "${files}/garbage.bin||not a bedload checkpoint"
   "${files}/empty.bin||not a bedload checkpoint"
   "${files}/a_directory||restart"
-  "${reference}/checkpoint.bin|--seed=2|another configuration"
-  "${reference}/checkpoint.bin|--slope=0.11|another configuration")
+  "${reference}/checkpoint.bin|--seed=2|'--seed' = 2 .*1, the checkpoint's"
+  "${reference}/checkpoint.bin|--slope=0.11|'--slope' = 0.11 .*0.1, the checkpoint's")
 if(HEAD)
   execute_process(COMMAND ${HEAD} -c 100000 ${reference}/checkpoint.bin
                   OUTPUT_FILE ${files}/truncated.bin)
