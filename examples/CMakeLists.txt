@@ -123,7 +123,7 @@ if(BEDLOAD_BUILD_TESTS)
             --batches 2 --out ${CMAKE_CURRENT_BINARY_DIR}/rheometer_yade
     CLEAN ${CMAKE_CURRENT_BINARY_DIR}/rheometer_yade
     FILE ${CMAKE_CURRENT_BINARY_DIR}/rheometer_yade/summary.json
-    MATCH "\"conventions\": \"yade\".*\"deposition\": \"yade\".*\"drag_inertial\": 0.44,.*\"floor\": \"wall-half-mass\".*\"fluid_velocity_at_grain\": \"cell\".*\"mixing_phi_max\": 0.64,.*\"mixing_start\": \"above-packed\".*\"phi_max\": 0.61,.*\"steps_per_contact\": 5.6,.*\"stiffness_rule\": \"grains-in-series\""
+    MATCH "\"conventions\": \"yade\".*\"deposition\": \"yade\".*\"drag_coupling\": \"yade\".*\"drag_inertial\": 0.44,.*\"floor\": \"wall-half-mass\".*\"fluid_velocity_at_grain\": \"cell\".*\"mixing_phi_max\": 0.64,.*\"mixing_start\": \"above-packed\".*\"phi_max\": 0.61,.*\"steps_per_contact\": 5.6,.*\"stiffness_rule\": \"grains-in-series\""
     BOUNDS "slope:0.05:0.05#seed:3:3")
   # Runs a user can trust and repeat: unwritable outputs, restarts that check their flags,
   # SIGTERM, --overwrite, the version and the command line in the outputs.

@@ -76,7 +76,7 @@ struct Protocol {
 // phi_max 0.64 and its integral from above the highest packed cell, the drag constant 0.44,
 // grains in series (half the pair stiffness), Yade's time step (contact time / 5.6), the
 // floor box at z = 0 with its m/2 damping, the fluid velocity of the cell holding a grain's
-// centre and the timed deposition.
+// centre, its implicit drag coupling and the timed deposition.
 inline void apply_yade_conventions(SimulationConfig& c, Protocol& p) {
   c.mixing_phi_max = 0.64;
   c.mixing_start = bedload::fluid::LiSawamoto::Start::above_packed;
@@ -85,6 +85,7 @@ inline void apply_yade_conventions(SimulationConfig& c, Protocol& p) {
   c.steps_per_contact = 5.6;
   c.floor = bedload::BedFloor::wall_half_mass;
   c.cell_velocity = 1;
+  c.drag_coupling = bedload::DragCoupling::yade;
   p.deposition = "yade";
 }
 
@@ -281,6 +282,17 @@ inline const std::vector<ChoiceFlag>& choice_flags() {
        {"interpolated", "cell"},
        [](const C& c, const P&) { return std::string(c.cell_velocity ? "cell" : "interpolated"); },
        [](C& c, P&, const std::string& v) { c.cell_velocity = v == "cell" ? 1 : 0; }},
+      {"drag-coupling",
+       "exact (the fluid loses each cell's drag impulse exactly; stable while the drag relaxes "
+       "the fluid slower than the coupling period) or yade (an implicit sink rho tau u, as "
+       "Yade, stable at any period, not exact)",
+       {"exact", "yade"},
+       [](const C& c, const P&) {
+         return std::string(c.drag_coupling == bedload::DragCoupling::exact ? "exact" : "yade");
+       },
+       [](C& c, P&, const std::string& v) {
+         c.drag_coupling = v == "exact" ? bedload::DragCoupling::exact : bedload::DragCoupling::yade;
+       }},
       {"deposition",
        "settle (until the bed rests) or yade (damped for sqrt(2 H/(g cos alpha)), then 1 s of "
        "fluid alone, then the flow)",

@@ -3,6 +3,7 @@
 /// \brief Simulation<Model>: the coupled DEM / 1D-RANS system of the paper, composed from the
 /// four policies of a Model bundle.
 
+#include <algorithm>
 #include <bedload/analysis/rheology.hpp>
 #include <bedload/averaging/contact_recorder.hpp>
 #include <bedload/averaging/profiles.hpp>
@@ -54,6 +55,20 @@ enum class BedFloor : std::uint64_t {
   wall_half_mass = 2
 };
 
+/// \brief How the fluid takes the drag the grains received (SimulationConfig::drag_coupling).
+enum class DragCoupling : std::uint64_t {
+  /// \brief Exactly: each cell's sink is the drag impulse its grains received over the
+  /// period, so the fluid loses every newton-second the grains gain (to round-off). Explicit in
+  /// the coupling: stable while the drag relaxes the fluid slower than the period, B T < 2 ρ_f ε
+  /// with B the cell's drag coefficient per volume (docs/validation.md).
+  exact = 0,
+  /// \brief As Yade's HydroForceEngine: the sink ρ_f τ u, implicit in u, with τ the drag over
+  /// ρ_f max(|u|, 1e-5 m/s) at the velocity the grains saw, kept within [0, 1/(10 dt_f)].
+  /// Stable for any period; the fluid then loses the grains' drag only while its velocity
+  /// stays what the grains saw, and nothing where the drag is negative.
+  yade = 1
+};
+
 /// \brief Every physical and numerical parameter of a bedload run, SI units.
 struct SimulationConfig {
   /// \brief Grain diameter d, m.
@@ -97,6 +112,8 @@ struct SimulationConfig {
   /// \brief A flat floor at z = 0 under the rough bed (none by default; Yade's scripts put a
   /// box there).
   BedFloor floor = BedFloor::none;
+  /// \brief How the fluid takes the grains' drag (exact by default).
+  DragCoupling drag_coupling = DragCoupling::exact;
   /// \brief Periodic length l_x, m.
   double length_x = 30 * 0.006;
   /// \brief Periodic width l_y, m.
@@ -181,6 +198,10 @@ struct SimulationConfig {
     }
     if (cell_velocity > 1)
       throw_parameter_error("cell_velocity", static_cast<double>(cell_velocity), "0 or 1");
+    if (drag_coupling != DragCoupling::exact && drag_coupling != DragCoupling::yade) {
+      throw_parameter_error("drag_coupling", static_cast<double>(drag_coupling),
+                            "exact (0) or yade (1)");
+    }
     if (floor != BedFloor::none && floor != BedFloor::wall && floor != BedFloor::wall_half_mass) {
       throw_parameter_error("floor", static_cast<double>(floor),
                             "none (0), wall (1) or wall_half_mass (2)");
@@ -413,6 +434,27 @@ class Simulation {
   }
 
  private:
+  // The column over \p duration with the drag the grains received as its sink
+  // (SimulationConfig::drag_coupling).
+  fluid::MomentumBudget advance_column(double duration) {
+    const auto sink = m_drag.sink(duration);
+    if (m_config.drag_coupling == DragCoupling::exact) {
+      return m_column.advance(duration, m_config.fluid_time_step, sink);
+    }
+    // Yade's: the sink ρ_f τ u, implicit, with τ = s/(ρ_f max(|u|, 1e-5 m/s)) from the drag
+    // s and the velocity u the grains saw, kept within [0, 1/(10 dt_f)]; none in the bottom
+    // cell (Yade couples its cells from the second up).
+    const double rho = m_config.fluid.density;
+    const double cap = 1.0 / (10.0 * m_config.fluid_time_step);
+    std::vector<double> implicit(sink.size());
+    const auto u = m_column.velocity();
+    for (std::size_t c = 0; c < sink.size(); ++c) {
+      const double tau = sink[c] / (rho * std::max(std::abs(u[c]), 1e-5));
+      implicit[c] = c == 0 ? 0.0 : rho * std::clamp(tau, 0.0, cap);
+    }
+    return m_column.advance(duration, m_config.fluid_time_step, {}, implicit);
+  }
+
   // The fluid velocity a grain at height \p z feels (SimulationConfig::cell_velocity).
   [[nodiscard]] double velocity_at_grain(double z) const noexcept {
     return m_config.cell_velocity ? m_column.cell_velocity_at(z) : m_column.velocity_at(z);
@@ -464,8 +506,7 @@ class Simulation {
       sample_and_update_phi(false);
       if (!m_samples.empty()) m_profile.contact_stress = m_samples.back().profile.contact_stress;
     }
-    const auto budget =
-        m_column.advance(collected, m_config.fluid_time_step, m_drag.sink(collected));
+    const auto budget = advance_column(collected);
     m_drag_from_fluid += budget.drag_impulse * m_config.length_x * m_config.length_y;
     m_drag.reset();
   }
@@ -578,6 +619,11 @@ class Simulation {
       d.limit = std::isfinite(u[c])
                     ? "|u| <= " + detail::format_value(limit) + " m/s (10 sqrt(2 g H))"
                     : "finite";
+      if (m_config.drag_coupling == DragCoupling::exact) {
+        d.limit += "; the exact drag exchange diverges where a coupling period exceeds "
+                   "2 rho_f eps / B, B the drag coefficient per volume of a dense cell: a shorter "
+                   "coupling_period, or drag_coupling yade, keeps it stable";
+      }
       d.fluid_cell = static_cast<std::int64_t>(c);
       d.z = (static_cast<double>(c) + 0.5) * m_column.cell_size();
       throw WatchdogError(d);

@@ -61,6 +61,7 @@ set(cases
   "--floor=roof|--floor"
   "--fluid-velocity-at-grain=mean|--fluid-velocity-at-grain"
   "--deposition=fast|--deposition"
+  "--drag-coupling=implicit|--drag-coupling"
   "--out=|--out"
   "--out=/etc/passwd/sub|--out")
 set(index 0)

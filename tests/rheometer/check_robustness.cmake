@@ -25,15 +25,7 @@ if(wall LESS 2)
 endif()
 message(STATUS "reference run: ${wall} s")
 
-function(same_outputs a b what)
-  foreach(name profiles.csv timeseries.csv fit.csv)
-    file(SHA256 ${a}/${name} ha)
-    file(SHA256 ${b}/${name} hb)
-    if(NOT ha STREQUAL hb)
-      message(FATAL_ERROR "${what}: ${name} differs from the uninterrupted run's")
-    endif()
-  endforeach()
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/common.cmake)
 
 # 2. Kill at pseudo-random moments (fixed seed: the test is reproducible) between 30% and 95%
 # of the reference wall time, then restart; a kill before the first checkpoint is retried later.

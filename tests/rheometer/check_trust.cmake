@@ -27,15 +27,7 @@ function(json_get out file)
   set(${out} "${value}" PARENT_SCOPE)
 endfunction()
 
-function(same_outputs a b what)
-  foreach(name profiles.csv timeseries.csv fit.csv)
-    file(SHA256 ${a}/${name} ha)
-    file(SHA256 ${b}/${name} hb)
-    if(NOT ha STREQUAL hb)
-      message(FATAL_ERROR "${what}: ${name} differs from the reference run's")
-    endif()
-  endforeach()
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/common.cmake)
 
 # The reference: a short run, checkpointed, on 2 threads.
 set(reference ${WORK_DIR}/reference)
@@ -120,13 +112,10 @@ endforeach()
 set(killed ${WORK_DIR}/killed)
 set(landed FALSE)
 foreach(percent 50 30 70 15 85)
-  math(EXPR ms "${wall} * ${percent} * 10 + 300")
-  math(EXPR seconds "${ms} / 1000")
-  math(EXPR fraction "${ms} % 1000 + 1000")
-  string(SUBSTRING "${fraction}" 1 3 fraction)
+  fraction_of_wall(limit ${wall} ${percent} 300)
   file(REMOVE_RECURSE ${killed})
   execute_process(COMMAND ${RHEOMETER} ${protocol} --checkpoint-every 0.2 --out ${killed}
-                  TIMEOUT ${seconds}.${fraction} RESULT_VARIABLE rc ERROR_QUIET)
+                  TIMEOUT ${limit} RESULT_VARIABLE rc ERROR_QUIET)
   if(EXISTS ${killed}/checkpoint.bin AND NOT EXISTS ${killed}/summary.json)
     set(landed TRUE)
     break()
@@ -154,12 +143,9 @@ message(STATUS "2: 8 changed flags refused by name; a restart on 1 thread gives 
 set(signalled ${WORK_DIR}/signalled)
 set(landed FALSE)
 foreach(percent 60 40 75 25 90)
-  math(EXPR ms "${wall} * ${percent} * 10 + 300")
-  math(EXPR seconds "${ms} / 1000")
-  math(EXPR fraction "${ms} % 1000 + 1000")
-  string(SUBSTRING "${fraction}" 1 3 fraction)
+  fraction_of_wall(limit ${wall} ${percent} 300)
   file(REMOVE_RECURSE ${signalled})
-  execute_process(COMMAND timeout --preserve-status -s TERM ${seconds}.${fraction}
+  execute_process(COMMAND timeout --preserve-status -s TERM ${limit}
                           ${RHEOMETER} ${protocol} --out ${signalled}
                   RESULT_VARIABLE rc ERROR_VARIABLE log)
   if(rc EQUAL 5)
@@ -188,12 +174,9 @@ message(STATUS "8: SIGTERM -> exit 5, incomplete outputs, checkpoint; the restar
 set(early ${WORK_DIR}/early)
 set(landed FALSE)
 foreach(percent 20 12 30 8)
-  math(EXPR ms "${wall} * ${percent} * 10 + 200")
-  math(EXPR seconds "${ms} / 1000")
-  math(EXPR fraction "${ms} % 1000 + 1000")
-  string(SUBSTRING "${fraction}" 1 3 fraction)
+  fraction_of_wall(limit ${wall} ${percent} 200)
   file(REMOVE_RECURSE ${early})
-  execute_process(COMMAND timeout --preserve-status -s TERM ${seconds}.${fraction}
+  execute_process(COMMAND timeout --preserve-status -s TERM ${limit}
                           ${RHEOMETER} --preset quick --spinup 1 --max-steady-wait 0 --threads 2
                           --duration 1 --batches 5 --out ${early}
                   RESULT_VARIABLE rc ERROR_QUIET)

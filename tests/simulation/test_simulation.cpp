@@ -368,6 +368,40 @@ TEST_CASE(
   REQUIRE_NOTHROW(Simulation<PaperModel>(fine));
 }
 
+TEST_CASE(
+    "the exact drag exchange diverges past its coupling period; Yade's implicit one does not") {
+  // In a dense cell the drag relaxes the fluid towards the grains in ρ_f ε / B (B the drag
+  // coefficient per volume, about 9e4 kg/(m³ s) for the bed's grains at 0.1 m/s relative
+  // speed): the exact exchange, explicit over a coupling period T, is stable while
+  // B T < 2 ρ_f ε. At T = 0.05 s (ten times the limit inside the bed) it diverges at once and the
+  // watchdog names the way out; DragCoupling::yade, implicit, stays bounded; the paper's
+  // 0.01 s is within the limit of these beds (every other coupled test).
+  SimulationConfig c = small_config();
+  c.coupling_period = 0.05;
+  Simulation<PaperModel> exact(c);
+  exact.deposit();
+  REQUIRE_THROWS_WITH(
+      [&] {
+        for (int k = 0; k < 20; ++k)
+          exact.advance_period();
+      }(),
+      bedload_test::contains("fluid velocity diverging") &&
+          bedload_test::contains("drag_coupling yade"));
+  c.drag_coupling = DragCoupling::yade;
+  Simulation<PaperModel> yade(c);
+  yade.deposit();
+  double fastest = 0.0;
+  for (int k = 0; k < 40; ++k) {
+    yade.advance_period();
+    for (const double u : yade.column().velocity())
+      fastest = std::max(fastest, std::abs(u));
+  }
+  REQUIRE(fastest < 2.0);  // the clear-water surface velocity of this column is about 1.3 m/s
+  REQUIRE(yade.transport_rate() > 0.0);
+  // Not exact: the fluid's loss follows its own velocity, not the grains' impulse.
+  REQUIRE(yade.drag_impulse_from_fluid() != yade.drag_impulse_to_grains());
+}
+
 TEST_CASE("a run on a floor, its grains re-sorted, restarts from a checkpoint bit for bit") {
   // The floor's tangential springs are one per grain: they must follow the grains through the
   // spatial sort and the checkpoint, or a grain resting on the floor continues differently.
