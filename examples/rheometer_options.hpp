@@ -291,7 +291,8 @@ inline const std::vector<ChoiceFlag>& choice_flags() {
          return std::string(c.drag_coupling == bedload::DragCoupling::exact ? "exact" : "yade");
        },
        [](C& c, P&, const std::string& v) {
-         c.drag_coupling = v == "exact" ? bedload::DragCoupling::exact : bedload::DragCoupling::yade;
+         c.drag_coupling =
+             v == "exact" ? bedload::DragCoupling::exact : bedload::DragCoupling::yade;
        }},
       {"deposition",
        "settle (until the bed rests) or yade (damped for sqrt(2 H/(g cos alpha)), then 1 s of "

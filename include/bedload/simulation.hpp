@@ -620,9 +620,10 @@ class Simulation {
                     ? "|u| <= " + detail::format_value(limit) + " m/s (10 sqrt(2 g H))"
                     : "finite";
       if (m_config.drag_coupling == DragCoupling::exact) {
-        d.limit += "; the exact drag exchange diverges where a coupling period exceeds "
-                   "2 rho_f eps / B, B the drag coefficient per volume of a dense cell: a shorter "
-                   "coupling_period, or drag_coupling yade, keeps it stable";
+        d.limit +=
+            "; the exact drag exchange diverges where a coupling period exceeds "
+            "2 rho_f eps / B, B the drag coefficient per volume of a dense cell: a shorter "
+            "coupling_period, or drag_coupling yade, keeps it stable";
       }
       d.fluid_cell = static_cast<std::int64_t>(c);
       d.z = (static_cast<double>(c) + 0.5) * m_column.cell_size();
