@@ -17,6 +17,24 @@ bedload_add_example(bedload_rheometer bedload_rheometer.cpp)
 bedload_add_example(bedload_fit bedload_fit.cpp)
 
 if(BEDLOAD_BUILD_TESTS)
+  # The examples' shared headers compile on their own, as the library's do (tests/CMakeLists.txt).
+  file(GLOB example_headers CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
+    ${CMAKE_CURRENT_SOURCE_DIR}/*.hpp)
+  set(example_header_sources)
+  foreach(header IN LISTS example_headers)
+    string(MAKE_C_IDENTIFIER ${header} stem)
+    set(source ${CMAKE_CURRENT_BINARY_DIR}/header_check/${stem}.cpp)
+    file(CONFIGURE OUTPUT ${source}
+      CONTENT "#include \"${CMAKE_CURRENT_SOURCE_DIR}/${header}\"\n#include \"${CMAKE_CURRENT_SOURCE_DIR}/${header}\"\n")
+    list(APPEND example_header_sources ${source})
+  endforeach()
+  add_library(bedload_example_header_check OBJECT ${example_header_sources})
+  target_link_libraries(bedload_example_header_check
+    PRIVATE bedload_project_options CLI11::CLI11 nlohmann_json::nlohmann_json)
+  set_target_properties(bedload_example_header_check PROPERTIES EXCLUDE_FROM_ALL ON)
+  add_test(NAME example_headers_compile_alone
+    COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target bedload_example_header_check)
+
   # Each example runs in CTest: once as a user would, with a physical check of what it printed,
   # and with bad input, which must end with a message naming it and a non-zero exit status (2
   # for a parameter the library refuses).

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <bedload/core/parallel.hpp>
 #include <bedload/simulation.hpp>
+#include <bedload/version.hpp>
 #include <cstdint>
 #include <exception>
 #include <filesystem>
