@@ -16,8 +16,10 @@ DATAr2d6s2_Maurinetal2016.py file that Yade ships with its example (read, not co
 Means of theta and q* are taken over the flow-time window [t0, t1] of each time series, with
 standard errors from 5 batch means. The profiles are compared over the transport layer: the
 mean relative difference of v_p and u_f between 10 d and 13 d, and the largest difference of
-phi between 10 d and 11.5 d (the bands of issue 38). Writes OUT/comparison.json and
-OUT/profiles.png.
+phi between 10 d and 11.5 d. Writes OUT/comparison.json, OUT/profiles.png and, in
+OUT/table.md, one row per run: theta and q* with their change from the first --bedload run,
+and the profiles against Yade's (the docs/validation.md table of conventions is made so, each
+run toggling one convention).
 """
 import argparse
 import csv
@@ -123,6 +125,29 @@ def main():
     with open(os.path.join(args.out, "comparison.json"), "w") as f:
         json.dump(report, f, indent=2)
         f.write("\n")
+    labels = list(report["runs"])
+    base = report["runs"][labels[0]]
+    with open(os.path.join(args.out, "table.md"), "w") as f:
+        f.write("| run | theta | change | q* | change | v_p against Yade, 10-13 d | u_f against "
+                "Yade, 10-13 d | phi against Yade, 10-11.5 d |\n"
+                "| --- | --- | --- | --- | --- | --- | --- | --- |\n")
+        y = report["yade"]
+        f.write("| Yade | %.4f ± %.4f | | %.3f ± %.3f | | | | |\n" % (
+            y["shields"]["mean"], y["shields"]["standard_error"], y["transport_rate"]["mean"],
+            y["transport_rate"]["standard_error"]))
+        for label in labels:
+            run = report["runs"][label]
+            row = [label]
+            for key, digits in (("shields", 4), ("transport_rate", 3)):
+                a, b = run[key], base[key]
+                row.append("%.*f ± %.*f" % (digits, a["mean"], digits, a["standard_error"]))
+                row.append("" if run is base else "%+.*f ± %.*f" % (
+                    digits, a["mean"] - b["mean"], digits,
+                    math.hypot(a["standard_error"], b["standard_error"])))
+            row.append("%+.1f%%" % (100 * run["v_p_mean_relative_difference_10_13d"]))
+            row.append("%+.1f%%" % (100 * run["u_f_mean_relative_difference_10_13d"]))
+            row.append("%+.3f" % run["phi_largest_difference_10_11.5d"])
+            f.write("| " + " | ".join(row) + " |\n")
     for label, run in report["runs"].items():
         print("%s: theta %.4f +- %.4f (Yade %.4f +- %.4f), q* %.3f +- %.3f (Yade %.3f +- %.3f); "
               "v_p %+.1f%%, u_f %+.1f%% in 10-13 d, phi %+.3f in 10-11.5 d" % (
