@@ -7,7 +7,7 @@
 //
 // Outputs in --out: command.txt (the command line, written first), profiles.csv
 // (time-averaged, one row per slab, with standard errors, the shear rate, I, μ, the Eq. 12
-// balance and the flow part of each slab), timeseries.csv (t, transport_rate, shields), fit.csv
+// balance and the flow part of each slab), timeseries.csv (t, transport_rate, shields, mixing_start_over_d), fit.csv
 // (μ(I) and φ(I) fitted on the dense part), summary.json (the version, the command line, every
 // parameter, the seed, θ, q*, the balance residual, the fits and how far to trust them, wall
 // time, particle-steps per second, whether the run is complete), VTK snapshots with
@@ -325,11 +325,22 @@ class Rheometer {
     }
   }
 
+  // The height, in d, below which the mixing length is zero: the wall, or with the Li &
+  // Sawamoto integral started above the packed cells (Yade's), the top of the highest cell at
+  // its phi_max, where the turbulence of the column starts.
+  [[nodiscard]] double mixing_start_over_d() const {
+    const auto lm = m_sim.column().mixing_length();
+    std::size_t f = 0;
+    while (f + 1 < lm.size() && lm[f + 1] == 0.0)
+      ++f;
+    return static_cast<double>(f) * m_sim.column().cell_size() / m_o.c.diameter;
+  }
+
   void after_period(const char* phase, double phase_end) {
     const Protocol& p = m_o.p;
     char line[128];
-    std::snprintf(line, sizeof line, "%.6g,%.8g,%.8g\n", m_sim.time() - m_flow_start,
-                  m_sim.transport_rate(), m_sim.shields_number());
+    std::snprintf(line, sizeof line, "%.6g,%.8g,%.8g,%.6g\n", m_sim.time() - m_flow_start,
+                  m_sim.transport_rate(), m_sim.shields_number(), mixing_start_over_d());
     m_timeseries += line;
     if (p.vtk_every > 0 && m_sim.time() >= m_next_vtk) {
       char name[64];
@@ -391,7 +402,7 @@ class Rheometer {
   std::optional<bedload::averaging::TimeAverage> m_average;
   std::optional<bedload::averaging::BatchMeans> m_fluid;
   std::vector<double> m_q_samples;
-  std::string m_timeseries = "t,transport_rate,shields\n";
+  std::string m_timeseries = "t,transport_rate,shields,mixing_start_over_d\n";
   double m_flow_start = 0.0;
   double m_deposition_time = 0.0;
   double m_next_vtk = 0.0;

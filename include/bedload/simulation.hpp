@@ -17,6 +17,7 @@
 #include <bedload/drag/dallavalle_richardson_zaki.hpp>
 #include <bedload/fluid/column.hpp>
 #include <bedload/fluid/fluid_forces.hpp>
+#include <bedload/fluid/implicit_drag.hpp>
 #include <bedload/fluid/laminar.hpp>
 #include <bedload/fluid/li_sawamoto.hpp>
 #include <bedload/io/binary.hpp>
@@ -62,10 +63,12 @@ enum class DragCoupling : std::uint64_t {
   /// the coupling: stable while the drag relaxes the fluid slower than the period, B T < 2 ρ_f ε
   /// with B the cell's drag coefficient per volume (docs/validation.md).
   exact = 0,
-  /// \brief As Yade's HydroForceEngine: the sink ρ_f τ u, implicit in u, with τ the drag over
-  /// ρ_f max(|u|, 1e-5 m/s) at the velocity the grains saw, kept within [0, 1/(10 dt_f)].
+  /// \brief As Yade's HydroForceEngine: the sink ρ_f τ (u − v_p), implicit in u, with v_p the
+  /// cell's grain velocity at the period's end and τ their drag per volume at that instant over
+  /// ρ_f max(|u − v_p|, 1e-5 m/s), u the velocity the grains saw, kept within
+  /// [0, 1/(10 dt_f)]; none in the bottom cell.
   /// Stable for any period; the fluid then loses the grains' drag only while its velocity
-  /// stays what the grains saw, and nothing where the drag is negative.
+  /// relative to the grains stays what they saw, and nothing where the drag is negative.
   yade = 1
 };
 
@@ -441,18 +444,18 @@ class Simulation {
     if (m_config.drag_coupling == DragCoupling::exact) {
       return m_column.advance(duration, m_config.fluid_time_step, sink);
     }
-    // Yade's: the sink ρ_f τ u, implicit, with τ = s/(ρ_f max(|u|, 1e-5 m/s)) from the drag
-    // s and the velocity u the grains saw, kept within [0, 1/(10 dt_f)]; none in the bottom
-    // cell (Yade couples its cells from the second up).
-    const double rho = m_config.fluid.density;
-    const double cap = 1.0 / (10.0 * m_config.fluid_time_step);
-    std::vector<double> implicit(sink.size());
-    const auto u = m_column.velocity();
+    // Yade's (fluid::yade_drag_sink): the drag per volume and v_p of one instant, the profile
+    // the period ends in, so that τ is the drag coefficient of that state (a period's mean
+    // drag over an instant's |u − v_p| would make τ as noisy as the sampled v_p).
+    std::vector<double> drag(sink.size()), grain_velocity(sink.size());
     for (std::size_t c = 0; c < sink.size(); ++c) {
-      const double tau = sink[c] / (rho * std::max(std::abs(u[c]), 1e-5));
-      implicit[c] = c == 0 ? 0.0 : rho * std::clamp(tau, 0.0, cap);
+      drag[c] = m_profile.drag[m_first_fluid_slab + c];
+      grain_velocity[c] = m_profile.velocity[m_first_fluid_slab + c].x();
     }
-    return m_column.advance(duration, m_config.fluid_time_step, {}, implicit);
+    const auto linear = fluid::yade_drag_sink(drag, m_column.velocity(), grain_velocity,
+                                              m_config.fluid.density, m_config.fluid_time_step);
+    return m_column.advance(duration, m_config.fluid_time_step, linear.explicit_part,
+                            linear.implicit_coefficient);
   }
 
   // The fluid velocity a grain at height \p z feels (SimulationConfig::cell_velocity).

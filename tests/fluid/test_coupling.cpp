@@ -9,6 +9,7 @@
 #include <bedload/drag/stokes.hpp>
 #include <bedload/fluid/column.hpp>
 #include <bedload/fluid/fluid_forces.hpp>
+#include <bedload/fluid/implicit_drag.hpp>
 #include <bedload/fluid/li_sawamoto.hpp>
 #include <cmath>
 #include <limits>
@@ -479,4 +480,24 @@ TEST_CASE("the fluid forces taken block by block in the DEM step have the bits o
       REQUIRE(drag_sum > 0.0);  // the fluid drags the grains downstream
     }
   }
+}
+
+TEST_CASE("Yade's implicit drag sink: rho_f tau (u - v_p), tau from the drag the grains saw") {
+  // Hand values, rho_f = 1000, dt_f = 1e-5 s (cap 1e4 1/s): cell 1, drag 100 N/m³ at u = 1.5,
+  // v_p = 1.0: tau = 100/(1000 · 0.5) = 0.2 1/s; cell 2, negative drag: nothing; cell 3, a
+  // grain as fast as the fluid: |u - v_p| is held at 1e-5 and tau at its cap; cell 0 (the
+  // bottom) is never coupled.
+  const std::vector<double> drag = {50.0, 100.0, -20.0, 200.0};
+  const std::vector<double> u = {0.1, 1.5, 2.0, 0.3};
+  const std::vector<double> vp = {0.0, 1.0, 2.5, 0.3};
+  const auto s = bedload::fluid::yade_drag_sink(drag, u, vp, 1000.0, 1e-5);
+  REQUIRE(s.implicit_coefficient == std::vector<double>{0.0, 200.0, 0.0, 1e7});
+  REQUIRE(s.explicit_part[0] == 0.0);
+  REQUIRE(s.explicit_part[1] == Approx(-200.0).epsilon(1e-15));
+  REQUIRE(s.explicit_part[2] == 0.0);
+  REQUIRE(s.explicit_part[3] == Approx(-3e6).epsilon(1e-15));
+  // At the velocity the grains saw, the unclipped sink is their drag; it vanishes where the
+  // fluid moves with the grains (relaxation towards v_p, not towards rest).
+  REQUIRE(s.explicit_part[1] + s.implicit_coefficient[1] * u[1] == Approx(100.0));
+  REQUIRE(s.explicit_part[1] + s.implicit_coefficient[1] * vp[1] == 0.0);
 }
