@@ -16,7 +16,8 @@ DATAr2d6s2_Maurinetal2016.py file that Yade ships with its example (read, not co
 Means of theta and q* are taken over the flow-time window [t0, t1] of each time series, with
 standard errors from 5 batch means. The profiles are compared over the transport layer: the
 mean relative difference of v_p and u_f between 10 d and 13 d, and the largest difference of
-phi between 10 d and 11.5 d. Writes OUT/comparison.json, OUT/profiles.png and, in
+phi between 10 d and 11.5 d. Writes OUT/comparison.json, OUT/profiles.png, OUT/timeseries.png
+(1 s means of theta, q* and the height where the mixing length starts) and, in
 OUT/table.md, one row per run: theta and q* with their change from the first --bedload run,
 and the profiles against Yade's (the docs/validation.md table of conventions is made so, each
 run toggling one convention).
@@ -96,6 +97,7 @@ def main():
         "transport_rate": window_mean(yade_ts["t_since_activation"], yade_ts["qstar"], t0, t1)},
         "runs": {}}
     curves = [("Yade", yade["z"], yade["phi"], yade["v_p"], yade["u_f"])]
+    series = [("Yade", yade_ts["t_since_activation"], yade_ts["shields"], yade_ts["qstar"], None)]
     for item in args.bedload:
         label, _, path = item.partition("=")
         if not path:
@@ -111,6 +113,8 @@ def main():
                 a["standard_error"], b["standard_error"])
         report["runs"][label] = run
         curves.append((label, pr["z_over_d"], pr["phi"], pr["vp_x"], pr["uf_x"]))
+        series.append((label, ts["t"], ts["shields"], ts["transport_rate"],
+                       ts.get("mixing_start_over_d")))
 
     if args.reference:
         data = {}
@@ -182,6 +186,28 @@ def main():
     fig.suptitle("r2d6s2, averaged over %g-%g s of flow" % (t0, t1))
     fig.tight_layout()
     fig.savefig(os.path.join(args.out, "profiles.png"), dpi=120)
+
+    # theta, q* and where the mixing length starts, in 1 s means against the time of flow.
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    for (label, t, theta, q, start), style in zip(series, styles):
+        for ax, values in ((axes[0], theta), (axes[1], q), (axes[2], start)):
+            if values is None:
+                continue
+            means = {}
+            for tt, v in zip(t, values):
+                means.setdefault(int(tt), []).append(v)
+            seconds = sorted(means)
+            ax.plot([k + 0.5 for k in seconds], [sum(means[k]) / len(means[k]) for k in seconds],
+                    style, label=label)
+    for ax in axes:
+        ax.axvspan(t0, t1, color="0.92", zorder=0)
+    axes[0].set_ylabel(r"$\theta$")
+    axes[1].set_ylabel(r"$q^*$")
+    axes[2].set_ylabel("mixing length\nstarts at z / d")
+    axes[2].set_xlabel("time of flow (s); shaded: the averaging window")
+    axes[0].legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(args.out, "timeseries.png"), dpi=120)
 
 
 if __name__ == "__main__":
