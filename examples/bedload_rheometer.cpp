@@ -7,10 +7,11 @@
 //
 // Outputs in --out: command.txt (the command line, written first), profiles.csv
 // (time-averaged, one row per slab, with standard errors, the shear rate, I, μ, the Eq. 12
-// balance and the flow part of each slab), timeseries.csv (t, transport_rate, shields, mixing_start_over_d), fit.csv
-// (μ(I) and φ(I) fitted on the dense part), summary.json (the version, the command line, every
-// parameter, the seed, θ, q*, the balance residual, the fits and how far to trust them, wall
-// time, particle-steps per second, whether the run is complete), VTK snapshots with
+// balance and the flow part of each slab), timeseries.csv (t, transport_rate, shields,
+// mixing_start_over_d), fit.csv (μ(I) and φ(I) fitted on the dense part), summary.json (the
+// version, the command line, every parameter, the seed, θ, q*, the balance residual, the fits and
+// how far to trust them, wall time, particle-steps per second, whether the run is complete), VTK
+// snapshots with
 // --vtk-every and checkpoints with --checkpoint-every. examples/plot_results.py draws the
 // figures. The exit statuses are rheometer_options.hpp's ExitStatus (docs/simulation.md).
 #include <algorithm>
