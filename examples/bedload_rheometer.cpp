@@ -272,6 +272,8 @@ class Rheometer {
   std::vector<std::pair<std::string, std::string>> outputs(bool complete) const;
 
   double flow_start() const noexcept { return m_flow_start; }
+  // t, q*, θ and the mixing length's start of every period completed so far.
+  const std::string& timeseries() const noexcept { return m_timeseries; }
   double wall() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - m_wall_start).count();
   }
@@ -595,8 +597,9 @@ std::vector<std::pair<std::string, std::string>> Rheometer::outputs(bool complet
 }
 
 // What, where and when, next to the last good checkpoint (written only after a period that
-// passed the watchdog, so it is intact).
-int stopped_by_watchdog(const bedload::WatchdogError& e, const Options& o, double flow_start) {
+// passed the watchdog, so it is intact), and the time series of every period that passed it.
+int stopped_by_watchdog(const bedload::WatchdogError& e, const Options& o, double flow_start,
+                        const std::string& timeseries) {
   const auto& d = e.diagnostic();
   nlohmann::json j;
   j["what"] = d.what;
@@ -618,7 +621,8 @@ int stopped_by_watchdog(const bedload::WatchdogError& e, const Options& o, doubl
   j["last_good_checkpoint"] = fs::exists(checkpoint) ? checkpoint.string() : "";
   j["message"] = e.what();
   try {
-    publish(o.p.out, {{"diagnostic.json", j.dump(2) + "\n"}});
+    publish(o.p.out,
+            {{"diagnostic.json", j.dump(2) + "\n"}, {"diagnostic_timeseries.csv", timeseries}});
   } catch (const std::exception& w) {
     std::cerr << "bedload_rheometer: " << w.what() << '\n';
   }
@@ -679,7 +683,7 @@ int run(Options o) {
       return rh::exit_interrupted;
     }
   } catch (const bedload::WatchdogError& e) {
-    return stopped_by_watchdog(e, options, r.flow_start());
+    return stopped_by_watchdog(e, options, r.flow_start(), r.timeseries());
   } catch (const OutputError& e) {
     std::cerr << "bedload_rheometer: " << e.what() << '\n';
     return rh::exit_output;

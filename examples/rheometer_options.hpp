@@ -30,7 +30,7 @@ enum ExitStatus : int {
   exit_internal = 1,     // an unexpected error inside the program (a defect: please report it)
   exit_bad_input = 2,    // a flag, value, combination or restart file refused: nothing written
   exit_output = 3,       // an output could not be written; finished outputs kept, named
-  exit_watchdog = 4,     // the watchdog stopped the run: diagnostic.json, last good checkpoint
+  exit_watchdog = 4,     // the watchdog stopped the run: diagnostic files, last good checkpoint
   exit_interrupted = 5,  // SIGINT or SIGTERM: checkpoint and outputs so far, marked incomplete
   exit_failed = 6        // the run could not go on (the bed did not settle, say)
 };
@@ -39,7 +39,8 @@ enum ExitStatus : int {
 inline constexpr const char* exit_status_help =
     "Exit status: 0 done; 1 internal error; 2 bad input (nothing written); 3 an output could "
     "not be written (finished outputs kept under the names the message gives); 4 stopped by the "
-    "watchdog (DIR/diagnostic.json, last good checkpoint); 5 interrupted by SIGINT/SIGTERM "
+    "watchdog (DIR/diagnostic.json and diagnostic_timeseries.csv, last good checkpoint); 5 "
+    "interrupted by SIGINT/SIGTERM "
     "(checkpoint and outputs so far, marked incomplete; --restart continues); 6 the run failed "
     "(the bed did not settle, say).";
 
@@ -48,7 +49,8 @@ inline constexpr const char* exit_status_help =
 inline const std::vector<std::string>& output_files() {
   static const std::vector<std::string> names = {
       "profiles.csv", "timeseries.csv", "fit.csv",         "summary.json",
-      "command.txt",  "checkpoint.bin", "diagnostic.json", "vtk"};
+      "command.txt",  "checkpoint.bin", "diagnostic.json", "diagnostic_timeseries.csv",
+      "vtk"};
   return names;
 }
 

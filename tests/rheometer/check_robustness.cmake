@@ -2,7 +2,8 @@
 #  1. uninterrupted: the reference outputs;
 #  2. killed (SIGKILL, as a crash) at pseudo-random moments and restarted from its last
 #     checkpoint, three times: the outputs must be byte-identical to the reference;
-#  3. with a NaN injected: the watchdog stops it with DIR/diagnostic.json, no partial outputs,
+#  3. with a NaN injected: the watchdog stops it with DIR/diagnostic.json and the time series up
+#     to the stop (diagnostic_timeseries.csv), no partial outputs,
 #     and its last checkpoint intact: a restart from it finishes;
 #  4. restarted from bad checkpoint files: each refused by name, non-zero exit, no outputs.
 cmake_minimum_required(VERSION 3.25)
@@ -80,6 +81,15 @@ foreach(name profiles.csv timeseries.csv fit.csv summary.json)
     message(FATAL_ERROR "the stopped run wrote a partial ${name}")
   endif()
 endforeach()
+# The time series up to the stop, for the diagnosis: every period before it, none after.
+file(STRINGS ${bad}/diagnostic_timeseries.csv series)
+list(POP_FRONT series header)
+list(POP_BACK series last)
+list(LENGTH series rows)
+if(NOT header MATCHES "^t,transport_rate,shields" OR rows LESS 50 OR NOT last MATCHES "^0\\.7[0-9]*,")
+  message(FATAL_ERROR "diagnostic_timeseries.csv: header '${header}', ${rows} rows, last '${last}'"
+                      " (expected the periods up to the NaN at 0.75 s)")
+endif()
 file(READ ${bad}/diagnostic.json diagnostic)
 foreach(key what quantity grain_id position time step seed last_good_checkpoint)
   string(JSON value ERROR_VARIABLE missing GET "${diagnostic}" ${key})
