@@ -116,6 +116,10 @@ if(BEDLOAD_BUILD_TESTS)
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/fit_check
             -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_fit.cmake)
   set_tests_properties(bedload_fit_quick_run PROPERTIES FIXTURES_REQUIRED quick_run)
+  add_test(NAME bedload_fit_reads_any_slab_size
+    COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
+            -DFIT=$<TARGET_FILE:bedload_fit> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/fit_spacing
+            -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_fit_spacing.cmake)
   # Debian's matplotlib is in /usr/bin's python3; look there before any other python3 on PATH.
   find_program(BEDLOAD_PYTHON3 python3 HINTS /usr/bin)
   if(BEDLOAD_PYTHON3)

@@ -526,7 +526,7 @@ std::vector<std::pair<std::string, std::string>> Rheometer::outputs(bool complet
     const double z = grid.centre(k);
     char row[1024];
     std::snprintf(row, sizeof row,
-                  "%.8g,%.6g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.4g,%."
+                  "%.12g,%.6g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.4g,%."
                   "4g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%d\n",
                   z, z / d, m.phi[k], m.velocity[k].x(), fm[k], mean.particle_shear_stress[k],
                   mean.particle_pressure[k], fm[n + k], fm[2 * n + k], rheo.weight[k],
