@@ -3,6 +3,7 @@
 # balance (paper Eq. 12) closes within 5% of the bed shear stress at every depth. Then a second
 # run is killed part-way and restarted from its last checkpoint: its outputs must be identical.
 cmake_minimum_required(VERSION 3.25)
+include(${CMAKE_CURRENT_LIST_DIR}/common.cmake)
 file(REMOVE_RECURSE ${WORK_DIR})
 execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 --out ${WORK_DIR}
                 RESULT_VARIABLE rc ERROR_VARIABLE log)
@@ -97,11 +98,5 @@ execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 --out $
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "the restarted run failed (${rc}):\n${log}")
 endif()
-foreach(name profiles.csv timeseries.csv fit.csv)
-  file(SHA256 ${WORK_DIR}/${name} a)
-  file(SHA256 ${killed}/${name} b)
-  if(NOT a STREQUAL b)
-    message(FATAL_ERROR "${name} of the restarted run differs from the uninterrupted run's")
-  endif()
-endforeach()
+same_outputs(${WORK_DIR} ${killed} "the killed and restarted run")
 message(STATUS "killed and restarted run: outputs identical")
