@@ -14,6 +14,7 @@
 #include "fuzz/checkpoint_bytes.hpp"
 #include "support/catch.hpp"
 #include "support/random_gas.hpp"
+#include "support/temp_path.hpp"
 
 using namespace bedload;
 using Pair = std::pair<std::size_t, std::size_t>;
@@ -298,7 +299,7 @@ TEST_CASE("a saved neighbor list whose row names a partner of larger index is re
   const dem::Domain box(g.length, g.length);
   dem::NeighborList<int> list(0.002);
   list.build(p, box);
-  const auto file = std::filesystem::temp_directory_path() / "bedload_test_list.bin";
+  const auto file = bedload_test::temp_path("bedload_test_list.bin");
   io::BinaryWriter w;
   list.save(w);
   w.write_file(file, 1);

@@ -21,6 +21,7 @@
 #include "support/profiles.hpp"
 #include "support/random_gas.hpp"
 #include "support/simd_width.hpp"
+#include "support/temp_path.hpp"
 
 using namespace bedload;
 using Law = contact::LinearSpringDashpot;
@@ -243,7 +244,7 @@ TEST_CASE("a checkpoint is refused while a closing kick is pending, and allowed 
   sys.finish_kick();
   io::BinaryWriter w;
   sys.save(w);
-  const auto file = std::filesystem::temp_directory_path() / "bedload_test_deferred_kick.bin";
+  const auto file = bedload_test::temp_path("bedload_test_deferred_kick.bin");
   w.write_file(file, 1);
   auto copy = make_gas(5);
   copy.step_deferring_kick();  // a pending kick of its own, which the restore drops

@@ -10,6 +10,7 @@
 #include "fuzz/checkpoint_bytes.hpp"
 #include "support/catch.hpp"
 #include "support/profiles.hpp"
+#include "support/temp_path.hpp"
 
 using namespace bedload;
 
@@ -173,7 +174,7 @@ TEST_CASE("the watchdog stops a bad state with what, where and when, and never c
   for (int k = 0; k < 3; ++k)
     sim.advance_period();
   REQUIRE_NOTHROW(sim.check_health());
-  const auto dir = std::filesystem::temp_directory_path() / "bedload_test_watchdog";
+  const auto dir = bedload_test::temp_path("bedload_test_watchdog");
   std::filesystem::create_directories(dir);
   const auto file = dir / "good.bin";
   sim.save_checkpoint(file);
@@ -248,7 +249,7 @@ TEST_CASE("the watchdog stops a bad state with what, where and when, and never c
 }
 
 TEST_CASE("a run restarted from a checkpoint continues bit for bit") {
-  const auto dir = std::filesystem::temp_directory_path() / "bedload_test_checkpoint";
+  const auto dir = bedload_test::temp_path("bedload_test_checkpoint");
   std::filesystem::create_directories(dir);
   const auto file = dir / "state.bin";
   Simulation<PaperModel> a(small_config());
@@ -409,7 +410,7 @@ TEST_CASE("a run on a floor, its grains re-sorted, restarts from a checkpoint bi
   c.length_x = c.length_y = 12 * c.diameter;
   c.floor = BedFloor::wall_half_mass;
   c.sort_interval = 1;
-  const auto dir = std::filesystem::temp_directory_path() / "bedload_test_floor";
+  const auto dir = bedload_test::temp_path("bedload_test_floor");
   std::filesystem::create_directories(dir);
   const auto file = dir / "state.bin";
   Simulation<PaperModel> a(c);
@@ -444,7 +445,7 @@ TEST_CASE("a crafted checkpoint with a valid checksum is refused and changes not
   // What the fuzzer (tests/fuzz/fuzz_checkpoint.cpp) does at random, here on purpose: real
   // payloads edited and re-wrapped with a correct checksum, so only the structural checks of
   // load_checkpoint can refuse them.
-  const auto dir = std::filesystem::temp_directory_path() / "bedload_test_crafted";
+  const auto dir = bedload_test::temp_path("bedload_test_crafted");
   std::filesystem::create_directories(dir);
   const auto file = dir / "state.bin";
   Simulation<PaperModel> sim(small_config());
@@ -499,7 +500,7 @@ TEST_CASE("a crafted checkpoint with a valid checksum is refused and changes not
 }
 
 TEST_CASE("the checkpoint container round-trips values, empty arrays included") {
-  const auto file = std::filesystem::temp_directory_path() / "bedload_test_binary.bin";
+  const auto file = bedload_test::temp_path("bedload_test_binary.bin");
   io::BinaryWriter w;
   w.put(42.5);
   w.put(std::vector<double>{});
@@ -536,7 +537,7 @@ TEST_CASE(
   c.length_x = c.length_y = 28 * c.diameter;
   c.layers = 4;
   c.sort_interval = 1;  // every list build re-sorts the grains (the impulses must follow them)
-  const auto dir = std::filesystem::temp_directory_path() / "bedload_test_threads";
+  const auto dir = bedload_test::temp_path("bedload_test_threads");
   std::filesystem::create_directories(dir);
   const auto file = dir / "state.bin";
   const int threads_before = parallel::thread_count();
