@@ -437,23 +437,22 @@ class Simulation {
   }
 
  private:
-  // The column over \p duration with the drag the grains received as its sink
-  // (SimulationConfig::drag_coupling).
+  // The column over \p duration, its sink the grains' drag as SimulationConfig::drag_coupling
+  // says.
   fluid::MomentumBudget advance_column(double duration) {
-    const auto sink = m_drag.sink(duration);
     if (m_config.drag_coupling == DragCoupling::exact) {
-      return m_column.advance(duration, m_config.fluid_time_step, sink);
+      return m_column.advance(duration, m_config.fluid_time_step, m_drag.sink(duration));
     }
     // Yade's (fluid::yade_drag_sink): the drag per volume and v_p of one instant, the profile
     // the period ends in, so that τ is the drag coefficient of that state (a period's mean
     // drag over an instant's |u − v_p| would make τ as noisy as the sampled v_p).
-    std::vector<double> drag(sink.size()), grain_velocity(sink.size());
-    for (std::size_t c = 0; c < sink.size(); ++c) {
-      drag[c] = m_profile.drag[m_first_fluid_slab + c];
+    const std::size_t cells = m_column.cells();
+    std::vector<double> grain_velocity(cells);
+    for (std::size_t c = 0; c < cells; ++c)
       grain_velocity[c] = m_profile.velocity[m_first_fluid_slab + c].x();
-    }
-    const auto linear = fluid::yade_drag_sink(drag, m_column.velocity(), grain_velocity,
-                                              m_config.fluid.density, m_config.fluid_time_step);
+    const auto linear = fluid::yade_drag_sink(
+        std::span<const double>(m_profile.drag).subspan(m_first_fluid_slab, cells),
+        m_column.velocity(), grain_velocity, m_config.fluid.density, m_config.fluid_time_step);
     return m_column.advance(duration, m_config.fluid_time_step, linear.explicit_part,
                             linear.implicit_coefficient);
   }
