@@ -18,6 +18,7 @@
 #include <bedload/coupling/forces_and_impulse.hpp>
 #include <bedload/dem/bed_builder.hpp>
 #include <bedload/dem/system.hpp>
+#include <bedload/dem/watchdog.hpp>
 #include <bedload/drag/concepts.hpp>
 #include <bedload/drag/dallavalle_richardson_zaki.hpp>
 #include <bedload/fluid/column.hpp>
@@ -332,60 +333,14 @@ class Simulation {
   /// in x and y and moves slower than speed_limit(), and the fluid velocity is finite and below
   /// speed_limit(). Run after every period, deposition and checkpoint load; O(N).
   void check_health() const {
-    const auto& p = m_dem.particles();
     const double limit = speed_limit();
-    const double lx = m_config.length_x, ly = m_config.length_y;
     Diagnostic d;
     d.time = m_dem.time();
     d.step = m_dem.steps();
-    auto grain = [&](std::size_t i, const char* what, const char* quantity, double value,
-                     std::string allowed) {
-      d.what = what;
-      d.quantity = quantity;
-      d.value = value;
-      d.limit = std::move(allowed);
-      d.grain_index = static_cast<std::int64_t>(i);
-      d.grain_id = p.id[i];
-      d.x = p.position.x[i], d.y = p.position.y[i], d.z = p.position.z[i];
-      throw WatchdogError(d);
-    };
-    static constexpr const char* names[5][3] = {
-        {"position.x", "position.y", "position.z"},
-        {"velocity.x", "velocity.y", "velocity.z"},
-        {"angular_velocity.x", "angular_velocity.y", "angular_velocity.z"},
-        {"force.x", "force.y", "force.z"},
-        {"torque.x", "torque.y", "torque.z"}};
-    const dem::Vec3Array* arrays[5] = {&p.position, &p.velocity, &p.angular_velocity, &p.force,
-                                       &p.torque};
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      for (int a = 0; a < 5; ++a) {
-        const double v[3] = {arrays[a]->x[i], arrays[a]->y[i], arrays[a]->z[i]};
-        for (int c = 0; c < 3; ++c) {
-          if (!std::isfinite(v[c])) grain(i, "non-finite grain state", names[a][c], v[c], "finite");
-        }
-      }
-      const double x = p.position.x[i], y = p.position.y[i], z = p.position.z[i];
-      if (z < m_grid.bottom() || z > m_grid.top()) {
-        grain(i, "grain outside the domain", "position.z", z,
-              "[" + detail::format_value(m_grid.bottom()) + ", " +
-                  detail::format_value(m_grid.top()) + "] m (the averaging grid)");
-      }
-      if (x < -lx || x > 2.0 * lx) {
-        grain(i, "grain outside the domain", "position.x", x,
-              "[" + detail::format_value(-lx) + ", " + detail::format_value(2.0 * lx) + "] m");
-      }
-      if (y < -ly || y > 2.0 * ly) {
-        grain(i, "grain outside the domain", "position.y", y,
-              "[" + detail::format_value(-ly) + ", " + detail::format_value(2.0 * ly) + "] m");
-      }
-      const double speed =
-          std::sqrt(p.velocity.x[i] * p.velocity.x[i] + p.velocity.y[i] * p.velocity.y[i] +
-                    p.velocity.z[i] * p.velocity.z[i]);
-      if (speed > limit) {
-        grain(i, "grain faster than the speed limit", "|velocity|", speed,
-              "<= " + detail::format_value(limit) + " m/s (10 sqrt(2 g H))");
-      }
-    }
+    dem::check_grains(m_dem.particles(),
+                      {m_grid.bottom(), m_grid.top(), m_config.length_x, m_config.length_y, limit,
+                       "10 sqrt(2 g H)", "the averaging grid"},
+                      d);
     const auto u = m_column.velocity();
     for (std::size_t c = 0; c < u.size(); ++c) {
       if (std::isfinite(u[c]) && std::abs(u[c]) <= limit) continue;
@@ -449,8 +404,8 @@ class Simulation {
                                  m_config.diameter);
   }
 
-  /// \brief Format version of checkpoints. 5: the configuration holds the mixing length's own
-  /// φ_max and start, the drag constants and the stiffness rule; older files are refused.
+  /// \brief Format version of checkpoints (6: the configuration holds the contact model, the
+  /// effective modulus, κ and the kernel width); files of another version are refused.
   static constexpr std::uint32_t checkpoint_version = 6;
 
   /// \brief Write the whole state at a period boundary to \p path (atomically, checksummed);
@@ -501,7 +456,8 @@ class Simulation {
     std::vector<double> grain_drag;
     double to_grains = 0.0, from_fluid = 0.0;
     dem.load(r);
-    same_bed(path, dem.particles());
+    dem::require_same_grains(m_dem.particles(), dem.particles(),
+                             "checkpoint '" + path.string() + "'");
     column.load(r);
     r.get(grain_drag);
     r.get(to_grains);
@@ -535,38 +491,6 @@ class Simulation {
   }
 
  private:
-  // The grains of a checkpoint must be this run's grains, perhaps reordered by the spatial
-  // sort: the same ids, each with the same radius, mass, inertia, inverses and fixed flag.
-  void same_bed(const std::filesystem::path& path, const dem::ParticleStore& loaded) const {
-    const auto& now = m_dem.particles();
-    std::vector<std::int64_t> index(now.size(), -1);
-    auto fail = [&](const std::string& why) {
-      throw Error("bedload: checkpoint '" + path.string() + "' holds other grains (" + why + ")");
-    };
-    for (std::size_t i = 0; i < now.size(); ++i) {
-      const auto id = now.id[i];
-      if (id < 0 || static_cast<std::size_t>(id) >= now.size()) {
-        fail("this run's ids are not 0 to N-1");
-      }
-      index[static_cast<std::size_t>(id)] = static_cast<std::int64_t>(i);
-    }
-    std::vector<std::uint8_t> seen(now.size(), 0);
-    for (std::size_t k = 0; k < loaded.size(); ++k) {
-      const auto id = loaded.id[k];
-      if (id < 0 || static_cast<std::size_t>(id) >= now.size() ||
-          seen[static_cast<std::size_t>(id)]) {
-        fail("grain id " + std::to_string(id) + " unknown or repeated");
-      }
-      seen[static_cast<std::size_t>(id)] = 1;
-      const auto i = static_cast<std::size_t>(index[static_cast<std::size_t>(id)]);
-      if (loaded.radius[k] != now.radius[i] || loaded.mass[k] != now.mass[i] ||
-          loaded.inverse_mass[k] != now.inverse_mass[i] || loaded.inertia[k] != now.inertia[i] ||
-          loaded.inverse_inertia[k] != now.inverse_inertia[i] || loaded.fixed[k] != now.fixed[i]) {
-        fail("grain " + std::to_string(id) + " has another size, mass or fixed flag");
-      }
-    }
-  }
-
   static const SimulationConfig& validated(const SimulationConfig& c) {
     c.validate();
     return c;

@@ -1,12 +1,14 @@
 #pragma once
 /// \file
 /// \brief The velocity-Verlet steps over a block of grains of a ParticleStore: the half kick,
-/// the drift and the local damping, element-wise, so any split into blocks gives the same bits.
+/// the drift, the weight and the local damping, element-wise, so any split into blocks gives the
+/// same bits.
 
 #include <bedload/core/parallel.hpp>
 #include <bedload/dem/particle_store.hpp>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 
 namespace bedload::dem {
 
@@ -67,6 +69,26 @@ inline void drift_rows(ParticleStore& p, double dt, std::size_t begin, std::size
     x[i] += dt * vx[i];
     y[i] += dt * vy[i];
     z[i] += dt * vz[i];
+  }
+}
+
+/// \brief The weight m g added to the forces of grains [begin, end) (none on a fixed grain).
+inline void add_weight_rows(ParticleStore& p, const Vec3& g, std::size_t begin,
+                            std::size_t end) noexcept {
+  const double* m = p.mass.data();
+  const std::uint8_t* fixed = p.fixed.data();
+  double* fx = p.force.x.data();
+  double* fy = p.force.y.data();
+  double* fz = p.force.z.data();
+  const double gx = g.x();
+  const double gy = g.y();
+  const double gz = g.z();
+  BEDLOAD_OMP(simd)
+  for (std::size_t j = begin; j < end; ++j) {
+    const double weight = fixed[j] ? 0.0 : m[j];
+    fx[j] += weight * gx;
+    fy[j] += weight * gy;
+    fz[j] += weight * gz;
   }
 }
 

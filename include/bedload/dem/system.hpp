@@ -7,24 +7,21 @@
 #include <bedload/contact/concepts.hpp>
 #include <bedload/contact/contact_geometry.hpp>
 #include <bedload/core/error.hpp>
-#include <bedload/core/fastest_of.hpp>
-#include <bedload/core/load_balancer.hpp>
 #include <bedload/core/parallel.hpp>
 #include <bedload/core/simd.hpp>
 #include <bedload/core/team_barrier.hpp>
-#include <bedload/dem/detail/pair_batch.hpp>
+#include <bedload/dem/checkpoint.hpp>
+#include <bedload/dem/contact_pass.hpp>
 #include <bedload/dem/domain.hpp>
 #include <bedload/dem/floor.hpp>
 #include <bedload/dem/integrator.hpp>
 #include <bedload/dem/neighbor_list.hpp>
 #include <bedload/dem/particle_store.hpp>
-#include <bedload/dem/partner_contributions.hpp>
 #include <bedload/dem/system_parameters.hpp>
-#include <bit>
+#include <bedload/dem/thread_partition.hpp>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
 #include <exception>
 #include <limits>
 #include <optional>
@@ -61,6 +58,7 @@ class System {
         m_domain(domain),
         m_law(law),
         m_parameters(parameters),
+        m_pass(parameters.prefetch),
         m_list(resolved_skin(parameters, m_particles), parameters.sort_interval,
                parameters.sort_strip_grains) {
     require_in_range("local_damping", parameters.local_damping, 0.0, 1.0, Bounds::right_open);
@@ -179,7 +177,9 @@ class System {
   /// instead). The cuts even out the threads' times in those loops (the contact pass has cuts of
   /// its own) and move at the end of each step. An external force may split its own per-grain loop
   /// the same way (parallel::block_of()), so that each grain's data stays in one core's cache.
-  [[nodiscard]] std::span<const std::size_t> grain_blocks() const noexcept { return m_grain_cuts; }
+  [[nodiscard]] std::span<const std::size_t> grain_blocks() const noexcept {
+    return m_partition.grain_cuts();
+  }
 
   /// \brief Number of pairs in contact (positive normal force) at the last force evaluation.
   [[nodiscard]] std::size_t contact_count() const noexcept { return m_contacts; }
@@ -187,10 +187,7 @@ class System {
   /// \brief Bytes held by the grains, the neighbor list (history included), the touching flags
   /// and the contact pass's contributions for partners in other threads' blocks.
   [[nodiscard]] std::size_t bytes() const noexcept {
-    std::size_t cross = m_cross.capacity() * sizeof(PartnerContributions);
-    for (const PartnerContributions& c : m_cross)
-      cross += c.entries.capacity() * sizeof(PartnerContribution);
-    return m_particles.bytes() + m_list.bytes() + m_was_touching.capacity() + cross;
+    return m_particles.bytes() + m_list.bytes() + m_pass.bytes();
   }
 
   /// \brief Tilt gravity to the slope \p alpha (rad), keeping the box; e.g. to load a settled bed.
@@ -213,21 +210,16 @@ class System {
   /// starts a new trial of the three ways.
   void set_prefetch(SystemParameters::Prefetch mode) {
     require_prefetch(mode);
-    if (mode == SystemParameters::Prefetch::automatic &&
-        m_parameters.prefetch != SystemParameters::Prefetch::automatic) {
-      m_prefetch_choice = {};
-    }
+    m_pass.set_prefetch(mode);
     m_parameters.prefetch = mode;
   }
   /// \brief The software prefetch of the contact pass.
-  [[nodiscard]] SystemParameters::Prefetch prefetch() const noexcept {
-    return m_parameters.prefetch;
-  }
+  [[nodiscard]] SystemParameters::Prefetch prefetch() const noexcept { return m_pass.prefetch(); }
   /// \brief The fixed mode (never, histories or always) the next contact pass runs: prefetch()
   /// itself, or under `automatic` the mode its last timing trial kept (during a trial, the
   /// mode it tries next).
   [[nodiscard]] SystemParameters::Prefetch prefetch_in_use() const noexcept {
-    return next_prefetch();
+    return m_pass.next_prefetch();
   }
 
   /// \brief Mark the stored forces stale, after the caller changed positions or velocities.
@@ -240,13 +232,56 @@ class System {
   /// \brief Write the whole state (grains, forces, neighbor list with history, clock) to a
   /// checkpoint: a run restored from it continues bit for bit.
   template <class Writer>
-  void save(Writer& w) const;
+  void save(Writer& w) const {
+    if (m_kick_pending) {
+      throw StateError(
+          "bedload: a checkpoint while a closing half kick is pending "
+          "(step_deferring_kick()): call finish_kick() first");
+    }
+    save_grains(m_particles, w);
+    w.put(m_dt);
+    w.put(m_time);
+    w.put(static_cast<std::uint64_t>(m_steps));
+    w.put(static_cast<std::uint8_t>(m_forces_valid));
+    w.put(m_parameters.local_damping);
+    m_list.save(w);
+    if (m_floor) m_floor->save(w);
+  }
   /// \brief Restore what save() wrote; the grains must be as many as now and the time step the
   /// same. Every per-grain array and the neighbor list are checked against the grain count, so
   /// that a crafted or damaged file is refused rather than read out of bounds later. On a throw
   /// the state is partly overwritten: Simulation::load_checkpoint loads into a copy.
   template <class Reader>
-  void load(Reader& r);
+  void load(Reader& r) {
+    const std::size_t grains = m_particles.size();
+    load_grains(m_particles, r);
+    double dt = 0.0;
+    r.get(dt);
+    if (dt != m_dt)
+      throw Error("bedload: checkpoint has a time step of " + detail::format_value(dt) +
+                  " s, this run " + detail::format_value(m_dt) + " s");
+    std::uint64_t steps = 0;
+    std::uint8_t valid = 0;
+    r.get(m_time);
+    r.get(steps);
+    r.get(valid);
+    r.get(m_parameters.local_damping);
+    m_steps = static_cast<std::size_t>(steps);
+    m_forces_valid = valid != 0;
+    m_kick_pending = false;  // save() refuses a state with a pending kick
+    m_forces_cleared = false;
+    m_list.load(r, m_particles);
+    if (m_list.reference_count() != grains) {
+      throw Error("bedload: checkpoint is malformed (the neighbor list holds " +
+                  std::to_string(m_list.reference_count()) + " grains, this run " +
+                  std::to_string(grains) + ")");
+    }
+    if (m_floor) {
+      m_floor->load(r);
+      m_floor_sorts = m_list.sort_count();
+    }
+    after_list_change();
+  }
 
   /// \brief Throw StateError naming the grain and the field if any position, velocity or
   /// angular velocity is NaN or infinite.
@@ -298,9 +333,7 @@ class System {
     }
     // The blocks move once a step, after the last loop that used them (a pass with a visitor,
     // not timed, leaves them as they are).
-    m_contact_balance.update();
-    record_grain_times();
-    refresh_cuts();
+    m_partition.end_step(m_list.offsets().data(), m_particles.size());
     m_time += m_dt;
     ++m_steps;
   }
@@ -375,26 +408,24 @@ class System {
       m_floor->permute(m_list.permutation());
       m_floor_sorts = m_list.sort_count();
     }
-    refresh_cuts();  // the rows' weights changed
-    reset_pair_buffers();
+    after_list_change();  // the rows' weights changed
   }
 
-  // After a build or a restore: every entry counts as touching at the last step, so that the
-  // next force pass clears the history of each entry not touching then (clearing twice changes
-  // nothing, so a restored run continues bit for bit).
-  void reset_pair_buffers() {
-    const std::size_t pairs = m_list.pair_count();
-    detail::resize_with_room(m_was_touching, pairs);
-    const std::int32_t* offsets = m_list.offsets().data();
-    std::uint8_t* was_touching = m_was_touching.data();
-    const std::size_t n = m_particles.size();
-    // Each thread fills the entries of its own rows.
-    BEDLOAD_OMP(parallel if (static_cast<std::ptrdiff_t>(n) >= parallel::min_parallel_items)) {
-      const auto [begin, end] = contact_block(parallel::thread_index(), parallel::team_size());
-      for (auto e = static_cast<std::size_t>(offsets[begin]);
-           e < static_cast<std::size_t>(offsets[end]); ++e)
-        was_touching[e] = 1;
-    }
+  // After a list build or a restore: the threads' blocks for the new rows, and every entry
+  // counted as touching (ContactPass::reset()).
+  void after_list_change() {
+    m_partition.refresh(m_list.offsets().data(), m_particles.size());
+    m_pass.reset(m_list, m_partition, m_particles.size());
+  }
+
+  // The rows of thread t of a region of team threads in the contact pass.
+  [[nodiscard]] std::pair<std::size_t, std::size_t> contact_block(int t, int team) const noexcept {
+    return m_partition.contact_block(t, team, m_list.offsets().data(), m_particles.size());
+  }
+
+  // The grains of thread t of a region of team threads in the per-grain loops.
+  [[nodiscard]] std::pair<std::size_t, std::size_t> grain_block(int t, int team) const noexcept {
+    return m_partition.grain_block(t, team, m_particles.size());
   }
 
   void check_unique_ids() const {
@@ -406,39 +437,6 @@ class System {
                             "unique per grain (pairs are evaluated from the smaller id)");
     }
   }
-
-  // The rows [first, second) of thread t of a region of team threads in the contact pass (and
-  // the list's per-row buffers, filled where the pass will read them): the contact balancer's
-  // cuts, which even out the threads' times in that pass. Any blocks give the same bits.
-  [[nodiscard]] std::pair<std::size_t, std::size_t> contact_block(int t, int team) const noexcept;
-
-  // The grains [first, second) of thread t of a region of team threads in the per-grain loops
-  // of the step (the kicks and the drift, the gather with the external force, the damping): the
-  // cuts of a balancer of their own, timed on those loops. The contact pass's blocks would
-  // leave them uneven: its cuts give a thread whose rows store contributions for an earlier block
-  // fewer rows, and the threads of the earlier blocks then also add those contributions. The two
-  // sets of cuts lie close together, so few grains change cores between the loops. Any blocks
-  // give the same bits.
-  [[nodiscard]] std::pair<std::size_t, std::size_t> grain_block(int t, int team) const noexcept;
-
-  // The thread of a team of \p team threads whose block of grain_block() holds grain \p j.
-  [[nodiscard]] int grain_owner(std::size_t j, int team) const noexcept;
-
-  // The blocks of contact_block() and grain_block() for the balancers' current shares and the
-  // list's rows: after every list build and every move of the shares.
-  void refresh_cuts();
-
-  // The blocks of contact_block(), from the contact balancer's shares and the list's rows.
-  void refresh_contact_cuts();
-
-  // The blocks of grain_block(), from the per-grain balancer's shares.
-  void refresh_grain_cuts();
-
-  // Ready the per-grain balancer for the team of a per-grain loop over \p n grains.
-  void prepare_grain_balance(std::size_t n);
-
-  // Hand the per-grain loops' times of this step to their balancer, which moves its shares.
-  void record_grain_times() noexcept;
 
   // The half kick of every grain.
   void kick() noexcept {
@@ -458,7 +456,7 @@ class System {
     const bool listed = m_list.built_for(n);
     const bool pending = m_kick_pending;
     int moved = 0;
-    prepare_grain_balance(n);
+    m_partition.prepare_grain_balance(n);
     BEDLOAD_OMP(parallel reduction(|
                                    : moved) if (static_cast<std::ptrdiff_t>(n) >=
                                                 parallel::min_parallel_items)) {
@@ -484,83 +482,14 @@ class System {
     }
     dem::drift_rows(m_particles, m_dt, begin, end);
     const bool moved = listed && m_list.moved_beyond_skin(m_particles, begin, end);
-    if (static_cast<std::size_t>(t) < m_grain_seconds.size())
-      m_grain_seconds[static_cast<std::size_t>(t)] += parallel::seconds_since(start);
+    m_partition.record_grain_time(t, parallel::seconds_since(start));
     return moved;
   }
 
   using Prefetch = SystemParameters::Prefetch;
 
-  // The fixed modes automatic times, as the ways of m_prefetch_choice.
-  static constexpr Prefetch prefetch_ways[3] = {Prefetch::never, Prefetch::histories,
-                                                Prefetch::always};
-
-  // What the next timed contact pass asks for: the fixed mode's, or automatic's current way.
-  [[nodiscard]] Prefetch next_prefetch() const noexcept {
-    return m_parameters.prefetch == Prefetch::automatic ? prefetch_ways[m_prefetch_choice.way()]
-                                                        : m_parameters.prefetch;
-  }
-
-  using PairBatch = detail::PairBatch;
-
-  // List entry \p e stopped touching: its history is cleared, once.
-  static void end_contact(std::size_t e, History* history) noexcept { history[e] = History{}; }
-
-  // The contacts of rows [first_row, last_row): each pair's force and torques are added, in
-  // entry order, to its row's grain and to its partner when the partner is in the block (a
-  // partner has a smaller index than its row, so it is there unless it lies before first_row);
-  // the contribution to a partner in an earlier block is appended to \p cross, this block's
-  // PartnerContributions,
-  // for gather_contributions(). Returns the contacts. The touching pairs are collected into a
-  // batch and evaluated together (the geometry and, for a BatchedContactLaw, the law in SIMD
-  // lanes); the sums do not depend on where a batch ends, so neither do the forces. An entry
-  // that stops touching has its history cleared once, not at every step it stays apart.
-  //
-  // \p P is the pack of the geometry and law lanes (double: one pair at a time); every width
-  // gives the same bits. dispatch_contact_block() picks it for this CPU. \p ask: what the pass
-  // asks for ahead of its use (SystemParameters::prefetch).
-  template <class P, class Visitor>
-  std::size_t contact_block_pass(std::size_t first_row, std::size_t last_row, Visitor& visit,
-                                 Prefetch ask, PartnerContributions* cross, int team) noexcept;
-
-  // Normal, overlap, relative velocity at the contact point and effective mass of slots
-  // [k, k + width of T) of \p b: one pair (T = double) or a pack (T = simd::Pack), same bits.
-  // Each pair is turned from its row's grain i to the grain of smaller id, a (a sign, so no
-  // branch on the orientation, which follows no pattern); the branch vector of b is then from
-  // a to the image of b.
-  template <class T>
-  BEDLOAD_INLINE static void geometry_lanes(PairBatch& b, std::size_t k) noexcept;
-
-  // The law's results for slots [k, k + width of T) of \p b, on a and b, as the force and torque
-  // on the row's grain and the torque on its partner.
-  template <class T>
-  BEDLOAD_INLINE static void row_results_lanes(PairBatch& b, std::size_t k) noexcept;
-
-  // The geometry of each pair of \p b (in SIMD lanes), the law, then the sums into the rows'
-  // grains and the partners, in batch order (which is entry order). A partner in the block
-  // that starts at \p first_row gets its contribution at once (its index is below its row's, so
-  // only first_row tells); a partner in an earlier block has it appended to \p cross, for the
-  // gather. Returns the contacts (pairs with a positive normal force).
-  template <class P, class Visitor>
-  BEDLOAD_INLINE std::size_t evaluate_pair_batch(PairBatch& b, History* history,
-                                                 PartnerContributions* cross, int team, double* fx,
-                                                 double* fy, double* fz, double* tx, double* ty,
-                                                 double* tz, std::size_t first_row,
-                                                 Visitor& visit) noexcept;
-
-  // contact_block_pass() with the widest pack this CPU runs (simd::dispatch_width(), through
-  // simd::dispatch): with run-time dispatch the wider kernels are whole copies of
-  // contact_block_pass() compiled for AVX or AVX-512F (everything they call is inlined into them),
-  // entered only on a CPU that has it.
-  template <class Visitor>
-  std::size_t dispatch_contact_block(std::size_t width, std::size_t first_row, std::size_t last_row,
-                                     Visitor& visit, Prefetch ask, PartnerContributions* cross,
-                                     int team) noexcept;
-
   // Each grain adds the contributions that the rows of later blocks of the contact pass stored for
-  // it, in row order, then its weight: the rows of its own block added theirs in the pass, in row
-  // order, after the grain's own row, so the sum has the same terms in the same order, and the
-  // same bits, for any blocks.
+  // it (ContactPass::gather()), then its weight and the floor's force.
   //
   // With \p finish (no external force, or a BlockExternalForce), each thread then applies the
   // external force to its block (\p external, null for none), damps it (local_damping) and, with
@@ -570,13 +499,10 @@ class System {
   void gather_contributions(bool finish, bool then_kick, Block* external) noexcept;
 
   // The part of gather_contributions() that thread \p t of a team of \p team threads does, on
-  // its grain block (prepare_grain_balance() first, outside the region).
+  // its grain block (ThreadPartition::prepare_grain_balance() first, outside the region).
   template <class Block>
   void gather_contributions_block(int t, int team, bool finish, bool then_kick,
                                   Block* external) noexcept;
-
-  // The gather of gather_contributions() for grains [begin, end), by thread \p t of the team.
-  void add_contributions(std::size_t begin, std::size_t end, int t) noexcept;
 
   // Contacts without write conflicts: blocks of rows in parallel (each writes only the forces of
   // its own grains, which are its rows and the partners it adds to, and its own contributions
@@ -619,20 +545,11 @@ class System {
   Domain m_domain;
   Law m_law;
   SystemParameters m_parameters;
+  ContactPass<Law> m_pass;
   NeighborList<History> m_list;
-  std::vector<PartnerContributions>
-      m_cross;  // [u × m_cross_stride + t]: block u's contributions for thread t
-  std::size_t m_cross_stride = 1;
-  parallel::LoadBalancer m_contact_balance;  // the threads' shares of the contact pass
-  parallel::FastestOf<3> m_prefetch_choice;  // its way indexes prefetch_ways (automatic)
-  std::vector<std::size_t> m_cuts;           // and their blocks of rows, see contact_block()
-  parallel::LoadBalancer m_grain_balance;    // the threads' shares of the per-grain loops
-  std::vector<std::size_t> m_grain_cuts;     // and their blocks of grains, see grain_block()
-  std::vector<double> m_grain_seconds;       // per thread, its time in them this step
-  std::vector<std::uint8_t> m_was_touching;
+  ThreadPartition m_partition;
   std::optional<Floor<Law>> m_floor;  // with SystemParameters::floor
   std::size_t m_floor_sorts = 0;      // the list's sort count its histories follow
-  int m_pass_team = 1;                // how many threads the last contact pass had
   parallel::TeamBarrier m_barrier;    // the barriers inside the step's parallel region
   std::vector<int> m_moved;  // per thread: whether a grain of its block moved beyond the skin
   double m_dt = 0.0;
@@ -648,10 +565,5 @@ class System {
 
 }  // namespace bedload::dem
 BEDLOAD_SIMD_KERNELS_END
-
-#include <bedload/dem/detail/contact_pass.hpp>
-#include <bedload/dem/detail/partner_gather.hpp>
-#include <bedload/dem/detail/system_checkpoint.hpp>
-#include <bedload/dem/detail/thread_partition.hpp>
 
 #include <bedload/dem/detail/force_evaluation.hpp>

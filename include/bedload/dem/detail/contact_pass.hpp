@@ -1,22 +1,26 @@
 #pragma once
 /// \file
-/// \brief The contact pass of dem::System: the list walk, the SIMD batches of touching pairs and
-/// the law, block by block of rows.
+/// \brief The kernel of dem::ContactPass: the list walk, the SIMD batches of touching pairs and
+/// the law, for one block of rows.
 ///
-/// Member definitions of dem::System, included at the end of dem/system.hpp (and including it,
-/// so that this header compiles alone).
+/// Member definitions, included at the end of bedload/dem/contact_pass.hpp (and including it, so
+/// that this header compiles alone).
 
-#include <bedload/dem/system.hpp>
+#include <bedload/dem/contact_pass.hpp>
+#include <bit>
+#include <cstring>
 
 BEDLOAD_SIMD_KERNELS_BEGIN
 namespace bedload::dem {
 
 template <ContactLaw Law>
 template <class P, class Visitor>
-std::size_t System<Law>::contact_block_pass(std::size_t first_row, std::size_t last_row,
-                                            Visitor& visit, Prefetch ask,
-                                            PartnerContributions* cross, int team) noexcept {
-  ParticleStore& p = m_particles;
+std::size_t ContactPass<Law>::block_lanes(const Scene& s, std::size_t first_row,
+                                          std::size_t last_row, bool cleared, Visitor& visit,
+                                          Prefetch ask, PartnerContributions* cross,
+                                          int team) noexcept {
+  ParticleStore& p = s.particles;
+  const NeighborList<History>& list = s.list;
   const double* x = p.position.x.data();
   const double* y = p.position.y.data();
   const double* z = p.position.z.data();
@@ -34,15 +38,15 @@ std::size_t System<Law>::contact_block_pass(std::size_t first_row, std::size_t l
   double* tx = p.torque.x.data();
   double* ty = p.torque.y.data();
   double* tz = p.torque.z.data();
-  const std::int32_t* offsets = m_list.offsets().data();
-  const std::int32_t* neighbors = m_list.neighbors().data();
-  const std::int8_t* image_x = m_list.image_x().data();
-  const std::int8_t* image_y = m_list.image_y().data();
-  const std::uint8_t* row_first = m_list.row_first().data();
-  History* history = m_list.history().data();
+  const std::int32_t* offsets = list.offsets().data();
+  const std::int32_t* neighbors = list.neighbors().data();
+  const std::int8_t* image_x = list.image_x().data();
+  const std::int8_t* image_y = list.image_y().data();
+  const std::uint8_t* row_first = list.row_first().data();
+  History* history = s.list.history().data();
   std::uint8_t* was_touching = m_was_touching.data();
-  const double lx = m_domain.length_x();
-  const double ly = m_domain.length_y();
+  const double lx = s.domain.length_x();
+  const double ly = s.domain.length_y();
   // Software prefetch (SystemParameters::prefetch): what the pair of entry e will read and
   // write is asked for while the entry `ahead` places before it is looked at: with
   // Prefetch::always the partner's data and force (a partner's own row came before, but up to
@@ -53,7 +57,7 @@ std::size_t System<Law>::contact_block_pass(std::size_t first_row, std::size_t l
   constexpr std::size_t ahead = 64;
   static_assert(ahead == PairBatch::chunk, "Prefetch::histories asks for the next chunk's");
 
-  if (!m_forces_cleared) {  // else the kick-and-drift pass left them at 0
+  if (!cleared) {  // else the kick-and-drift pass left them at 0
     for (std::size_t i = first_row; i < last_row; ++i) {
       fx[i] = fy[i] = fz[i] = 0.0;
       tx[i] = ty[i] = tz[i] = 0.0;
@@ -65,7 +69,7 @@ std::size_t System<Law>::contact_block_pass(std::size_t first_row, std::size_t l
   constexpr std::size_t w = simd::width_of<P>;
   PairBatch b;
   std::size_t contacts = 0;
-  const std::int32_t* rows = m_list.rows().data();
+  const std::int32_t* rows = list.rows().data();
   const auto entries_end = static_cast<std::size_t>(offsets[last_row]);
   for (auto e0 = static_cast<std::size_t>(offsets[first_row]); e0 < entries_end;
        e0 += PairBatch::chunk) {
@@ -189,22 +193,20 @@ std::size_t System<Law>::contact_block_pass(std::size_t first_row, std::size_t l
     if (b.count + PairBatch::chunk > PairBatch::capacity) {
       const std::size_t total = b.count;
       b.count = total - total % w;  // whole packs now, the rest with the next chunk's pairs
-      contacts +=
-          evaluate_pair_batch<P>(b, history, cross, team, fx, fy, fz, tx, ty, tz, first_row, visit);
+      contacts += evaluate_pair_batch<P>(s, b, history, cross, team, first_row, visit);
       b.count = total;
       b.keep_tail(total - total % w);
     }
   }
   if (b.count > 0) {
-    contacts +=
-        evaluate_pair_batch<P>(b, history, cross, team, fx, fy, fz, tx, ty, tz, first_row, visit);
+    contacts += evaluate_pair_batch<P>(s, b, history, cross, team, first_row, visit);
   }
   return contacts;
 }
 
 template <ContactLaw Law>
 template <class T>
-void System<Law>::geometry_lanes(PairBatch& b, std::size_t k) noexcept {
+void ContactPass<Law>::geometry_lanes(PairBatch& b, std::size_t k) noexcept {
   using simd::select;
   const T sign = simd::load<T>(b.sign + k);
   const auto forward = simd::greater(sign, 0.0);  // a is the row's grain
@@ -242,7 +244,7 @@ void System<Law>::geometry_lanes(PairBatch& b, std::size_t k) noexcept {
 
 template <ContactLaw Law>
 template <class T>
-void System<Law>::row_results_lanes(PairBatch& b, std::size_t k) noexcept {
+void ContactPass<Law>::row_results_lanes(PairBatch& b, std::size_t k) noexcept {
   using simd::select;
   const contact::ContactForceBatch& c = b.result;
   const T sign = simd::load<T>(b.sign + k);
@@ -266,11 +268,19 @@ void System<Law>::row_results_lanes(PairBatch& b, std::size_t k) noexcept {
 
 template <ContactLaw Law>
 template <class P, class Visitor>
-std::size_t System<Law>::evaluate_pair_batch(PairBatch& b, History* history,
-                                             PartnerContributions* cross, int team, double* fx,
-                                             double* fy, double* fz, double* tx, double* ty,
-                                             double* tz, std::size_t first_row,
-                                             Visitor& visit) noexcept {
+std::size_t ContactPass<Law>::evaluate_pair_batch(const Scene& s, PairBatch& b, History* history,
+                                                  PartnerContributions* cross, int team,
+                                                  std::size_t first_row, Visitor& visit) noexcept {
+  ParticleStore& p = s.particles;
+  const Law& law = s.law;
+  const double dt = s.dt;
+  const std::size_t n = p.size();
+  double* fx = p.force.x.data();
+  double* fy = p.force.y.data();
+  double* fz = p.force.z.data();
+  double* tx = p.torque.x.data();
+  double* ty = p.torque.y.data();
+  double* tz = p.torque.z.data();
   contact::ContactGeometryBatch& g = b.geometry;
   const std::size_t count = b.count;
   constexpr std::size_t w = simd::width_of<P>;
@@ -280,13 +290,13 @@ std::size_t System<Law>::evaluate_pair_batch(PairBatch& b, History* history,
   for (std::size_t k = packed; k < count; ++k)
     geometry_lanes<double>(b, k);
   contact::ContactForceBatch& c = b.result;
-  if constexpr (requires { m_law.template force_batch<P>(g, count, history, m_dt, c); }) {
-    m_law.template force_batch<P>(g, count, history, m_dt, c);  // lanes of P
+  if constexpr (requires { law.template force_batch<P>(g, count, history, dt, c); }) {
+    law.template force_batch<P>(g, count, history, dt, c);  // lanes of P
   } else if constexpr (BatchedContactLaw<Law>) {
-    m_law.force_batch(g, count, history, m_dt, c);  // the law's own choice of lanes
+    law.force_batch(g, count, history, dt, c);  // the law's own choice of lanes
   } else {
     for (std::size_t k = 0; k < count; ++k)
-      c.set(k, m_law.force(g[k], history[g.entry[k]], m_dt));
+      c.set(k, law.force(g[k], history[g.entry[k]], dt));
   }
   for (std::size_t k = 0; k < packed; k += w)
     row_results_lanes<P>(b, k);
@@ -322,7 +332,7 @@ std::size_t System<Law>::evaluate_pair_batch(PairBatch& b, History* history,
     *target(ty + j, &b.discard[4][k]) += b.torque_partner_y[k];
     *target(tz + j, &b.discard[5][k]) += b.torque_partner_z[k];
     if (!inside) {
-      cross[grain_owner(j, team)].append(
+      cross[s.partition.grain_owner(j, team, n)].append(
           static_cast<std::int32_t>(j),
           Contribution{{-b.force_row_x[k], -b.force_row_y[k], -b.force_row_z[k]},
                        {b.torque_partner_x[k], b.torque_partner_y[k], b.torque_partner_z[k]}});
@@ -334,18 +344,6 @@ std::size_t System<Law>::evaluate_pair_batch(PairBatch& b, History* history,
       visit(forward ? i : j, forward ? j : i, Vec3(b.dx[k], b.dy[k], b.dz[k]), c[k]);
     }
   }
-  return contacts;
-}
-
-template <ContactLaw Law>
-template <class Visitor>
-std::size_t System<Law>::dispatch_contact_block(std::size_t width, std::size_t first_row,
-                                                std::size_t last_row, Visitor& visit, Prefetch ask,
-                                                PartnerContributions* cross, int team) noexcept {
-  std::size_t contacts = 0;
-  simd::dispatch(width, [&]<class P>() noexcept {
-    contacts = contact_block_pass<P>(first_row, last_row, visit, ask, cross, team);
-  });
   return contacts;
 }
 

@@ -23,6 +23,8 @@ typename System<Law>::Evaluation System<Law>::evaluate_forces(External& external
   constexpr bool none = std::is_same_v<Plain, NoExternalForce>;
   constexpr bool blockwise = BlockExternalForce<Plain>;
   using Block = std::conditional_t<blockwise, Plain, NoExternalForce>;
+  const typename ContactPass<Law>::Scene scene{p, m_list, m_domain, m_law, m_dt, m_partition};
+  const std::int32_t* offsets = m_list.offsets().data();
   Block* block_force = nullptr;
   if constexpr (blockwise) {
     block_force = &external;
@@ -30,21 +32,14 @@ typename System<Law>::Evaluation System<Law>::evaluate_forces(External& external
   }
   if constexpr (std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
     const auto rows = static_cast<std::ptrdiff_t>(n);
-    parallel::LoadBalancer& balance = m_contact_balance;
-    const int team = parallel::threads_for(n);
-    if (balance.team() != team) {
-      balance.prepare(team);
-      refresh_contact_cuts();
-    }
+    parallel::LoadBalancer& balance =
+        m_partition.prepare_contact_balance(parallel::threads_for(n), offsets, n);
     // Each thread keeps its contributions for partners before its block, one list per thread that
     // takes them in the gather.
     const auto slots = static_cast<std::size_t>(std::max(1, parallel::thread_count()));
-    if (m_cross.size() < slots * slots) m_cross.resize(slots * slots);
-    m_cross_stride = slots;
-    PartnerContributions* contributions = m_cross.data();
-    const auto mode = m_parameters.prefetch;
-    const Prefetch ask = next_prefetch();
-    prepare_grain_balance(n);
+    m_pass.prepare(slots);
+    const Prefetch ask = m_pass.next_prefetch();
+    m_partition.prepare_grain_balance(n);
     const bool finish = none || blockwise;
     const bool pending = m_kick_pending;
     m_moved.assign(slots, 0);
@@ -75,7 +70,7 @@ typename System<Law>::Evaluation System<Law>::evaluate_forces(External& external
         const auto start = std::chrono::steady_clock::now();
         if (t == 0) {
           pass_start = start;
-          m_pass_team = team_size;  // read by the gather, after the barrier
+          m_pass.set_team(team_size);  // read by the gather, after the barrier
           if constexpr (Drift && blockwise) {
             try {
               external.prepare(p);
@@ -85,11 +80,8 @@ typename System<Law>::Evaluation System<Law>::evaluate_forces(External& external
           }
         }
         const std::pair<std::size_t, std::size_t> block = contact_block(t, team_size);
-        PartnerContributions* cross = contributions + static_cast<std::size_t>(t) * slots;
-        for (int d = 0; d < team_size; ++d)
-          cross[d].count = 0;
-        contacts +=
-            dispatch_contact_block(width, block.first, block.second, visit, ask, cross, team_size);
+        contacts += m_pass.block(scene, width, block.first, block.second, m_forces_cleared, visit,
+                                 ask, t, team_size);
         balance.record(t, team_size, parallel::seconds_since(start));
         m_barrier.wait(team_size);
         if (t == 0) pass_seconds = parallel::seconds_since(pass_start);
@@ -104,16 +96,16 @@ typename System<Law>::Evaluation System<Law>::evaluate_forces(External& external
     }
     m_forces_cleared = false;  // the pass has added to them
     if (failure) std::rethrow_exception(failure);
-    if (mode == SystemParameters::Prefetch::automatic) m_prefetch_choice.record(pass_seconds);
+    m_pass.record_time(pass_seconds);
   } else {
     static_assert(!Drift, "a visitor makes the contact pass serial: no shared region");
-    m_pass_team = 1;
-    contacts = dispatch_contact_block(
-        width, 0, n, visit,
-        m_parameters.prefetch == SystemParameters::Prefetch::automatic
+    m_pass.set_team(1);
+    contacts = m_pass.block(
+        scene, width, 0, n, m_forces_cleared, visit,
+        m_pass.prefetch() == Prefetch::automatic
             ? Prefetch::never  // a visitor's pass is not timed: automatic asks for nothing
-            : m_parameters.prefetch,
-        nullptr, 1);  // one block: no partner lies before it
+            : m_pass.prefetch(),
+        0, 1);  // one block: no partner lies before it
     gather_contributions<Block>(none || blockwise, then_kick, block_force);
     m_forces_cleared = false;  // the pass has added to them
   }
@@ -124,6 +116,37 @@ typename System<Law>::Evaluation System<Law>::evaluate_forces(External& external
   }
   m_forces_valid = true;
   return {.evaluated = true, .kicked = then_kick && (none || blockwise)};
+}
+
+template <ContactLaw Law>
+template <class Block>
+void System<Law>::gather_contributions(bool finish, bool then_kick, Block* external) noexcept {
+  const auto n = static_cast<std::ptrdiff_t>(m_particles.size());
+  m_partition.prepare_grain_balance(m_particles.size());
+  BEDLOAD_OMP(parallel if (n >= parallel::min_parallel_items)) {
+    gather_contributions_block(parallel::thread_index(), parallel::team_size(), finish, then_kick,
+                               external);
+  }
+}
+
+template <ContactLaw Law>
+template <class Block>
+void System<Law>::gather_contributions_block(int t, int team, bool finish, bool then_kick,
+                                             Block* external) noexcept {
+  const auto start = std::chrono::steady_clock::now();
+  const auto [begin, end] = grain_block(t, team);
+  m_pass.gather(m_particles, t);
+  dem::add_weight_rows(m_particles, m_domain.gravity(), begin, end);
+  if (m_floor) m_floor->apply(m_particles, m_law, m_dt, begin, end);
+  if (finish) {
+    if constexpr (!std::is_same_v<Block, NoExternalForce>) {
+      external->apply_block(m_particles, begin, end);
+    }
+    if (m_parameters.local_damping > 0.0)
+      dem::damp_rows(m_particles, m_parameters.local_damping, begin, end);
+    if (then_kick) dem::kick_rows(m_particles, m_dt, begin, end);
+  }
+  m_partition.record_grain_time(t, parallel::seconds_since(start));
 }
 
 }  // namespace bedload::dem
