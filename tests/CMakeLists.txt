@@ -65,7 +65,8 @@ bedload_add_test(test_core THREADED core/test_error.cpp core/test_version.cpp co
 target_compile_definitions(test_core PRIVATE BEDLOAD_EXPECTED_VERSION="${PROJECT_VERSION}")
 bedload_add_test(test_dem THREADED dem/test_neighbor_list.cpp dem/test_system.cpp dem/test_bed.cpp
   dem/test_parallel.cpp)
-bedload_add_test(test_fluid THREADED fluid/test_column.cpp fluid/test_coupling.cpp)
+bedload_add_test(test_fluid THREADED fluid/test_column.cpp fluid/test_coupling.cpp
+  fluid/test_side_walls.cpp)
 bedload_add_test(test_simulation THREADED simulation/test_simulation.cpp)
 if(BEDLOAD_THREADED_TESTS_ONLY)
   string(REPLACE ";" "#" threaded "${bedload_threaded_targets}")

@@ -7,6 +7,7 @@
 #include <bedload/core/error.hpp>
 #include <bedload/core/fluid_properties.hpp>
 #include <bedload/fluid/concepts.hpp>
+#include <bedload/fluid/side_wall_friction.hpp>
 #include <cmath>
 #include <cstddef>
 #include <span>
@@ -46,6 +47,8 @@ struct ColumnParameters {
   };
   /// \brief The linearisation; Newton by default.
   Linearisation linearisation = Linearisation::newton;
+  /// \brief The friction of a flume's side walls (none by default: a periodic bed).
+  SideWallFriction side_walls{};
 };
 
 /// \brief What one Column::advance() put into and took out of the fluid, per unit bed area.
@@ -58,6 +61,8 @@ struct MomentumBudget {
   double wall_impulse = 0.0;
   /// \brief Momentum given to the grains through the sink (drag), N s/m².
   double drag_impulse = 0.0;
+  /// \brief Momentum lost to the side walls (ColumnParameters::side_walls), N s/m².
+  double side_wall_impulse = 0.0;
 };
 
 /// \brief Shields number θ = τ_b / ((ρ_p − ρ_f) g cos α d): the fluid bed shear stress over the
@@ -74,9 +79,10 @@ inline double shields_number(double bed_shear_stress, double particle_density, d
 
 /// \brief The mean streamwise fluid velocity u(z) of a column from the no-slip wall z = 0 to
 /// the free surface z = h, solving the unsteady form of Eq. 2,
-/// ρ_f ε ∂u/∂t = ∂/∂z[ρ_f ε (ν + ν_t) ∂u/∂z] + ε ρ_f g sin α − s(u),
-/// with ε = 1 − φ, ν_t = l_m² |∂u/∂z| (so the Reynolds stress is ρ_f ε l_m² |u′| u′, Eq. 4) and
-/// a momentum sink per unit volume s = S + B u that carries the drag on the grains.
+/// ρ_f ε ∂u/∂t = ∂/∂z[ρ_f ε (ν + ν_t) ∂u/∂z] + ε ρ_f g sin α − s(u) − ρ_f ε β(u) u,
+/// with ε = 1 − φ, ν_t = l_m² |∂u/∂z| (so the Reynolds stress is ρ_f ε l_m² |u′| u′, Eq. 4), a
+/// momentum sink per unit volume s = S + B u that carries the drag on the grains and, in a flume,
+/// the side walls' friction β(u) = (2/W) (f/8) |u| (SideWallFriction; β = 0 without walls).
 ///
 /// Grid (staggered, uniform): n cells of size dz, faces at z_f = f dz, f = 0…n, the free surface
 /// being the last face. The velocity, φ, ε and the sink live at the cell centres
@@ -86,9 +92,10 @@ inline double shields_number(double bed_shear_stress, double particle_density, d
 ///
 /// Time: backward Euler, implicit in u. The Reynolds stress is linearised about the previous
 /// iterate, by Newton by default (or with a lagged ν_t), optionally re-linearised by extra
-/// iterations; the sink's B u is implicit; each solve is one tridiagonal (Thomas) solve, O(n). The
-/// scheme is conservative: the momentum change of an advance equals the gravity impulse minus the
-/// wall and drag impulses to round-off (MomentumBudget).
+/// iterations; the sink's B u is implicit, and so is the side walls' β(u*) u with β at the
+/// previous iterate u* (exact at a steady state); each solve is one tridiagonal (Thomas) solve,
+/// O(n). The scheme is conservative: the momentum change of an advance equals the gravity impulse
+/// minus the wall, side-wall and drag impulses to round-off (MomentumBudget).
 template <MixingLength Model>
 class Column {
  public:
@@ -101,6 +108,7 @@ class Column {
     require_in_range("slope", p.slope, -constants::pi / 2, constants::pi / 2, Bounds::open);
     require_non_negative("gravity", p.gravity);
     require_in_range("picard_iterations", p.picard_iterations, 0, 1000);
+    p.side_walls.validate();
     if (p.cell_size > p.height) {
       throw_parameter_error("dz", p.cell_size,
                             "<= height = " + detail::format_value(p.height) + " m");
@@ -124,6 +132,7 @@ class Column {
     m_upper.resize(m_n);
     m_rhs.resize(m_n);
     m_old.resize(m_n);
+    if (p.side_walls.enabled()) m_side_wall.assign(m_n, 0.0);
     update_mixing_length();
   }
 
@@ -205,6 +214,10 @@ class Column {
         const double sink = (explicit_sink.empty() ? 0.0 : explicit_sink[c]) +
                             (implicit_coefficient.empty() ? 0.0 : implicit_coefficient[c] * m_u[c]);
         budget.drag_impulse += h * sink * m_dz;
+      }
+      if (!m_side_wall.empty()) {  // as the last solve used it
+        for (std::size_t c = 0; c < m_n; ++c)
+          budget.side_wall_impulse += h * rho * m_eps[c] * m_side_wall[c] * m_u[c] * m_dz;
       }
     }
     update_eddy_viscosity();
@@ -409,6 +422,14 @@ class Column {
       m_rhs[c] = m_eps[c] * m_old[c] + h * m_eps[c] * g - (s.empty() ? 0.0 : h * s[c] / rho) -
                  h / m_dz * (explicit_above - explicit_below);
     }
+    if (!m_side_wall.empty()) {
+      // The side walls' β at the iterate the solve starts from, implicit in the new velocity.
+      const SideWallFriction& walls = m_p.side_walls;
+      for (std::size_t c = 0; c < m_n; ++c) {
+        m_side_wall[c] = walls.coefficient(m_u[c], nu);
+        m_diag[c] += h * m_eps[c] * m_side_wall[c];
+      }
+    }
     // Thomas algorithm; the matrix is diagonally dominant (ε > 0), so no pivoting is needed.
     for (std::size_t c = 1; c < m_n; ++c) {
       const double w = m_lower[c] / m_diag[c - 1];
@@ -435,6 +456,7 @@ class Column {
   std::vector<double> m_upper;
   std::vector<double> m_rhs;
   std::vector<double> m_old;
+  std::vector<double> m_side_wall;  // β of the side walls per cell, as the last solve used it
 };
 
 }  // namespace bedload::fluid
