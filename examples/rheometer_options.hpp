@@ -175,7 +175,8 @@ inline const std::vector<NumericFlag>& numeric_flags() {
       {"slope", "slope angle, rad", "slope", false, [](C& c, P&) { return &c.slope; }},
       {"length", "periodic length l_x, in d", "length_x", true,
        [](C& c, P&) { return &c.length_x; }},
-      {"width", "periodic width l_y, in d", "length_y", true, [](C& c, P&) { return &c.length_y; }},
+      {"width", "width l_y, in d: periodic, or between the side walls (--side-walls)", "length_y",
+       true, [](C& c, P&) { return &c.length_y; }},
       {"layers", "mobile layers", "layers", false, [](C& c, P&) { return &c.layers; }},
       {"phi-max", "packing fraction that counts the grains (and sets P_max of the stiffness rule)",
        "phi_max", false, [](C& c, P&) { return &c.phi_max; }},
@@ -296,6 +297,26 @@ inline const std::vector<ChoiceFlag>& choice_flags() {
                    : v == "wall" ? bedload::BedFloor::wall
                                  : bedload::BedFloor::wall_half_mass;
        }},
+      {"side-walls",
+       "none (y periodic), walls (two frictional planes y = 0 and y = width: a flume), or "
+       "walls-half-mass (Yade's damping, effective mass m/2)",
+       {"none", "walls", "walls-half-mass"},
+       [](const C& c, const P&) {
+         return std::string(c.side_walls == bedload::SideWalls::none    ? "none"
+                            : c.side_walls == bedload::SideWalls::walls ? "walls"
+                                                                        : "walls-half-mass");
+       },
+       [](C& c, P&, const std::string& v) {
+         c.side_walls = v == "none"    ? bedload::SideWalls::none
+                        : v == "walls" ? bedload::SideWalls::walls
+                                       : bedload::SideWalls::walls_half_mass;
+       }},
+      {"wall-friction",
+       "with side walls: on (their smooth-wall friction on the fluid) or off (the grains still "
+       "meet them)",
+       {"on", "off"},
+       [](const C& c, const P&) { return std::string(c.side_wall_friction ? "on" : "off"); },
+       [](C& c, P&, const std::string& v) { c.side_wall_friction = v == "on" ? 1 : 0; }},
       {"fluid-velocity-at-grain",
        "interpolated (linear between the column's nodes) or cell (the cell holding the centre, "
        "as Yade)",

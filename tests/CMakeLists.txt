@@ -64,7 +64,7 @@ bedload_add_test(test_core THREADED core/test_error.cpp core/test_version.cpp co
   core/test_simd.cpp)
 target_compile_definitions(test_core PRIVATE BEDLOAD_EXPECTED_VERSION="${PROJECT_VERSION}")
 bedload_add_test(test_dem THREADED dem/test_neighbor_list.cpp dem/test_system.cpp dem/test_bed.cpp
-  dem/test_parallel.cpp)
+  dem/test_parallel.cpp dem/test_walls.cpp)
 bedload_add_test(test_fluid THREADED fluid/test_column.cpp fluid/test_coupling.cpp
   fluid/test_side_walls.cpp)
 bedload_add_test(test_simulation THREADED simulation/test_simulation.cpp)

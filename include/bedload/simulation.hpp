@@ -84,8 +84,10 @@ class Simulation {
              const MixingLengthType& mixing, const KernelType& kernel)
       : m_config(validated(config)),
         m_dem(make_bed(config),
-              dem::Domain(config.length_x, config.length_y, config.slope, config.gravity), law,
-              dem_parameters(config)),
+              dem::Domain(config.length_x, config.length_y, config.slope, config.gravity,
+                          config.side_walls == SideWalls::none ? dem::Spanwise::periodic
+                                                               : dem::Spanwise::walls),
+              law, dem_parameters(config)),
         m_column(column_parameters(config), mixing),
         m_forces(drag, {.fluid = config.fluid, .cell_velocity = config.cell_velocity != 0}),
         m_drag(m_column.cells(), m_column.cell_size(), config.length_x * config.length_y),
@@ -404,9 +406,9 @@ class Simulation {
                                  m_config.diameter);
   }
 
-  /// \brief Format version of checkpoints (6: the configuration holds the contact model, the
-  /// effective modulus, κ and the kernel width); files of another version are refused.
-  static constexpr std::uint32_t checkpoint_version = 6;
+  /// \brief Format version of checkpoints (7: the configuration holds the side walls and their
+  /// friction on the fluid); files of another version are refused.
+  static constexpr std::uint32_t checkpoint_version = 7;
 
   /// \brief Write the whole state at a period boundary to \p path (atomically, checksummed);
   /// \p extra, if given, is called with the writer to append the caller's own state.
@@ -521,6 +523,7 @@ class Simulation {
                   .height = 0.0,
                   .mass_factor = c.floor == BedFloor::wall_half_mass ? 0.5 : 1.0};
     }
+    sp.side_walls.mass_factor = c.side_walls == SideWalls::walls_half_mass ? 0.5 : 1.0;
     return sp;
   }
 
@@ -532,6 +535,8 @@ class Simulation {
     cp.slope = c.slope;
     cp.gravity = c.gravity;
     cp.grain_diameter = c.diameter;
+    if (c.side_walls != SideWalls::none && c.side_wall_friction != 0)
+      cp.side_walls.width = c.length_y;
     return cp;
   }
 

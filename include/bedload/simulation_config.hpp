@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// \brief SimulationConfig: every physical and numerical parameter of a bedload run, and the
-/// choices it names (stiffness rule, floor, drag coupling, contact model).
+/// choices it names (stiffness rule, floor, side walls, drag coupling, contact model).
 
 #include <bedload/contact/law.hpp>
 #include <bedload/core/constants.hpp>
@@ -33,11 +33,22 @@ enum class BedFloor : std::uint64_t {
   /// \brief None: a mobile grain may sink into any pocket between the fixed grains.
   none = 0,
   /// \brief The plane z = 0 (the mean height of the fixed grains' centres), a frictional wall
-  /// of infinite mass met through the contact law (dem::Floor, mass factor 1).
+  /// of infinite mass met through the contact law (dem::Walls, mass factor 1).
   wall = 1,
   /// \brief The same plane with Yade's damping: its ViscElMat gives the massless box the
   /// grain's own mass, so the effective mass is m/2 (mass factor 0.5).
   wall_half_mass = 2
+};
+
+/// \brief What bounds the bed across the flow (SimulationConfig::side_walls).
+enum class SideWalls : std::uint64_t {
+  /// \brief Nothing: y is periodic, the bed laterally infinite (the paper's runs).
+  none = 0,
+  /// \brief Two frictional walls of infinite mass, the planes y = 0 and y = length_y, met
+  /// through the contact law (dem::Walls, mass factor 1): a flume of width length_y.
+  walls = 1,
+  /// \brief The same walls with Yade's damping (effective mass m/2, as BedFloor::wall_half_mass).
+  walls_half_mass = 2
 };
 
 /// \brief How the fluid takes the drag the grains received (SimulationConfig::drag_coupling).
@@ -113,8 +124,15 @@ struct SimulationConfig {
   DragCoupling drag_coupling = DragCoupling::exact;
   /// \brief Periodic length l_x, m.
   double length_x = 30 * 0.006;
-  /// \brief Periodic width l_y, m.
+  /// \brief Width l_y, m: periodic, or between the side walls.
   double length_y = 30 * 0.006;
+  /// \brief Side walls at y = 0 and y = length_y (none by default: y periodic). The averages are
+  /// then over the channel between them.
+  SideWalls side_walls = SideWalls::none;
+  /// \brief With side walls: 1 (the default) puts their friction on the fluid
+  /// (fluid::SideWallFriction), 0 leaves it out (for comparison; the grains still meet the
+  /// walls). A 64-bit flag, so that the configuration has no padding bytes.
+  std::uint64_t side_wall_friction = 1;
   /// \brief Fixed grains at random heights within ±roughness × d.
   double roughness = 0.5;
   /// \brief Seed of the bed.
@@ -211,6 +229,15 @@ struct SimulationConfig {
       throw_parameter_error("floor", static_cast<double>(floor),
                             "none (0), wall (1) or wall_half_mass (2)");
     }
+    if (side_walls != SideWalls::none && side_walls != SideWalls::walls &&
+        side_walls != SideWalls::walls_half_mass) {
+      throw_parameter_error("side_walls", static_cast<double>(side_walls),
+                            "none (0), walls (1) or walls_half_mass (2)");
+    }
+    if (side_wall_friction > 1) {
+      throw_parameter_error("side_wall_friction", static_cast<double>(side_wall_friction),
+                            "0 or 1");
+    }
     require_in_range("roughness", roughness, 0.0, 0.5);
     // The free surface must stand clear of the bed: at least one diameter of water above it.
     require_in_range("water_depth", water_depth, 1.0, 1e6);
@@ -242,11 +269,19 @@ struct SimulationConfig {
                                 "] s (0: from the contact time)");
     }
     if (drag_spread_interval < 1) throw_parameter_error("drag_spread_interval", 0, ">= 1");
-    // The periodic cell must hold at least two interaction ranges (d + skin) of a grain.
+    // A periodic length must hold at least two interaction ranges (d + skin) of a grain; the
+    // width between side walls, one grain.
     const double least = 2.0 * (diameter + resolved_skin());
     const std::string rule = ">= 2 (diameter + skin) = " + detail::format_value(least) + " m";
     if (length_x < least) throw_parameter_error("length_x", length_x, rule);
-    if (length_y < least) throw_parameter_error("length_y", length_y, rule);
+    if (side_walls == SideWalls::none && length_y < least) {
+      throw_parameter_error("length_y", length_y, rule);
+    }
+    if (side_walls != SideWalls::none && !(length_y >= diameter && std::isfinite(length_y))) {
+      throw_parameter_error("length_y", length_y,
+                            ">= diameter = " + detail::format_value(diameter) +
+                                " m (the width between the side walls)");
+    }
   }
 
   /// \brief The mixing length's φ_max: mixing_phi_max, or phi_max if it is NaN.
@@ -302,6 +337,8 @@ struct SimulationConfig {
     visit("drag_coupling", static_cast<std::uint64_t>(drag_coupling));
     visit("length_x", length_x);
     visit("length_y", length_y);
+    visit("side_walls", static_cast<std::uint64_t>(side_walls));
+    visit("side_wall_friction", side_wall_friction);
     visit("roughness", roughness);
     visit("seed", seed);
     visit("fluid_density", fluid.density);

@@ -19,12 +19,15 @@
 #include <vector>
 
 #include "support/catch.hpp"
+#include "support/grain_state.hpp"
 #include "support/profiles.hpp"
 #include "support/random_gas.hpp"
 #include "support/simd_width.hpp"
 #include "support/temp_path.hpp"
 
 using namespace bedload;
+using bedload_test::state_by_id;
+using bedload_test::ThreadCount;
 using Law = contact::LinearSpringDashpot;
 
 namespace {
@@ -102,29 +105,6 @@ dem::System<L> make_dense_lattice(std::uint64_t seed = 5) {
   return dem::System<L>(std::move(p), dem::Domain(side * spacing, side * spacing, 0.3), L{Law(lp)},
                         sp);
 }
-
-// The state, in order of grain id.
-std::vector<double> state_by_id(const dem::ParticleStore& p) {
-  std::vector<std::size_t> order(p.size());
-  for (std::size_t i = 0; i < p.size(); ++i)
-    order[static_cast<std::size_t>(p.id[i])] = i;
-  std::vector<double> s;
-  for (std::size_t i : order) {
-    for (const dem::Vec3Array* a :
-         {&p.position, &p.velocity, &p.angular_velocity, &p.force, &p.torque}) {
-      s.push_back(a->x[i]);
-      s.push_back(a->y[i]);
-      s.push_back(a->z[i]);
-    }
-  }
-  return s;
-}
-
-struct ThreadCount {
-  int saved = parallel::thread_count();
-  explicit ThreadCount(int n) { parallel::set_thread_count(n); }
-  ~ThreadCount() { parallel::set_thread_count(saved); }
-};
 
 }  // namespace
 

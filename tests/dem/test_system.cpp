@@ -390,7 +390,7 @@ TEST_CASE("a grain bounces off the floor with the law's restitution for its effe
     const double expected =
         contact::delivered_restitution(law.normal_damping_ratio() * std::sqrt(factor));
     REQUIRE(sys.particles().velocity.z[0] / 0.5 == Approx(expected).epsilon(5e-3));
-    REQUIRE(sys.floor()->touching() == 0);  // it left the floor: its history is cleared
+    REQUIRE(sys.walls()->touching() == 0);  // it left the floor: its history is cleared
   }
 }
 
@@ -417,7 +417,7 @@ TEST_CASE("a grain sliding on the floor ends up rolling at 5/7 of its speed, res
   REQUIRE(v / samples == Approx(5.0 / 7.0 * v0).epsilon(0.01));
   REQUIRE(spin / samples == Approx(v / samples).epsilon(0.01));
   REQUIRE(r - z / samples == Approx(sag).epsilon(0.01));
-  REQUIRE(sys.floor()->touching() == 1);
+  REQUIRE(sys.walls()->touching() == 1);
   // Bad parameters are refused by name.
   dem::ParticleStore p;
   p.add(Vec3(0.05, 0.05, 0.01), r, 2500.0);

@@ -18,9 +18,11 @@
 #include <vector>
 
 #include "support/catch.hpp"
+#include "support/grain_state.hpp"
 #include "support/simd_width.hpp"
 
 using namespace bedload;
+using bedload_test::ThreadCount;
 
 TEST_CASE("coupling conserves momentum: the fluid loses exactly the drag impulse of the grains") {
   // A loose bed under a sheared column: during one coupling period the DEM runs with the fluid
@@ -130,12 +132,6 @@ TEST_CASE("the drag accumulator shares each grain's impulse by its volume in eac
 }
 
 namespace {
-
-struct ThreadCount {
-  int saved = parallel::thread_count();
-  explicit ThreadCount(int n) { parallel::set_thread_count(n); }
-  ~ThreadCount() { parallel::set_thread_count(saved); }
-};
 
 // The column seen only through velocity_at, solid_fraction_at and height: FluidForces then
 // evaluates the closure grain by grain.

@@ -459,9 +459,10 @@ TEST_CASE("a run on a floor, its grains re-sorted, restarts from a checkpoint bi
   const auto file = dir / "state.bin";
   Simulation<PaperModel> a(c);
   a.deposit();
-  const dem::Floor<contact::LinearSpringDashpot>* floor = a.grains().floor();
+  const dem::Walls<contact::LinearSpringDashpot>* floor = a.grains().walls();
   REQUIRE(floor != nullptr);
-  REQUIRE(floor->parameters().mass_factor == 0.5);
+  REQUIRE(floor->planes().size() == 1);
+  REQUIRE(floor->planes()[0].mass_factor == 0.5);
   for (int k = 0; k < 10; ++k)
     a.advance_period();
   REQUIRE(floor->touching() > 0);  // some grains rest on it between the fixed ones
@@ -672,4 +673,86 @@ TEST_CASE(
   REQUIRE(recorded.impulse == single.impulse);
   REQUIRE(recorded.from_steps == Approx(recorded.impulse).epsilon(1e-9));
   std::filesystem::remove_all(dir);
+}
+
+namespace {
+
+// A flume of Frey's width, 6.5 mm between the side walls, 20 d long, 3 layers, 5 d of water.
+SimulationConfig flume_config() {
+  SimulationConfig c = small_config();
+  c.length_x = 20 * c.diameter;
+  c.length_y = 0.0065;
+  c.side_walls = SideWalls::walls;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("a flume's grains stay between its side walls, averaged over the channel") {
+  Simulation<PaperModel> sim(flume_config());
+  const auto* walls = sim.grains().walls();
+  REQUIRE(walls != nullptr);
+  REQUIRE(walls->planes().size() == 2);  // y = 0 and y = width, no floor
+  REQUIRE(sim.column().parameters().side_walls.width == 0.0065);
+  sim.deposit();
+  for (int k = 0; k < 20; ++k)
+    sim.advance_period();
+  REQUIRE(walls->touching() > 0);
+  const auto& p = sim.grains().particles();
+  double volume = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    REQUIRE(p.position.y[i] > 0.5 * p.radius[i]);
+    REQUIRE(p.position.y[i] < 0.0065 - 0.5 * p.radius[i]);
+    volume += constants::sphere_volume(p.radius[i]);
+  }
+  // The slabs share each grain's volume exactly, and φ is over the channel's cross-section
+  // l_x W dz: Σ φ l_x W dz is the grains' volume (to round-off).
+  const auto& profile = sim.profile();
+  double sampled = 0.0;
+  for (double phi : profile.phi)
+    sampled += phi * sim.config().length_x * 0.0065 * sim.grid().dz();
+  REQUIRE(sampled == Approx(volume).epsilon(1e-12));
+  const double phi_max = *std::max_element(profile.phi.begin(), profile.phi.end());
+  REQUIRE(phi_max > 0.4);  // a packed single row of 6 mm grains in 6.5 mm: about 0.5
+  REQUIRE(phi_max < 0.65);
+}
+
+TEST_CASE("a flume's side walls hold its water back, unless their friction is switched off") {
+  // Clear water over the deposited bed for 20 s. Far from the bed the walls' friction alone would
+  // balance gravity at u∞ = √(4 W g sin α / f) = 0.93 m/s (f = 0.029 at Re = 1.2e4, as in the
+  // turbulent test of tests/fluid/test_side_walls.cpp); the bed holds the water back further, so
+  // the surface stays below u∞ (measured 0.86 m/s). Without the walls' friction only the bed holds
+  // the 30 mm of water (u* = √(g sin α h) = 0.17 m/s): measured 2.21 m/s.
+  double surface[2] = {0.0, 0.0};
+  for (const std::uint64_t friction : {1u, 0u}) {
+    SimulationConfig c = flume_config();
+    c.side_wall_friction = friction;
+    Simulation<PaperModel> sim(c);
+    REQUIRE(sim.column().parameters().side_walls.width == (friction ? 0.0065 : 0.0));
+    sim.deposit();
+    const fluid::MomentumBudget b = sim.spin_up_fluid(20.0);
+    REQUIRE((b.side_wall_impulse > 0.0) == (friction == 1));
+    surface[friction] = sim.column().surface_velocity();
+  }
+  INFO("surface velocity " << surface[1] << " m/s with the walls' friction, " << surface[0]
+                           << " m/s without");
+  REQUIRE(surface[1] > 0.3);
+  REQUIRE(surface[1] < 1.0);
+  REQUIRE(surface[0] > 2.0 * surface[1]);
+}
+
+TEST_CASE("side walls refuse a width below one diameter and unknown choices, by name") {
+  SimulationConfig c = flume_config();
+  c.length_y = 0.9 * c.diameter;
+  BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<PaperModel>{c}, "length_y");
+  c = flume_config();
+  c.side_walls = static_cast<SideWalls>(5);
+  BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<PaperModel>{c}, "side_walls");
+  c = flume_config();
+  c.side_wall_friction = 2;
+  BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<PaperModel>{c}, "side_wall_friction");
+  // A periodic box of that width is refused for another reason: two interaction ranges.
+  c = flume_config();
+  c.side_walls = SideWalls::none;
+  BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<PaperModel>{c}, "length_y");
 }

@@ -18,17 +18,24 @@ struct GasParameters {
   double fixed_fraction = 0.0;
   double min_gap = 0.0;  // smallest allowed surface gap, m
   std::uint64_t seed = 1;
+  double width = 0.0;  // > 0: l_y between two side walls (y not periodic), every grain inside
 };
 
 inline bedload::dem::ParticleStore random_gas(const GasParameters& g) {
   using bedload::Vec3;
   bedload::Random rng(g.seed);
-  bedload::dem::Domain box(g.length, g.length);
+  const bool walls = g.width > 0.0;
+  bedload::dem::Domain box(
+      g.length, walls ? g.width : g.length, 0.0, 9.81,
+      walls ? bedload::dem::Spanwise::walls : bedload::dem::Spanwise::periodic);
   bedload::dem::ParticleStore p;
   for (std::size_t attempts = 0; p.size() < g.count; ++attempts) {
     if (attempts > 1000000) throw bedload::Error("random_gas: too dense to place the grains");
-    const Vec3 c(rng.uniform(0, g.length), rng.uniform(0, g.length), rng.uniform(0, g.height));
+    Vec3 c(rng.uniform(0, g.length), rng.uniform(0, g.length), rng.uniform(0, g.height));
     const double r = g.radius * (1.0 + g.radius_spread * rng.uniform(-1.0, 1.0));
+    if (walls) {  // y drawn again, between the walls
+      c.y() = rng.uniform(r + g.min_gap, g.width - r - g.min_gap);
+    }
     bool free = true;
     for (std::size_t j = 0; j < p.size() && free; ++j) {
       free = box.minimum_image(p.position[j] - c).norm() >= r + p.radius[j] + g.min_gap;

@@ -296,13 +296,15 @@ class NeighborList {
     }
   };
 
-  // The cell grid of a build: cells per axis and the box's periodic lengths.
+  // The cell grid of a build: cells per axis, the box's lengths and whether y is periodic
+  // (else side walls bound it, and no pair is seen through a y image).
   struct Grid {
     int nx;
     int ny;
     int nz;
     double lx;
     double ly;
+    bool periodic_y;
   };
 
   // List rows [begin, end) into \p out and write their ends into m_offsets (relative to the
@@ -353,8 +355,11 @@ class NeighborList {
         for (int oy = -1; oy <= 1; ++oy) {
           int ky = cy + oy;
           int shift_y = 0;
-          if (ky < 0) ky += ncy, shift_y = -1;
-          if (ky >= ncy) ky -= ncy, shift_y = 1;
+          if (ky < 0 || ky >= ncy) {
+            if (!grid.periodic_y) continue;
+            shift_y = ky < 0 ? -1 : 1;
+            ky -= shift_y * ncy;
+          }
           const std::size_t row = (static_cast<std::size_t>(kz) * ncy + ky) * ncx;
           if (inner_x) {
             runs[count++] = Run{cell_start[row + cx - 1], cell_start[row + cx + 2], 0, shift_y};

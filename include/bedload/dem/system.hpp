@@ -13,12 +13,12 @@
 #include <bedload/dem/checkpoint.hpp>
 #include <bedload/dem/contact_pass.hpp>
 #include <bedload/dem/domain.hpp>
-#include <bedload/dem/floor.hpp>
 #include <bedload/dem/integrator.hpp>
 #include <bedload/dem/neighbor_list.hpp>
 #include <bedload/dem/particle_store.hpp>
 #include <bedload/dem/system_parameters.hpp>
 #include <bedload/dem/thread_partition.hpp>
+#include <bedload/dem/walls.hpp>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -66,7 +66,7 @@ class System {
     require_non_negative("time_step", parameters.time_step);
     require_prefetch(parameters.prefetch);
     parameters.floor.validate();
-    if (parameters.floor.enabled) m_floor.emplace(parameters.floor, m_particles.size());
+    if (!domain.periodic_y()) parameters.side_walls.validate();
     if (m_particles.size() == 0) throw_parameter_error("particle_count", 0, ">= 1");
     if (m_particles.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
       throw_parameter_error("particle_count", m_particles.size(), "<= 2^31 - 1");
@@ -79,9 +79,16 @@ class System {
     if (domain.length_x() < 2.0 * range) {
       throw_parameter_error("length_x", domain.length_x(), periodic_range);
     }
-    if (domain.length_y() < 2.0 * range) {
+    if (domain.periodic_y() && domain.length_y() < 2.0 * range) {
       throw_parameter_error("length_y", domain.length_y(), periodic_range);
     }
+    if (!domain.periodic_y() && domain.length_y() < 2.0 * m_particles.max_radius()) {
+      throw_parameter_error("length_y", domain.length_y(),
+                            ">= the largest diameter " +
+                                detail::format_value(2.0 * m_particles.max_radius()) +
+                                " m (the width between the side walls)");
+    }
+    make_walls();
 
     m_lightest_pair_mass = lightest_pair_mass(m_particles);
     m_contact_time = m_law.contact_time(m_lightest_pair_mass);
@@ -157,8 +164,9 @@ class System {
   [[nodiscard]] const Domain& domain() const noexcept { return m_domain; }
   /// \brief The contact law.
   [[nodiscard]] const Law& law() const noexcept { return m_law; }
-  /// \brief The floor (SystemParameters::floor), or null if there is none.
-  [[nodiscard]] const Floor<Law>* floor() const noexcept { return m_floor ? &*m_floor : nullptr; }
+  /// \brief The plane walls: the floor (SystemParameters::floor) first, then the side walls at
+  /// y = 0 and y = l_y (a Domain with Spanwise::walls); null if there are none.
+  [[nodiscard]] const Walls<Law>* walls() const noexcept { return m_walls ? &*m_walls : nullptr; }
   /// \brief The neighbor list.
   [[nodiscard]] const NeighborList<History>& neighbor_list() const noexcept { return m_list; }
   /// \brief Time step, s.
@@ -192,8 +200,7 @@ class System {
 
   /// \brief Tilt gravity to the slope \p alpha (rad), keeping the box; e.g. to load a settled bed.
   void set_slope(double alpha) {
-    m_domain =
-        Domain(m_domain.length_x(), m_domain.length_y(), alpha, m_domain.gravity_magnitude());
+    m_domain = m_domain.with_slope(alpha);
     m_forces_valid = false;
   }
 
@@ -245,7 +252,7 @@ class System {
     w.put(static_cast<std::uint8_t>(m_forces_valid));
     w.put(m_parameters.local_damping);
     m_list.save(w);
-    if (m_floor) m_floor->save(w);
+    if (m_walls) m_walls->save(w);
   }
   /// \brief Restore what save() wrote; the grains must be as many as now and the time step the
   /// same. Every per-grain array and the neighbor list are checked against the grain count, so
@@ -276,9 +283,9 @@ class System {
                   std::to_string(m_list.reference_count()) + " grains, this run " +
                   std::to_string(grains) + ")");
     }
-    if (m_floor) {
-      m_floor->load(r);
-      m_floor_sorts = m_list.sort_count();
+    if (m_walls) {
+      m_walls->load(r);
+      m_walls_sorts = m_list.sort_count();
     }
     after_list_change();
   }
@@ -395,6 +402,46 @@ class System {
     }
   }
 
+  // The floor and the side walls, and a check that every grain starts between the side walls,
+  // overlapping each plane by no more than max_initial_overlap.
+  void make_walls() {
+    std::vector<Plane> planes;
+    const FloorParameters& floor = m_parameters.floor;
+    if (floor.enabled) planes.push_back({2, floor.height, -1.0, floor.mass_factor});
+    if (!m_domain.periodic_y()) {
+      const double factor = m_parameters.side_walls.mass_factor;
+      planes.push_back({1, 0.0, -1.0, factor});
+      planes.push_back({1, m_domain.length_y(), 1.0, factor});
+    }
+    if (planes.empty()) return;
+    const ParticleStore& p = m_particles;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.fixed[i]) continue;
+      const double y = p.position.y[i];
+      if (!m_domain.periodic_y() && !(y >= 0.0 && y <= m_domain.length_y())) {
+        throw ParameterError(
+            "position.y", detail::format_value(y) + " m (grain " + std::to_string(p.id[i]) + ")",
+            "[0, " + detail::format_value(m_domain.length_y()) + "] m (between the side walls)");
+      }
+      const double coordinate[3] = {p.position.x[i], y, p.position.z[i]};
+      for (const Plane& plane : planes) {
+        const double x = coordinate[plane.axis];
+        const double r = p.radius[i];
+        const double overlap = plane.side < 0.0 ? plane.position - (x - r) : x + r - plane.position;
+        if (overlap > m_parameters.max_initial_overlap * 2.0 * r) {
+          throw ParameterError(
+              "initial_overlap",
+              detail::format_value(overlap / (2.0 * r)) + " diameters (grain " +
+                  std::to_string(p.id[i]) + " and the " +
+                  (plane.axis == 2 ? "floor" : "side wall") + ")",
+              "<= max_initial_overlap = " + detail::format_value(m_parameters.max_initial_overlap) +
+                  " diameters");
+        }
+      }
+    }
+    m_walls.emplace(std::move(planes), p.size());
+  }
+
   [[nodiscard]] Vec3 pair_separation(std::size_t i, std::size_t j, std::int32_t e) const {
     const ParticleStore& p = m_particles;
     return {p.position.x[j] + m_list.image_x()[e] * m_domain.length_x() - p.position.x[i],
@@ -404,9 +451,9 @@ class System {
 
   void rebuild_list() {
     m_list.build(m_particles, m_domain);
-    if (m_floor && m_list.sort_count() != m_floor_sorts) {  // the grains were reordered
-      m_floor->permute(m_list.permutation());
-      m_floor_sorts = m_list.sort_count();
+    if (m_walls && m_list.sort_count() != m_walls_sorts) {  // the grains were reordered
+      m_walls->permute(m_list.permutation());
+      m_walls_sorts = m_list.sort_count();
     }
     after_list_change();  // the rows' weights changed
   }
@@ -489,7 +536,7 @@ class System {
   using Prefetch = SystemParameters::Prefetch;
 
   // Each grain adds the contributions that the rows of later blocks of the contact pass stored for
-  // it (ContactPass::gather()), then its weight and the floor's force.
+  // it (ContactPass::gather()), then its weight and the walls' forces.
   //
   // With \p finish (no external force, or a BlockExternalForce), each thread then applies the
   // external force to its block (\p external, null for none), damps it (local_damping) and, with
@@ -548,8 +595,8 @@ class System {
   ContactPass<Law> m_pass;
   NeighborList<History> m_list;
   ThreadPartition m_partition;
-  std::optional<Floor<Law>> m_floor;  // with SystemParameters::floor
-  std::size_t m_floor_sorts = 0;      // the list's sort count its histories follow
+  std::optional<Walls<Law>> m_walls;  // the floor and the side walls, if any
+  std::size_t m_walls_sorts = 0;      // the list's sort count their histories follow
   parallel::TeamBarrier m_barrier;    // the barriers inside the step's parallel region
   std::vector<int> m_moved;  // per thread: whether a grain of its block moved beyond the skin
   double m_dt = 0.0;

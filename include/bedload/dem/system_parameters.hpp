@@ -6,9 +6,9 @@
 #include <bedload/contact/contact_geometry.hpp>
 #include <bedload/core/fastest_of.hpp>
 #include <bedload/core/types.hpp>
-#include <bedload/dem/floor.hpp>
 #include <bedload/dem/neighbor_list.hpp>
 #include <bedload/dem/particle_store.hpp>
+#include <bedload/dem/walls.hpp>
 #include <cstddef>
 #include <cstdint>
 
@@ -50,8 +50,10 @@ struct SystemParameters {
   enum class Prefetch : std::uint8_t { automatic, always, never, histories };
   /// \brief See Prefetch.
   Prefetch prefetch = Prefetch::automatic;
-  /// \brief A flat frictional floor under the grains (none by default; see Floor).
+  /// \brief A flat frictional floor under the grains (none by default; see Walls).
   FloorParameters floor{};
+  /// \brief How the side walls meet the grains, in a Domain with Spanwise::walls (see Walls).
+  SideWallParameters side_walls{};
 };
 
 /// \brief Adds no force: the default external-force callable of System::step().

@@ -137,7 +137,7 @@ void System<Law>::gather_contributions_block(int t, int team, bool finish, bool 
   const auto [begin, end] = grain_block(t, team);
   m_pass.gather(m_particles, t);
   dem::add_weight_rows(m_particles, m_domain.gravity(), begin, end);
-  if (m_floor) m_floor->apply(m_particles, m_law, m_dt, begin, end);
+  if (m_walls) m_walls->apply(m_particles, m_law, m_dt, begin, end);
   if (finish) {
     if constexpr (!std::is_same_v<Block, NoExternalForce>) {
       external->apply_block(m_particles, begin, end);

@@ -15,6 +15,7 @@ void NeighborList<History>::build(ParticleStore& p, const Domain& domain) {
   const std::size_t n = p.size();
   const double lx = domain.length_x();
   const double ly = domain.length_y();
+  const bool periodic_y = domain.periodic_y();
   double* x = p.position.x.data();
   double* y = p.position.y.data();
   double* z = p.position.z.data();
@@ -32,7 +33,7 @@ void NeighborList<History>::build(ParticleStore& p, const Domain& domain) {
       continue;
     }
     x[i] = Domain::wrap_coordinate(x[i], lx);
-    y[i] = Domain::wrap_coordinate(y[i], ly);
+    if (periodic_y) y[i] = Domain::wrap_coordinate(y[i], ly);
     zmin = z[i] < zmin ? z[i] : zmin;
     zmax = z[i] > zmax ? z[i] : zmax;
   }
@@ -178,7 +179,7 @@ void NeighborList<History>::build(ParticleStore& p, const Domain& domain) {
       const std::size_t share = t == 0 ? last : last * (end - begin) / n;
       out.reserve(share + share / 16 + 64);
     }
-    list_rows(p, Grid{ncx, ncy, ncz, lx, ly}, begin, end, have_old, sorted, out);
+    list_rows(p, Grid{ncx, ncy, ncz, lx, ly, periodic_y}, begin, end, have_old, sorted, out);
     m_row_balance.record(t, team, parallel::seconds_since(start));
   }
   m_chunks[0].swap(m_neighbors, m_image_x, m_image_y, m_history, m_rows, m_row_first);
