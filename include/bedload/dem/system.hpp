@@ -88,7 +88,11 @@ class System {
                                 detail::format_value(2.0 * m_particles.max_radius()) +
                                 " m (the width between the side walls)");
     }
-    make_walls();
+    if (std::vector<Plane> planes = system_planes(parameters.floor, parameters.side_walls, domain);
+        !planes.empty()) {
+      check_between_planes(m_particles, planes, parameters.max_initial_overlap);
+      m_walls.emplace(std::move(planes), m_particles.size());
+    }
 
     m_lightest_pair_mass = lightest_pair_mass(m_particles);
     m_contact_time = m_law.contact_time(m_lightest_pair_mass);
@@ -400,46 +404,6 @@ class System {
         }
       }
     }
-  }
-
-  // The floor and the side walls, and a check that every grain starts between the side walls,
-  // overlapping each plane by no more than max_initial_overlap.
-  void make_walls() {
-    std::vector<Plane> planes;
-    const FloorParameters& floor = m_parameters.floor;
-    if (floor.enabled) planes.push_back({2, floor.height, -1.0, floor.mass_factor});
-    if (!m_domain.periodic_y()) {
-      const double factor = m_parameters.side_walls.mass_factor;
-      planes.push_back({1, 0.0, -1.0, factor});
-      planes.push_back({1, m_domain.length_y(), 1.0, factor});
-    }
-    if (planes.empty()) return;
-    const ParticleStore& p = m_particles;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      if (p.fixed[i]) continue;
-      const double y = p.position.y[i];
-      if (!m_domain.periodic_y() && !(y >= 0.0 && y <= m_domain.length_y())) {
-        throw ParameterError(
-            "position.y", detail::format_value(y) + " m (grain " + std::to_string(p.id[i]) + ")",
-            "[0, " + detail::format_value(m_domain.length_y()) + "] m (between the side walls)");
-      }
-      const double coordinate[3] = {p.position.x[i], y, p.position.z[i]};
-      for (const Plane& plane : planes) {
-        const double x = coordinate[plane.axis];
-        const double r = p.radius[i];
-        const double overlap = plane.side < 0.0 ? plane.position - (x - r) : x + r - plane.position;
-        if (overlap > m_parameters.max_initial_overlap * 2.0 * r) {
-          throw ParameterError(
-              "initial_overlap",
-              detail::format_value(overlap / (2.0 * r)) + " diameters (grain " +
-                  std::to_string(p.id[i]) + " and the " +
-                  (plane.axis == 2 ? "floor" : "side wall") + ")",
-              "<= max_initial_overlap = " + detail::format_value(m_parameters.max_initial_overlap) +
-                  " diameters");
-        }
-      }
-    }
-    m_walls.emplace(std::move(planes), p.size());
   }
 
   [[nodiscard]] Vec3 pair_separation(std::size_t i, std::size_t j, std::int32_t e) const {

@@ -6,6 +6,7 @@
 #include <bedload/contact/contact_geometry.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/types.hpp>
+#include <bedload/dem/domain.hpp>
 #include <bedload/dem/particle_store.hpp>
 #include <cmath>
 #include <cstddef>
@@ -61,6 +62,51 @@ struct Plane {
   /// \brief The effective mass of a contact, as a fraction of the grain's mass, in (0, 1].
   double mass_factor;
 };
+
+/// \brief The planes of a System in \p domain: the floor of \p floor, if it has one, then the
+/// side walls y = 0 and y = l_y of a domain with Spanwise::walls, with \p side_walls' mass
+/// factor (none for a periodic y).
+inline std::vector<Plane> system_planes(const FloorParameters& floor,
+                                        const SideWallParameters& side_walls,
+                                        const Domain& domain) {
+  std::vector<Plane> planes;
+  if (floor.enabled) planes.push_back({2, floor.height, -1.0, floor.mass_factor});
+  if (!domain.periodic_y()) {
+    planes.push_back({1, 0.0, -1.0, side_walls.mass_factor});
+    planes.push_back({1, domain.length_y(), 1.0, side_walls.mass_factor});
+  }
+  return planes;
+}
+
+/// \brief Throw ParameterError unless every mobile grain of \p p lies on the grains' side of
+/// every plane (its centre: `position.y` for a side wall) and overlaps none by more than
+/// \p max_overlap diameters (`initial_overlap`).
+inline void check_between_planes(const ParticleStore& p, const std::vector<Plane>& planes,
+                                 double max_overlap) {
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.fixed[i]) continue;
+    const double coordinate[3] = {p.position.x[i], p.position.y[i], p.position.z[i]};
+    const double r = p.radius[i];
+    for (const Plane& plane : planes) {
+      const double x = coordinate[plane.axis];
+      const bool wall = plane.axis == 1;
+      if (wall && !(plane.side < 0.0 ? x >= plane.position : x <= plane.position)) {
+        throw ParameterError(
+            "position.y", detail::format_value(x) + " m (grain " + std::to_string(p.id[i]) + ")",
+            std::string(plane.side < 0.0 ? ">= " : "<= ") + detail::format_value(plane.position) +
+                " m (between the side walls)");
+      }
+      const double overlap = plane.side < 0.0 ? plane.position - (x - r) : x + r - plane.position;
+      if (overlap > max_overlap * 2.0 * r) {
+        throw ParameterError(
+            "initial_overlap",
+            detail::format_value(overlap / (2.0 * r)) + " diameters (grain " +
+                std::to_string(p.id[i]) + " and the " + (wall ? "side wall" : "floor") + ")",
+            "<= max_initial_overlap = " + detail::format_value(max_overlap) + " diameters");
+      }
+    }
+  }
+}
 
 /// \brief The plane walls of a System: each mobile grain that reaches across a plane touches
 /// it, with the normal n from the grain to the plane, the overlap r − (distance of the centre
