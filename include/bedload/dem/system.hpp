@@ -222,7 +222,6 @@ class System {
   void set_prefetch(SystemParameters::Prefetch mode) {
     require_prefetch(mode);
     m_pass.set_prefetch(mode);
-    m_parameters.prefetch = mode;
   }
   /// \brief The software prefetch of the contact pass.
   [[nodiscard]] SystemParameters::Prefetch prefetch() const noexcept { return m_pass.prefetch(); }
@@ -555,7 +554,7 @@ class System {
   ParticleStore m_particles;
   Domain m_domain;
   Law m_law;
-  SystemParameters m_parameters;
+  SystemParameters m_parameters;  // as given, local_damping as set; the prefetch lives in m_pass
   ContactPass<Law> m_pass;
   NeighborList<History> m_list;
   ThreadPartition m_partition;

@@ -61,6 +61,12 @@ struct Plane {
   double side;
   /// \brief The effective mass of a contact, as a fraction of the grain's mass, in (0, 1].
   double mass_factor;
+
+  /// \brief How far a grain of radius \p r with its centre at \p x along the axis reaches across
+  /// the plane, m (positive: it touches).
+  [[nodiscard]] double overlap(double x, double r) const noexcept {
+    return side < 0.0 ? position - (x - r) : (x + r) - position;
+  }
 };
 
 /// \brief The planes of a System in \p domain: the floor of \p floor, if it has one, then the
@@ -96,7 +102,7 @@ inline void check_between_planes(const ParticleStore& p, const std::vector<Plane
             std::string(plane.side < 0.0 ? ">= " : "<= ") + detail::format_value(plane.position) +
                 " m (between the side walls)");
       }
-      const double overlap = plane.side < 0.0 ? plane.position - (x - r) : x + r - plane.position;
+      const double overlap = plane.overlap(x, r);
       if (overlap > max_overlap * 2.0 * r) {
         throw ParameterError(
             "initial_overlap",
@@ -147,8 +153,7 @@ class Walls {
       normal[plane.axis] = plane.side;
       for (std::size_t i = begin; i < end; ++i) {
         const double r = g.radius[i];
-        const double overlap =
-            plane.side < 0.0 ? plane.position - (x[i] - r) : (x[i] + r) - plane.position;
+        const double overlap = plane.overlap(x[i], r);
         if (!(overlap > 0.0) || g.fixed[i]) {
           history[i] = History{};
           continue;
