@@ -13,6 +13,10 @@ bedload_add_benchmark(bench_dem_step bench_dem_step.cpp)
 bedload_add_benchmark(bench_fluid bench_fluid.cpp)
 bedload_add_benchmark(bench_averaging bench_averaging.cpp)
 bedload_add_benchmark(bench_coupled bench_coupled.cpp)
+# The flume rows take the rheometer's frey2014-exp6 preset from its options header.
+find_package(CLI11 CONFIG REQUIRED)
+target_link_libraries(bench_coupled PRIVATE CLI11::CLI11)
+target_include_directories(bench_coupled PRIVATE ${PROJECT_SOURCE_DIR}/examples)
 
 # Writes the settled bed for LAMMPS (benchmarks/lammps/run_lammps.sh), to time its granular
 # pair style on the same grains.

@@ -1,6 +1,7 @@
 // The full coupled step of Simulation<PaperModel>: one coupling period (DEM with fluid forces,
-// averaging for φ, fluid solve), on the quick preset's bed and on the paper's 30 d × 30 d bed
-// in their steady flows,
+// averaging for φ, fluid solve), on the quick preset's bed, on the paper's 30 d × 30 d bed and
+// in the Frey (2014) flume (frey2014-exp6: 1000 d long, side walls 6.5 mm apart, velocity
+// fluctuations) in their flows,
 // with the shares of the fluid solve, of one averaging pass (φ, the grains' velocity and drag)
 // and of one recorded sample (the contact stress as well).
 #include <benchmark/benchmark.h>
@@ -16,11 +17,19 @@
 #include <vector>
 
 #include "cpu_pin.hpp"
+#include "rheometer_options.hpp"
 
 namespace {
 
+// The bed of side \p cells d: 10 the quick preset's, 30 paper-theta-0.5's, 1000 the
+// frey2014-exp6 flume.
 bedload::SimulationConfig config_for(int cells) {
   bedload::SimulationConfig c;
+  if (cells == 1000) {
+    bedload_rheometer::Protocol p;
+    bedload_rheometer::apply_preset("frey2014-exp6", c, p);
+    return c;
+  }
   const double d = c.diameter;
   c.length_x = c.length_y = cells * d;
   if (cells <= 10) {  // the rheometer's quick preset
@@ -42,7 +51,8 @@ void steady_bed(bedload::Simulation<bedload::PaperModel>& sim, int side) {
   using namespace bedload;
   // The paper bed needs about 10 s of flow to reach its steady transport (θ ≈ 0.53,
   // grains saltating at up to 1.5 m/s), the quick bed about 1 s; a bed measured too early,
-  // nearly at rest, rebuilds its neighbor list a fraction as often as the runs do.
+  // nearly at rest, rebuilds its neighbor list a fraction as often as the runs do. The flume
+  // is timed after 10 s of flow as well.
   const std::string cache = "bedload_coupled_bed_" + std::to_string(side) + ".bin";
   bool cached = false;
   if (std::filesystem::exists(cache)) {
@@ -63,9 +73,9 @@ void steady_bed(bedload::Simulation<bedload::PaperModel>& sim, int side) {
   }
 }
 
-// Arguments: the bed side in d (10: quick preset, 30: paper-theta-0.5), the threads, and the
-// averaging samples (contact stress included) per period, as bedload_rheometer's
-// --samples-per-period.
+// Arguments: the bed side in d (10: quick preset, 30: paper-theta-0.5, 1000: the flume), the
+// threads, and the averaging samples (contact stress included) per period, as
+// bedload_rheometer's --samples-per-period.
 void coupled_period(benchmark::State& state) {
   using namespace bedload;
   parallel::set_thread_count(static_cast<int>(state.range(1)));
@@ -242,6 +252,13 @@ BENCHMARK(coupled_period)
     ->ArgNames({"side", "threads", "samples"})
     ->Args({10, 1, 10})
     ->Args({10, 2, 10})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(5.0)
+    ->UseRealTime();
+BENCHMARK(coupled_period)
+    ->ArgNames({"side", "threads", "samples"})
+    ->Args({1000, 1, 1})  // the flume, one sample per period as its presets
+    ->Args({1000, 2, 1})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(5.0)
     ->UseRealTime();

@@ -452,6 +452,11 @@ std::vector<std::pair<std::string, std::string>> Rheometer<Sim>::outputs(bool co
                            {"steps_per_contact", c.steps_per_contact},
                            {"skin", m_sim.grains().neighbor_list().skin()},
                            {"fluid_time_step", c.fluid_time_step},
+                           {"fluctuation_lifetime", c.fluctuation_lifetime},
+                           {"fluctuation_streamwise", c.fluctuation_streamwise},
+                           {"fluctuation_normal", c.fluctuation_normal},
+                           {"fluctuation_spanwise", c.fluctuation_spanwise},
+                           {"fluctuation_bed_fraction", c.fluctuation_bed_fraction},
                            {"spinup", p.spinup},
                            {"duration", p.duration},
                            {"steady_window", p.steady_window},
@@ -476,6 +481,14 @@ std::vector<std::pair<std::string, std::string>> Rheometer<Sim>::outputs(bool co
   }
   summary["grains"] = m_sim.grains().particles().size();
   summary["mobile_grains"] = m_sim.grains().particles().mobile_count();
+  if constexpr (requires { m_sim.fluctuations().draws(); }) {
+    const auto& f = m_sim.fluctuations();
+    if (f.active()) {
+      summary["fluctuations"] = {{"draws", f.draws()},
+                                 {"last_bed_elevation_over_d", f.bed() / d},
+                                 {"last_lifetime", f.lifetime()}};
+    }
+  }
   summary["deposition_time"] = m_deposition_time;
   summary["steady_state_tested"] = m_state.tested != 0;
   summary["steady_state_reached"] = m_state.steady != 0;
@@ -568,6 +581,13 @@ std::vector<std::pair<std::string, std::string>> Rheometer<Sim>::outputs(bool co
   summary["shields_from_mean_profile"] = rheo.shields;
   summary["transport_rate"] = q_mean;
   summary["transport_rate_standard_error"] = q_se;
+  // The same rate as grains crossing the width l_y per second (the beds here are of one size):
+  // q* sqrt((rho_p/rho_f - 1) g cos(alpha) d^3) l_y / (pi d^3 / 6).
+  const double grains_per_q = std::sqrt((c.particle_density / c.fluid.density - 1.0) * c.gravity *
+                                        std::cos(c.slope) * d * d * d) *
+                              c.length_y / (bedload::constants::pi * d * d * d / 6.0);
+  summary["transport_rate_grains_per_second"] = q_mean * grains_per_q;
+  summary["transport_rate_grains_per_second_standard_error"] = q_se * grains_per_q;
   summary["momentum_balance_max_residual_over_bed_shear_stress"] = rheo.max_relative_residual;
   summary["rheology"] = bedload_report::balance_json(rheo, settings);
   summary["rheology"]["min_inertial_number"] = p.min_inertial_number;
@@ -580,9 +600,11 @@ std::vector<std::pair<std::string, std::string>> Rheometer<Sim>::outputs(bool co
       "fit.csv", bedload_report::fit_csv_header() + bedload_report::fit_csv_rows(m_o.preset, fits));
   files.emplace_back("summary.json", summary.dump(2) + "\n");
   if (complete) {
-    std::fprintf(
-        stderr, "done: theta = %.4f, q* = %.4f +- %.4f, %.0f s wall, %.3g particle-steps/s -> %s\n",
-        summary["shields"].get<double>(), q_mean, q_se, wall(), steps_per_second(), p.out.c_str());
+    std::fprintf(stderr,
+                 "done: theta = %.4f, q* = %.4f +- %.4f (%.3g +- %.2g grains/s), %.0f s wall, %.3g "
+                 "particle-steps/s -> %s\n",
+                 summary["shields"].get<double>(), q_mean, q_se, q_mean * grains_per_q,
+                 q_se * grains_per_q, wall(), steps_per_second(), p.out.c_str());
   }
   if (fits.mu) {
     std::fprintf(

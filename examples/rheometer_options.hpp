@@ -79,21 +79,62 @@ struct Protocol {
 // phi_max 0.64 and its integral from above the highest packed cell, the drag constant 0.44,
 // grains in series (half the pair stiffness), Yade's time step (contact time / 5.6), the
 // floor box at z = 0 with its m/2 damping, the fluid velocity of the cell holding a grain's
-// centre, its implicit drag coupling and the timed deposition.
+// centre, its implicit drag coupling and the timed deposition; side walls, if any, with the
+// floor's m/2 damping.
 inline void apply_yade_conventions(SimulationConfig& c, Protocol& p) {
-  c.mixing_phi_max = 0.64;
+  // HydroForceEngine's phi_max, left at its 0.64 by the periodic runs' scripts; the flume's
+  // script gives its own packing (0.51), which the flume presets set as phi_max.
+  if (c.side_walls == bedload::SideWalls::none) c.mixing_phi_max = 0.64;
   c.mixing_start = bedload::fluid::LiSawamoto::Start::above_packed;
   c.drag_inertial = 0.44;
   c.stiffness_rule = bedload::StiffnessRule::grains_in_series;
   c.steps_per_contact = 5.6;
   c.floor = bedload::BedFloor::wall_half_mass;
+  if (c.side_walls == bedload::SideWalls::walls) c.side_walls = bedload::SideWalls::walls_half_mass;
   c.cell_velocity = 1;
   c.drag_coupling = bedload::DragCoupling::yade;
   p.deposition = "yade";
 }
 
-// The presets: the paper's configuration (§3) and a quick case. Lengths in d where the flags
-// take d.
+/// The presets, as --help and the refusal of an unknown one list them.
+inline constexpr const char* preset_names =
+    "quick, paper-theta-0.25, paper-theta-0.5, maurin2016-r2d6s2, frey2014-exp6, frey2014-exp14 "
+    "or frey2014-exp20";
+
+/// Whether \p preset is one of the flume presets (frey2014-*), which need side walls.
+inline bool flume_preset(const std::string& preset) {
+  return preset.rfind("frey2014-", 0) == 0;
+}
+
+// The mobile grains of a flume as Maurin et al. (2015) count them: N l_x/d, one per diameter of
+// channel and layer.
+inline std::uint64_t flume_grains(const SimulationConfig& c) {
+  return static_cast<std::uint64_t>(c.layers * c.length_x / c.diameter + 1e-6);
+}
+
+// Frey's (2014) quasi-2D flume as Maurin et al. (2015) simulated it: one experiment's mobile
+// layers N and free-surface height H above z = 0 (the mean height of the fixed grains' centres,
+// their "ground"), both theirs.
+inline void apply_flume(SimulationConfig& c, Protocol& p, double layers, double surface) {
+  const double d = c.diameter;  // 6 mm glass beads, 2500 kg/m^3, e_n 0.5, mu 0.4: the defaults
+  c.length_x = 1000 * d;
+  c.length_y = 6.5e-3;  // the channel's width
+  c.side_walls = bedload::SideWalls::walls;
+  c.layers = layers;
+  c.mobile_grains = flume_grains(c);
+  c.phi_max = 0.51;  // the quasi-2D packing: the stiffness rule's P_max and the mixing length
+  c.water_depth = surface / d - layers;
+  c.roughness = 11.0 / 24.0;  // their fixed row: 12 heights d/12 apart about z = 0
+  c.dz = surface / 300.0;     // their grid: 301 nodes to the free surface
+  c.fluctuations = bedload::coupling::Fluctuations::discrete_random_walk;
+  p.spinup = 30.0;
+  p.duration = 60.0;
+  p.steady_window = 5.0;
+  p.max_steady_wait = 0.0;
+}
+
+// The presets: the paper's configuration (§3), a quick case, Maurin et al.'s 2016 case and
+// Frey's 2014 flume experiments. Lengths in d where the flags take d.
 inline void apply_preset(const std::string& name, SimulationConfig& c, Protocol& p) {
   c = SimulationConfig{};
   p = Protocol{};
@@ -133,9 +174,14 @@ inline void apply_preset(const std::string& name, SimulationConfig& c, Protocol&
     p.duration = 20.0;
     p.steady_window = 5.0;
     p.max_steady_wait = 0.0;
+  } else if (name == "frey2014-exp6") {
+    apply_flume(c, p, 7.08, 53e-3);
+  } else if (name == "frey2014-exp14") {
+    apply_flume(c, p, 7.37, 57e-3);
+  } else if (name == "frey2014-exp20") {
+    apply_flume(c, p, 7.30, 59e-3);
   } else {
-    throw bedload::ParameterError("preset", name,
-                                  "quick, paper-theta-0.25, paper-theta-0.5 or maurin2016-r2d6s2");
+    throw bedload::ParameterError("preset", name, preset_names);
   }
 }
 
@@ -201,6 +247,19 @@ inline const std::vector<NumericFlag>& numeric_flags() {
        [](C& c, P&) { return &c.skin; }},
       {"fluid-dt", "fluid time step, s", "fluid_time_step", false,
        [](C& c, P&) { return &c.fluid_time_step; }},
+      {"fluctuation-lifetime",
+       "with --fluctuations drw: eddy lifetime, s (0: water depth / mean velocity above the bed)",
+       "fluctuation_lifetime", false, [](C& c, P&) { return &c.fluctuation_lifetime; }},
+      {"fluctuation-streamwise", "with --fluctuations drw: sigma_u / u*", "fluctuation_streamwise",
+       false, [](C& c, P&) { return &c.fluctuation_streamwise; }},
+      {"fluctuation-normal", "with --fluctuations drw: sigma_w / u* (normal to the bed)",
+       "fluctuation_normal", false, [](C& c, P&) { return &c.fluctuation_normal; }},
+      {"fluctuation-spanwise", "with --fluctuations drw: sigma_v / u* (across the flow)",
+       "fluctuation_spanwise", false, [](C& c, P&) { return &c.fluctuation_spanwise; }},
+      {"fluctuation-bed-fraction",
+       "with --fluctuations drw: the solid fraction of the bed surface, above which grains "
+       "fluctuate",
+       "fluctuation_bed_fraction", false, [](C& c, P&) { return &c.fluctuation_bed_fraction; }},
       {"spinup", "coupled flow before the steady-state search, s", "spinup", false,
        [](C&, P& p) { return &p.spinup; }},
       {"duration", "averaging time, s", "duration", false, [](C&, P& p) { return &p.duration; }},
@@ -317,6 +376,18 @@ inline const std::vector<ChoiceFlag>& choice_flags() {
        {"on", "off"},
        [](const C& c, const P&) { return std::string(c.side_wall_friction ? "on" : "off"); },
        [](C& c, P&, const std::string& v) { c.side_wall_friction = v == "on" ? 1 : 0; }},
+      {"fluctuations",
+       "turbulent velocity fluctuations felt by the grains: none, or drw (a discrete random walk "
+       "with the local Reynolds stress, coupling::DiscreteRandomWalk)",
+       {"none", "drw"},
+       [](const C& c, const P&) {
+         return std::string(c.fluctuations == bedload::coupling::Fluctuations::none ? "none"
+                                                                                    : "drw");
+       },
+       [](C& c, P&, const std::string& v) {
+         c.fluctuations = v == "none" ? bedload::coupling::Fluctuations::none
+                                      : bedload::coupling::Fluctuations::discrete_random_walk;
+       }},
       {"fluid-velocity-at-grain",
        "interpolated (linear between the column's nodes) or cell (the cell holding the centre, "
        "as Yade)",
@@ -407,9 +478,9 @@ inline std::string describe(const bedload::ParameterError& e, const Options* o =
     }
     return text + ": " + e.what();
   }
-  if (e.parameter() == "seed" || e.parameter() == "threads" || e.parameter() == "batches" ||
-      e.parameter() == "samples-per-period" || e.parameter() == "out" ||
-      e.parameter() == "restart" || e.parameter() == "preset") {
+  if (e.parameter() == "seed" || e.parameter() == "mobile-grains" || e.parameter() == "threads" ||
+      e.parameter() == "batches" || e.parameter() == "samples-per-period" ||
+      e.parameter() == "out" || e.parameter() == "restart" || e.parameter() == "preset") {
     return "--" + e.parameter() + ": " + e.what();
   }
   return e.what();
@@ -422,6 +493,13 @@ inline std::string describe(const bedload::ParameterError& e, const Options* o =
 inline void validate(const Options& o) {
   const SimulationConfig& c = o.c;
   const Protocol& p = o.p;
+  if (flume_preset(o.preset) && c.side_walls == bedload::SideWalls::none) {
+    throw bedload::ParameterError(
+        "--side-walls", "none",
+        "walls or walls-half-mass: --preset " + o.preset +
+            " is a flume 6.5 mm wide, which a periodic width would make a box narrower than two "
+            "grains");
+  }
   c.validate();
   bedload::require_non_negative("spinup", p.spinup);
   bedload::require_positive("duration", p.duration);
@@ -512,6 +590,8 @@ inline Options merge_restart(const Options& o, const SimulationConfig& saved_c,
   }
   if (given("seed") && o.c.seed != saved_c.seed)
     refuse("seed", o.given.at("seed"), std::to_string(saved_c.seed));
+  if (given("mobile-grains") && o.c.mobile_grains != saved_c.mobile_grains)
+    refuse("mobile-grains", o.given.at("mobile-grains"), std::to_string(saved_c.mobile_grains));
   if (given("samples-per-period") && o.p.samples_per_period != saved_p.samples_per_period)
     refuse("samples-per-period", o.given.at("samples-per-period"),
            std::to_string(saved_p.samples_per_period));
@@ -549,9 +629,7 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
   app.footer(exit_status_help);
   app.set_version_flag("--version", std::string("bedload_rheometer ") + bedload::version_string);
   std::string preset = "quick";
-  app.add_option("--preset", preset,
-                 "quick, paper-theta-0.25, paper-theta-0.5 or maurin2016-r2d6s2; later flags "
-                 "override it")
+  app.add_option("--preset", preset, std::string(preset_names) + "; later flags override it")
       ->capture_default_str();
   std::string conventions = "paper";
   app.add_option("--conventions", conventions,
@@ -574,9 +652,14 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
         ->check(CLI::IsMember(flag.choices))
         ->default_str(flag.get(quick_c, quick_p));
   }
-  std::optional<std::string> seed, threads, batches, samples;
-  app.add_option("--seed", seed, "random seed of the bed, an integer in [0, 2^63 - 1]")
+  std::optional<std::string> seed, mobile, threads, batches, samples;
+  app.add_option(
+         "--seed", seed,
+         "random seed of the bed and the velocity fluctuations, an integer in [0, 2^63 - 1]")
       ->default_str(std::to_string(quick_c.seed));
+  app.add_option("--mobile-grains", mobile,
+                 "mobile grains, an integer in [0, 10^9] (0: from --layers and --phi-max)")
+      ->default_str(std::to_string(quick_c.mobile_grains));
   app.add_option("--threads", threads,
                  "threads (OpenMP; default OMP_NUM_THREADS or every core); a run gives the same "
                  "bits for any count")
@@ -616,6 +699,7 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
     if (v) o.given[name] = *v;
   for (const auto& [name, v] :
        std::map<std::string, const std::optional<std::string>*>{{"seed", &seed},
+                                                                {"mobile-grains", &mobile},
                                                                 {"threads", &threads},
                                                                 {"batches", &batches},
                                                                 {"samples-per-period", &samples},
@@ -643,6 +727,12 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
       if (choice[flag.name]) flag.set(c, p, *choice[flag.name]);
     }
     if (seed) c.seed = static_cast<std::uint64_t>(detail::integer("seed", *seed, 0, INT64_MAX));
+    if (mobile) {
+      c.mobile_grains =
+          static_cast<std::uint64_t>(detail::integer("mobile-grains", *mobile, 0, 1000000000));
+    } else if (flume_preset(preset)) {
+      c.mobile_grains = flume_grains(c);  // from the layers and length given
+    }
     if (threads) p.threads = static_cast<int>(detail::integer("threads", *threads, 1, 1024));
     if (batches) p.batches = static_cast<int>(detail::integer("batches", *batches, 2, 100000));
     if (samples) {

@@ -66,7 +66,7 @@ target_compile_definitions(test_core PRIVATE BEDLOAD_EXPECTED_VERSION="${PROJECT
 bedload_add_test(test_dem THREADED dem/test_neighbor_list.cpp dem/test_system.cpp dem/test_bed.cpp
   dem/test_parallel.cpp dem/test_walls.cpp)
 bedload_add_test(test_fluid THREADED fluid/test_column.cpp fluid/test_coupling.cpp
-  fluid/test_side_walls.cpp)
+  fluid/test_side_walls.cpp coupling/test_velocity_fluctuations.cpp)
 bedload_add_test(test_simulation THREADED simulation/test_simulation.cpp)
 if(BEDLOAD_THREADED_TESTS_ONLY)
   string(REPLACE ";" "#" threaded "${bedload_threaded_targets}")

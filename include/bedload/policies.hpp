@@ -6,6 +6,7 @@
 #include <bedload/averaging/concepts.hpp>
 #include <bedload/contact/concepts.hpp>
 #include <bedload/contact/linear_spring_dashpot.hpp>
+#include <bedload/coupling/concepts.hpp>
 #include <bedload/drag/concepts.hpp>
 #include <bedload/fluid/concepts.hpp>
 #include <bedload/model.hpp>
@@ -34,14 +35,16 @@ struct Slots {
   using drag = PaperModel::drag;
   using mixing_length = PaperModel::mixing_length;
   using kernel = PaperModel::kernel;
+  using fluctuations = PaperModel::fluctuations;
 };
-template <class C, class D, class L, class K>
-struct Slots<Model<C, D, L, K>> {
+template <class C, class D, class L, class K, class F>
+struct Slots<Model<C, D, L, K, F>> {
   static constexpr bool bundle = true;
   using contact_law = C;
   using drag = D;
   using mixing_length = L;
   using kernel = K;
+  using fluctuations = F;
 };
 
 template <class L>
@@ -103,6 +106,8 @@ template <class X>
 concept MixingSlot = MixingLength<X> && ConfigurablePolicy<X>;
 template <class K>
 concept KernelSlot = AveragingKernel<K> && ConfigurablePolicy<K>;
+template <class F>
+concept FluctuationSlot = coupling::VelocityFluctuations<F> && ConfigurablePolicy<F>;
 
 // The checks of a bundle, each requirement with its own message, and the slots' types: a slot
 // that fails is replaced by the paper's policy, so that the failed assertion is the only error.
@@ -112,9 +117,9 @@ struct CheckedModel {
   static constexpr bool bundle = S::bundle;
   static_assert(bundle,
                 "a Simulation's model must be a bedload::Model<contact law, drag, mixing length, "
-                "kernel>; change a slot with PaperModel::with_contact_law<L>, with_drag<D>, "
-                "with_mixing_length<M> or with_kernel<K> (a derived struct could hide a "
-                "misspelled slot)");
+                "kernel[, fluctuations]>; change a slot with PaperModel::with_contact_law<L>, "
+                "with_drag<D>, with_mixing_length<M>, with_kernel<K> or with_fluctuations<F> (a "
+                "derived struct could hide a misspelled slot)");
 
   using L = typename S::contact_law;
   static_assert(!bundle || std::copy_constructible<L>,
@@ -180,24 +185,35 @@ struct CheckedModel {
                 "Model::kernel needs a static from_config(const SimulationConfig&) returning the "
                 "kernel (bedload::ConfigurablePolicy, docs/policies.md)");
 
+  using F = typename S::fluctuations;
+  static_assert(!bundle || coupling::VelocityFluctuations<F>,
+                "Model::fluctuations must satisfy bedload::coupling::VelocityFluctuations: it "
+                "needs noexcept active() and by_id() (a dem::Vec3Array), update(FlowState, "
+                "ParticleStore) and validate() (docs/policies.md)");
+  static_assert(!bundle || ConfigurablePolicy<F>,
+                "Model::fluctuations needs a static from_config(const SimulationConfig&) "
+                "returning the model (bedload::ConfigurablePolicy, docs/policies.md)");
+
   static constexpr bool law_ok = bundle && LawSlot<L>;
   static constexpr bool drag_ok = bundle && DragSlot<D>;
   static constexpr bool mixing_ok = bundle && MixingSlot<X>;
   static constexpr bool kernel_ok = bundle && KernelSlot<K>;
+  static constexpr bool fluctuations_ok = bundle && FluctuationSlot<F>;
 
   using contact_law = std::conditional_t<law_ok, L, contact::LinearSpringDashpot>;
   using drag = std::conditional_t<drag_ok, D, PaperModel::drag>;
   using mixing_length = std::conditional_t<mixing_ok, X, PaperModel::mixing_length>;
   using kernel = std::conditional_t<kernel_ok, K, PaperModel::kernel>;
+  using fluctuations = std::conditional_t<fluctuations_ok, F, PaperModel::fluctuations>;
 };
 
 }  // namespace detail
 
-/// \brief A bundle a Simulation accepts: a Model whose four slots satisfy their concepts and
+/// \brief A bundle a Simulation accepts: a Model whose five slots satisfy their concepts and
 /// read their parameters from a SimulationConfig.
 template <class M>
 concept ModelBundle = detail::Slots<M>::bundle && detail::LawSlot<typename M::contact_law> &&
     detail::DragSlot<typename M::drag> && detail::MixingSlot<typename M::mixing_length> &&
-    detail::KernelSlot<typename M::kernel>;
+    detail::KernelSlot<typename M::kernel> && detail::FluctuationSlot<typename M::fluctuations>;
 
 }  // namespace bedload

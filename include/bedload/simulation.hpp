@@ -13,6 +13,7 @@
 #include <bedload/core/error.hpp>
 #include <bedload/core/parallel.hpp>
 #include <bedload/core/watchdog.hpp>
+#include <bedload/coupling/concepts.hpp>
 #include <bedload/coupling/drag_accumulator.hpp>
 #include <bedload/coupling/fluid_forces.hpp>
 #include <bedload/coupling/forces_and_impulse.hpp>
@@ -30,6 +31,7 @@
 #include <bedload/model.hpp>
 #include <bedload/policies.hpp>
 #include <bedload/simulation_config.hpp>
+#include <bedload/simulation_setup.hpp>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
@@ -65,6 +67,8 @@ class Simulation {
   using MixingLengthType = typename Checked::mixing_length;
   /// \brief Averaging kernel type.
   using KernelType = typename Checked::kernel;
+  /// \brief Velocity-fluctuation type.
+  using FluctuationsType = typename Checked::fluctuations;
 
   /// \brief Build the bed and the column from \p config (validated first), each policy from
   /// it (its `from_config`).
@@ -79,22 +83,29 @@ class Simulation {
                    MixingLengthType::from_config(config), KernelType::from_config(config)) {}
 
   /// \brief With the four policy instances as given (the configuration's contact, drag,
-  /// mixing-length and kernel parameters are then not read).
+  /// mixing-length and kernel parameters are then not read); the fluctuations from the
+  /// configuration.
   Simulation(const SimulationConfig& config, const ContactLawType& law, const DragType& drag,
              const MixingLengthType& mixing, const KernelType& kernel)
       : m_config(validated(config)),
-        m_dem(make_bed(config),
+        m_dem(detail::make_bed(config),
               dem::Domain(config.length_x, config.length_y, config.slope, config.gravity,
                           config.side_walls == SideWalls::none ? dem::Spanwise::periodic
                                                                : dem::Spanwise::walls),
-              law, dem_parameters(config)),
-        m_column(column_parameters(config), mixing),
+              law, detail::dem_parameters(config)),
+        m_column(detail::column_parameters(config), mixing),
         m_forces(drag, {.fluid = config.fluid, .cell_velocity = config.cell_velocity != 0}),
         m_drag(m_column.cells(), m_column.cell_size(), config.length_x * config.length_y),
         m_grid(make_grid(config, kernel)),
         m_sampler(m_grid, config.length_x * config.length_y, kernel, true,
                   averaging::ContactSharing::grain_volume),
-        m_contacts(m_dem.particles()) {
+        m_contacts(m_dem.particles()),
+        m_fluctuations(FluctuationsType::from_config(config)) {
+    if (m_fluctuations.active() && !fluid::turbulent_v<MixingLengthType>) {
+      throw_parameter_error("fluctuations", static_cast<double>(config.fluctuations),
+                            "none (0): the fluctuations follow the Reynolds stress, and this "
+                            "Model's mixing length has no turbulence");
+    }
     m_first_fluid_slab = static_cast<std::size_t>(std::llround(-m_grid.bottom() / m_grid.dz()));
     m_grain_drag.assign(m_dem.particles().size(), 0.0);  // no drag before the first period
     // A given time step must resolve the contact (SimulationConfig::min_steps_per_contact).
@@ -125,6 +136,8 @@ class Simulation {
   [[nodiscard]] const dem::System<ContactLawType>& grains() const noexcept { return m_dem; }
   /// \brief The drag closure the fluid forces use (with the configuration's constants).
   [[nodiscard]] const DragType& drag() const noexcept { return m_forces.drag(); }
+  /// \brief The velocity fluctuations the grains feel.
+  [[nodiscard]] const FluctuationsType& fluctuations() const noexcept { return m_fluctuations; }
   /// \brief The fluid column.
   [[nodiscard]] fluid::Column<MixingLengthType>& column() noexcept { return m_column; }
   /// \brief The fluid column.
@@ -234,6 +247,21 @@ class Simulation {
                             linear.implicit_coefficient);
   }
 
+  // The column as the fluctuations read it (its Reynolds stress at the faces in m_reynolds).
+  coupling::FlowState flow_state() {
+    m_reynolds.resize(m_column.cells() + 1);
+    for (std::size_t f = 0; f < m_reynolds.size(); ++f)
+      m_reynolds[f] = m_column.reynolds_stress(f);
+    return {.time = m_dem.time(),
+            .time_tolerance = 0.5 * m_dem.time_step(),
+            .cell_size = m_column.cell_size(),
+            .height = m_column.height(),
+            .fluid_density = m_config.fluid.density,
+            .velocity = m_column.velocity(),
+            .solid_fraction = m_column.solid_fraction(),
+            .reynolds_stress = m_reynolds};
+  }
+
   // The fluid velocity a grain at height \p z feels (SimulationConfig::cell_velocity).
   [[nodiscard]] double velocity_at_grain(double z) const noexcept {
     return m_config.cell_velocity ? m_column.cell_velocity_at(z) : m_column.velocity_at(z);
@@ -244,8 +272,11 @@ class Simulation {
     const double end = m_dem.time() + period;
     // The fluid forces, applied by the DEM step block by block in its gather-and-kick region
     // (dem::BlockExternalForce); the cells' hindrance is evaluated once for the period.
+    // The fluctuations due at the period's start, from the column the last period left.
+    if (m_fluctuations.active()) m_fluctuations.update(flow_state(), m_dem.particles());
     typename decltype(m_forces)::template Blocks<fluid::Column<MixingLengthType>> fluid_blocks(
-        m_forces, m_dem.domain(), m_column, &m_grain_drag);
+        m_forces, m_dem.domain(), m_column, &m_grain_drag,
+        m_fluctuations.active() ? &m_fluctuations.by_id() : nullptr);
     m_grain_impulse.assign(m_dem.particles().size(), 0.0);
     coupling::ForcesAndImpulse add_fluid(fluid_blocks, m_dem, m_grain_impulse, m_grain_drag);
     const auto steps = static_cast<std::size_t>(std::llround(period / m_dem.time_step()));
@@ -406,9 +437,10 @@ class Simulation {
                                  m_config.diameter);
   }
 
-  /// \brief Format version of checkpoints (7: the configuration holds the side walls and their
-  /// friction on the fluid); files of another version are refused.
-  static constexpr std::uint32_t checkpoint_version = 7;
+  /// \brief Format version of checkpoints (8: the configuration holds the velocity
+  /// fluctuations and the mobile grain count, and the state the fluctuations'); files of another
+  /// version are refused.
+  static constexpr std::uint32_t checkpoint_version = 8;
 
   /// \brief Write the whole state at a period boundary to \p path (atomically, checksummed);
   /// \p extra, if given, is called with the writer to append the caller's own state.
@@ -424,6 +456,7 @@ class Simulation {
     w.put(m_grain_drag);
     w.put(m_drag_to_grains);
     w.put(m_drag_from_fluid);
+    m_fluctuations.save(w);
     if constexpr (!std::is_same_v<std::decay_t<Extra>, std::nullptr_t>) extra(w);
     w.write_file(path, checkpoint_version);
   }
@@ -457,6 +490,7 @@ class Simulation {
     auto column = m_column;
     std::vector<double> grain_drag;
     double to_grains = 0.0, from_fluid = 0.0;
+    auto fluctuations = m_fluctuations;
     dem.load(r);
     dem::require_same_grains(m_dem.particles(), dem.particles(),
                              "checkpoint '" + path.string() + "'");
@@ -464,6 +498,7 @@ class Simulation {
     r.get(grain_drag);
     r.get(to_grains);
     r.get(from_fluid);
+    fluctuations.load(r);
     if (grain_drag.size() != dem.particles().size()) {
       throw Error("bedload: checkpoint '" + path.string() + "' is malformed (grain drags for " +
                   std::to_string(grain_drag.size()) + " grains, this run " +
@@ -483,6 +518,7 @@ class Simulation {
     m_grain_drag = std::move(grain_drag);
     m_drag_to_grains = to_grains;
     m_drag_from_fluid = from_fluid;
+    m_fluctuations = std::move(fluctuations);
     m_contacts = averaging::ContactRecorder(m_dem.particles());
     m_profile = m_sampler.sample(m_dem.particles(), m_grain_drag);
   }
@@ -498,52 +534,10 @@ class Simulation {
     return c;
   }
 
-  // The bed, shifted so that z = 0 is exactly the mean height of the fixed grains' centres.
-  static dem::ParticleStore make_bed(const SimulationConfig& c) {
-    dem::ParticleStore p = dem::build_bed(c.bed_parameters());
-    double mean = 0.0;
-    std::size_t fixed = 0;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      if (p.fixed[i]) mean += p.position.z[i], ++fixed;
-    }
-    mean /= static_cast<double>(fixed);
-    for (double& z : p.position.z)
-      z -= mean;
-    return p;
-  }
-
-  static dem::SystemParameters dem_parameters(const SimulationConfig& c) {
-    dem::SystemParameters sp;
-    sp.time_step = c.time_step;
-    sp.steps_per_contact = c.steps_per_contact;
-    sp.sort_interval = c.sort_interval;
-    sp.skin = c.resolved_skin();
-    if (c.floor != BedFloor::none) {
-      sp.floor = {.enabled = true,
-                  .height = 0.0,
-                  .mass_factor = c.floor == BedFloor::wall_half_mass ? 0.5 : 1.0};
-    }
-    sp.side_walls.mass_factor = c.side_walls == SideWalls::walls_half_mass ? 0.5 : 1.0;
-    return sp;
-  }
-
-  static fluid::ColumnParameters column_parameters(const SimulationConfig& c) {
-    fluid::ColumnParameters cp;
-    cp.height = c.surface_height();
-    cp.cell_size = c.dz;
-    cp.fluid = c.fluid;
-    cp.slope = c.slope;
-    cp.gravity = c.gravity;
-    cp.grain_diameter = c.diameter;
-    if (c.side_walls != SideWalls::none && c.side_wall_friction != 0)
-      cp.side_walls.width = c.length_y;
-    return cp;
-  }
-
   // Slabs aligned with the fluid cells, from below the deepest fixed grain's reach to well
   // above the free surface (saltating grains may leave the water).
   static averaging::SlabGrid make_grid(const SimulationConfig& c, const KernelType& kernel) {
-    const fluid::Column<fluid::Laminar> probe(column_parameters(c));
+    const fluid::Column<fluid::Laminar> probe(detail::column_parameters(c));
     const double dz = probe.cell_size();
     const double reach = kernel.reach(0.5 * c.diameter);
     const double below = (c.roughness + 0.5) * c.diameter + reach + c.diameter;
@@ -578,10 +572,12 @@ class Simulation {
   averaging::SlabGrid m_grid;
   averaging::ProfileSampler<KernelType> m_sampler;
   averaging::ContactRecorder m_contacts;
+  FluctuationsType m_fluctuations;
   averaging::Profile m_profile;
   std::vector<double> m_grain_drag;
   std::vector<double> m_grain_impulse;
   std::vector<Sample> m_samples;
+  std::vector<double> m_reynolds;  // the column's Reynolds stress at the faces (flow_state())
   std::size_t m_first_fluid_slab = 0;
   double m_drag_to_grains = 0.0;
   double m_drag_from_fluid = 0.0;

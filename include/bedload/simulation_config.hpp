@@ -1,12 +1,15 @@
 #pragma once
 /// \file
 /// \brief SimulationConfig: every physical and numerical parameter of a bedload run, and the
-/// choices it names (stiffness rule, floor, side walls, drag coupling, contact model).
+/// choices it names (stiffness rule, floor, side walls, drag coupling, contact model, velocity
+/// fluctuations).
 
 #include <bedload/contact/law.hpp>
 #include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/fluid_properties.hpp>
+#include <bedload/coupling/concepts.hpp>
+#include <bedload/coupling/discrete_random_walk.hpp>
 #include <bedload/dem/bed_builder.hpp>
 #include <bedload/drag/dallavalle_richardson_zaki.hpp>
 #include <bedload/fluid/li_sawamoto.hpp>
@@ -87,8 +90,12 @@ struct SimulationConfig {
   /// \brief E* of contact::HertzMindlin, Pa; 0 chooses the modulus whose Hertz force equals the
   /// rigid-grain rule's at an overlap of 10⁻⁴ d (contact::HertzSpring::from_config).
   double effective_modulus = 0.0;
-  /// \brief Mobile layers N: N φ_max l_x l_y d/(π d³/6) mobile grains.
+  /// \brief Mobile layers N: N φ_max l_x l_y d/(π d³/6) mobile grains (unless mobile_grains is
+  /// set); the free surface stands (layers + water_depth) d above z = 0.
   double layers = 10.0;
+  /// \brief Mobile grains, if not 0 (0, the default: from layers). Maurin et al. (2015) count
+  /// their flume's grains as layers × l_x/d, one per diameter of channel and layer.
+  std::uint64_t mobile_grains = 0;
   /// \brief φ_max, the packing fraction that counts the grains and sets P_max of the stiffness
   /// rule (and the Li & Sawamoto length unless mixing_phi_max is set).
   double phi_max = 0.61;
@@ -133,9 +140,23 @@ struct SimulationConfig {
   /// (fluid::SideWallFriction), 0 leaves it out (for comparison; the grains still meet the
   /// walls). A 64-bit flag, so that the configuration has no padding bytes.
   std::uint64_t side_wall_friction = 1;
+  /// \brief The turbulent velocity fluctuations the grains feel (none by default; the Model's
+  /// fluctuations slot draws them, coupling::DiscreteRandomWalk by default).
+  coupling::Fluctuations fluctuations = coupling::Fluctuations::none;
+  /// \brief Eddy lifetime of the fluctuations, s (≥ 0; 0: water depth / mean fluid velocity
+  /// above the bed, at each draw).
+  double fluctuation_lifetime = 0.0;
+  /// \brief σ_u/u* of the fluctuations (coupling::DiscreteRandomWalkParameters).
+  double fluctuation_streamwise = 1.4142135623730951;
+  /// \brief σ_w/u*, normal to the bed.
+  double fluctuation_normal = 1.0;
+  /// \brief σ_v/u*, across the flow.
+  double fluctuation_spanwise = 0.0;
+  /// \brief The solid fraction that marks the bed surface, above which grains fluctuate.
+  double fluctuation_bed_fraction = 0.5;
   /// \brief Fixed grains at random heights within ±roughness × d.
   double roughness = 0.5;
-  /// \brief Seed of the bed.
+  /// \brief Seed of the bed and of the velocity fluctuations.
   std::uint64_t seed = 1;
   /// \brief The fluid.
   fluid::FluidProperties fluid{};
@@ -238,6 +259,17 @@ struct SimulationConfig {
       throw_parameter_error("side_wall_friction", static_cast<double>(side_wall_friction),
                             "0 or 1");
     }
+    if (fluctuations != coupling::Fluctuations::none &&
+        fluctuations != coupling::Fluctuations::discrete_random_walk) {
+      throw_parameter_error("fluctuations", static_cast<double>(fluctuations),
+                            "none (0) or discrete_random_walk (1)");
+    }
+    coupling::DiscreteRandomWalkParameters{.lifetime = fluctuation_lifetime,
+                                           .streamwise_intensity = fluctuation_streamwise,
+                                           .normal_intensity = fluctuation_normal,
+                                           .spanwise_intensity = fluctuation_spanwise,
+                                           .bed_fraction = fluctuation_bed_fraction}
+        .validate();
     require_in_range("roughness", roughness, 0.0, 0.5);
     // The free surface must stand clear of the bed: at least one diameter of water above it.
     require_in_range("water_depth", water_depth, 1.0, 1e6);
@@ -298,6 +330,7 @@ struct SimulationConfig {
     bp.length_y = length_y;
     bp.layers = layers;
     bp.phi_max = phi_max;
+    bp.mobile_grains = mobile_grains;
     bp.roughness = roughness;
     bp.seed = seed;
     return bp;
@@ -323,6 +356,7 @@ struct SimulationConfig {
     visit("contact_model", static_cast<std::uint64_t>(contact_model));
     visit("effective_modulus", effective_modulus);
     visit("layers", layers);
+    visit("mobile_grains", mobile_grains);
     visit("phi_max", phi_max);
     visit("mixing_phi_max", mixing_phi_max);
     visit("mixing_start", static_cast<std::uint64_t>(mixing_start));
@@ -339,6 +373,12 @@ struct SimulationConfig {
     visit("length_y", length_y);
     visit("side_walls", static_cast<std::uint64_t>(side_walls));
     visit("side_wall_friction", side_wall_friction);
+    visit("fluctuations", static_cast<std::uint64_t>(fluctuations));
+    visit("fluctuation_lifetime", fluctuation_lifetime);
+    visit("fluctuation_streamwise", fluctuation_streamwise);
+    visit("fluctuation_normal", fluctuation_normal);
+    visit("fluctuation_spanwise", fluctuation_spanwise);
+    visit("fluctuation_bed_fraction", fluctuation_bed_fraction);
     visit("roughness", roughness);
     visit("seed", seed);
     visit("fluid_density", fluid.density);

@@ -1,4 +1,6 @@
 #include <algorithm>
+#include <bedload/coupling/no_fluctuations.hpp>
+#include <bedload/fluid/laminar.hpp>
 #include <bedload/simulation.hpp>
 #include <cmath>
 #include <cstring>
@@ -11,6 +13,7 @@
 
 #include "fuzz/checkpoint_bytes.hpp"
 #include "support/catch.hpp"
+#include "support/grain_state.hpp"
 #include "support/profiles.hpp"
 #include "support/temp_path.hpp"
 
@@ -755,4 +758,88 @@ TEST_CASE("side walls refuse a width below one diameter and unknown choices, by 
   c = flume_config();
   c.side_walls = SideWalls::none;
   BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<PaperModel>{c}, "length_y");
+}
+
+namespace {
+
+// The flume with the velocity fluctuations of a discrete random walk, every 0.02 s.
+SimulationConfig fluctuating_flume() {
+  SimulationConfig c = flume_config();
+  c.fluctuations = coupling::Fluctuations::discrete_random_walk;
+  c.fluctuation_lifetime = 0.02;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("the velocity fluctuations reach the grains, seeded, at any thread count", "[threads]") {
+  // The same seed gives the same run at 1 and 2 threads; another seed another run; and the
+  // fluctuations change the run (the drag the grains feel) against the same flume without them.
+  auto run = [](SimulationConfig c, int threads) {
+    bedload_test::ThreadCount scoped(threads);
+    Simulation<PaperModel> sim(c);
+    sim.deposit();
+    for (int k = 0; k < 10; ++k)
+      sim.advance_period();
+    if (c.fluctuations != coupling::Fluctuations::none) {
+      // 0.1 s of flow at 0.02 s per eddy: a draw at the first period and every two after.
+      REQUIRE(sim.fluctuations().draws() == 5);
+      REQUIRE(sim.fluctuations().lifetime() == 0.02);
+      const auto& u = sim.fluctuations().by_id();
+      REQUIRE(std::any_of(u.x.begin(), u.x.end(), [](double v) { return v != 0.0; }));
+    }
+    REQUIRE(sim.drag_impulse_from_fluid() == Approx(sim.drag_impulse_to_grains()).epsilon(1e-12));
+    return bedload_test::state_by_id(sim.grains().particles());
+  };
+  const auto one = run(fluctuating_flume(), 1);
+  CHECK(run(fluctuating_flume(), 2) == one);
+  auto reseeded = fluctuating_flume();
+  reseeded.seed = 2;
+  CHECK(run(reseeded, 1) != one);
+  CHECK(run(flume_config(), 1) != one);
+}
+
+TEST_CASE("a run with velocity fluctuations restarts from a checkpoint bit for bit") {
+  const auto dir = bedload_test::temp_path("bedload_test_fluctuations");
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "state.bin";
+  Simulation<PaperModel> a(fluctuating_flume());
+  a.deposit();
+  for (int k = 0; k < 5; ++k)  // the checkpoint falls within an eddy's lifetime
+    a.advance_period();
+  a.save_checkpoint(file);
+  for (int k = 0; k < 6; ++k)
+    a.advance_period();
+  Simulation<PaperModel> b(fluctuating_flume());
+  b.load_checkpoint(file);
+  REQUIRE(b.fluctuations().draws() == 3);
+  for (int k = 0; k < 6; ++k)
+    b.advance_period();
+  REQUIRE(b.fluctuations().draws() == a.fluctuations().draws());
+  REQUIRE(bedload_test::state_by_id(a.grains().particles()) ==
+          bedload_test::state_by_id(b.grains().particles()));
+  // A run without fluctuations does not take the checkpoint.
+  Simulation<PaperModel> c(flume_config());
+  REQUIRE_THROWS_WITH(c.load_checkpoint(file), bedload_test::contains("fluctuations differs"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("velocity fluctuations are refused without turbulence or with bad parameters") {
+  SimulationConfig c = fluctuating_flume();
+  using LaminarModel = PaperModel::with_mixing_length<fluid::Laminar>;
+  BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<LaminarModel>{c}, "fluctuations");
+  using Still = PaperModel::with_fluctuations<coupling::NoFluctuations>;
+  BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<Still>{c}, "fluctuations");
+  static_assert(ModelBundle<Still>);
+  c.fluctuation_lifetime = -1.0;
+  BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<PaperModel>{c}, "fluctuation_lifetime");
+  c = fluctuating_flume();
+  c.fluctuations = static_cast<coupling::Fluctuations>(3);
+  BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<PaperModel>{c}, "fluctuations");
+  c = fluctuating_flume();
+  c.fluctuation_normal = 0.5;  // sigma_u sigma_w = 0.71 u*^2 < u*^2
+  BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<PaperModel>{c}, "fluctuation_streamwise");
+  // The laminar model itself still runs without them.
+  c = flume_config();
+  CHECK_NOTHROW(Simulation<LaminarModel>{c});
 }

@@ -74,10 +74,11 @@ struct FluidForceParameters {
 /// linear between the wall node, the cell centres and the surface node, so a grain feels a
 /// velocity that varies continuously with its height; FluidForceParameters::cell_velocity
 /// takes the value of the cell holding the centre instead, as the published runs did — with
-/// zero spanwise and normal components. The drag uses the
-/// full 3D relative velocity w = u_f − v_p and the solid fraction of the field at the grain's
-/// centre. Fixed grains receive the forces too (they do not move, but the drag on them is
-/// momentum the fluid gives to the bed).
+/// zero spanwise and normal components; Blocks adds each grain's turbulent fluctuation u′ when
+/// given one (a VelocityFluctuations' by_id()). The drag uses the full 3D relative velocity
+/// w = u_f + u′ − v_p and the solid fraction of the field at the grain's centre. Fixed grains
+/// receive the forces too (they do not move, but the drag on them is momentum the fluid gives to
+/// the bed).
 template <DragClosure Drag>
 class FluidForces {
  public:
@@ -141,6 +142,9 @@ class FluidForces {
     double* drag_x;      // null: not asked for
     double surface;      // the field's free surface, m
     double buoyancy[3];  // the direction of the buoyancy (−g or its bed-normal part)
+    // Each grain's velocity fluctuation by id (null: none) and the grains' ids.
+    const double* fluctuation[3];
+    const std::int64_t* id;
   };
 
  public:
@@ -156,15 +160,22 @@ class FluidForces {
    public:
     /// \brief The forces of \p forces from \p field in \p domain; \p drag_x (null: not asked
     /// for) receives each grain's streamwise drag, as in apply().
+    /// \p fluctuation (null: none) holds each grain's turbulent velocity fluctuation by
+    /// ParticleStore::id (a VelocityFluctuations' by_id()), added to the fluid velocity it feels.
     Blocks(const FluidForces& forces, const dem::Domain& domain, const Field& field,
-           std::vector<double>* drag_x = nullptr) noexcept
-        : m_forces(&forces), m_domain(&domain), m_field(&field), m_drag_x(drag_x) {}
+           std::vector<double>* drag_x = nullptr,
+           const dem::Vec3Array* fluctuation = nullptr) noexcept
+        : m_forces(&forces),
+          m_domain(&domain),
+          m_field(&field),
+          m_drag_x(drag_x),
+          m_fluctuation(fluctuation) {}
 
     /// \brief Size the drag buffer for \p grains, read the field's surface and the buoyancy
     /// direction, and evaluate the cells' hindrance if the solid fraction changed.
     void prepare(dem::ParticleStore& grains) {
       if (m_drag_x) m_drag_x->resize(grains.size());
-      m_pass = m_forces->make_pass(grains, *m_domain, *m_field, m_drag_x);
+      m_pass = m_forces->make_pass(grains, *m_domain, *m_field, m_drag_x, m_fluctuation);
       if constexpr (SeparableDragClosure<Drag> && CellwiseField<Field>) {
         const std::span<const double> phi = m_field->solid_fraction();
         if (!std::equal(phi.begin(), phi.end(), m_phi.begin(), m_phi.end())) {
@@ -189,6 +200,7 @@ class FluidForces {
     const dem::Domain* m_domain;
     const Field* m_field;
     std::vector<double>* m_drag_x;
+    const dem::Vec3Array* m_fluctuation;
     Pass m_pass{};
     std::vector<double> m_phi;        // the solid fraction the hindrance was evaluated for
     std::vector<double> m_hindrance;  // per cell
@@ -197,14 +209,19 @@ class FluidForces {
  private:
   template <class Field>
   Pass make_pass(dem::ParticleStore& grains, const dem::Domain& domain, const Field& field,
-                 std::vector<double>* drag_x) const noexcept {
+                 std::vector<double>* drag_x,
+                 const dem::Vec3Array* fluctuation = nullptr) const noexcept {
     const Vec3 g = domain.gravity();
     const Vec3 buoyancy_direction = m_p.full_buoyancy ? Vec3(-g) : Vec3(0.0, 0.0, -g.z());
     return Pass{
         .grains = &grains,
         .drag_x = drag_x ? drag_x->data() : nullptr,
         .surface = field.height(),
-        .buoyancy = {buoyancy_direction.x(), buoyancy_direction.y(), buoyancy_direction.z()}};
+        .buoyancy = {buoyancy_direction.x(), buoyancy_direction.y(), buoyancy_direction.z()},
+        .fluctuation = {fluctuation ? fluctuation->x.data() : nullptr,
+                        fluctuation ? fluctuation->y.data() : nullptr,
+                        fluctuation ? fluctuation->z.data() : nullptr},
+        .id = grains.id.data()};
   }
 
   // The forces on grains [begin, end): with a SeparableDragClosure on a CellwiseField, from
@@ -258,8 +275,9 @@ class FluidForces {
   };
 
   // The forces on grains [begin, end), a chunk at a time. First, grain by grain, what the field
-  // gives at each centre below the surface: the fluid velocity u, the value s that \p local
-  // returns (the hindrance of the grain's cell, or the solid fraction) and the lift. Then the
+  // gives at each centre below the surface: the fluid velocity u (with the grain's fluctuation,
+  // if any), the value s that \p local returns (the hindrance of the grain's cell, or the solid
+  // fraction) and the lift. Then the
   // drag, buoyancy and lift are formed from them width_of<T> grains at a time (the remainder
   // one by one), by the same kernel and so with the same bits.
   template <class T, class Field, class Local, class Coefficient>
@@ -272,6 +290,8 @@ class FluidForces {
     const bool lift = m_p.lift_coefficient > 0.0;
     const double rho = m_p.fluid.density;
     alignas(64) double u[chunk], s[chunk], lift_z[chunk], cells[chunk];
+    alignas(64) double fluct_y[chunk], fluct_z[chunk];  // the fluctuation across and normal
+    const bool fluctuates = pass.fluctuation[0] != nullptr;
     for (std::size_t first = begin; first < end; first += chunk) {
       const std::size_t m = std::min(chunk, end - first);
       if constexpr (divides_in_lanes<Field>) {
@@ -286,7 +306,7 @@ class FluidForces {
         const std::size_t i = first + k;
         const double zi = z[i];
         if (!(zi <= pass.surface)) {  // no fluid force above the free surface
-          u[k] = s[k] = lift_z[k] = 0.0;
+          u[k] = s[k] = lift_z[k] = fluct_y[k] = fluct_z[k] = 0.0;
           continue;
         }
         if constexpr (divides_in_lanes<Field>) {
@@ -299,21 +319,33 @@ class FluidForces {
         if constexpr (requires { field.cell_velocity_at(zi); }) {
           if (m_p.cell_velocity) u[k] = field.cell_velocity_at(zi);
         }
+        double fluct_x = 0.0;
+        if (fluctuates) {
+          const auto j = static_cast<std::size_t>(pass.id[i]);
+          fluct_x = pass.fluctuation[0][j];
+          u[k] += fluct_x;
+          fluct_y[k] = pass.fluctuation[1][j];
+          fluct_z[k] = pass.fluctuation[2][j];
+        }
         if (lift) {
           // F_L = ½ ρ_f C_L (π d²/4)(w_top² − w_bottom²), w the streamwise relative velocity.
           const double r = radius[i];
           const double d = 2.0 * r;
-          const double w_top = field.velocity_at(zi + r) - vx[i];
-          const double w_bottom = field.velocity_at(zi - r) - vx[i];
+          const double w_top = field.velocity_at(zi + r) + fluct_x - vx[i];
+          const double w_bottom = field.velocity_at(zi - r) + fluct_x - vx[i];
           lift_z[k] = 0.125 * constants::pi * rho * m_p.lift_coefficient * d * d *
                       (w_top * w_top - w_bottom * w_bottom);
         }
       }
+      const double* across = fluctuates ? fluct_y : nullptr;
+      const double* normal = fluctuates ? fluct_z : nullptr;
       std::size_t k = 0;
       for (; k + w <= m; k += w)
-        forces<T>(pass, first + k, u + k, s + k, lift ? lift_z + k : nullptr, cd);
+        forces<T>(pass, first + k, u + k, s + k, lift ? lift_z + k : nullptr,
+                  fluctuates ? across + k : nullptr, fluctuates ? normal + k : nullptr, cd);
       for (; k < m; ++k)
-        forces<double>(pass, first + k, u + k, s + k, lift ? lift_z + k : nullptr, cd);
+        forces<double>(pass, first + k, u + k, s + k, lift ? lift_z + k : nullptr,
+                       fluctuates ? across + k : nullptr, fluctuates ? normal + k : nullptr, cd);
     }
   }
 
@@ -344,12 +376,13 @@ class FluidForces {
   }
 
   // The drag β w (Eq. 6), buoyancy and lift on grains [i, i + width_of<T>) (T = double: grain
-  // i), from their fluid velocity u, closure value s and lift (null: none); a grain above the
-  // free surface keeps its force and has drag 0.
+  // i), from their fluid velocity u, closure value s, lift (null: none) and the fluid's
+  // fluctuation across and normal to the flow (null: none); a grain above the free surface
+  // keeps its force and has drag 0.
   template <class T, class Coefficient>
   [[gnu::always_inline]] void forces(const Pass& pass, std::size_t i, const double* u,
-                                     const double* s, const double* lift,
-                                     const Coefficient& cd) const noexcept {
+                                     const double* s, const double* lift, const double* across,
+                                     const double* normal, const Coefficient& cd) const noexcept {
     using simd::load;
     dem::ParticleStore& g = *pass.grains;
     const T z = load<T>(g.position.z.data() + i);
@@ -357,8 +390,10 @@ class FluidForces {
     const T r = load<T>(g.radius.data() + i);
     const T d = 2.0 * r;
     const T wx = load<T>(u) - load<T>(g.velocity.x.data() + i);
-    const T wy = -load<T>(g.velocity.y.data() + i);
-    const T wz = -load<T>(g.velocity.z.data() + i);
+    const T wy = across ? load<T>(across) - load<T>(g.velocity.y.data() + i)
+                        : -load<T>(g.velocity.y.data() + i);
+    const T wz = normal ? load<T>(normal) - load<T>(g.velocity.z.data() + i)
+                        : -load<T>(g.velocity.z.data() + i);
     const T speed = simd::sqrt(wx * wx + wy * wy + wz * wz);
     const T sk = load<T>(s);
     T beta;

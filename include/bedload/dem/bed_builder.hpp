@@ -31,6 +31,8 @@ struct BedParameters {
   double layers = 10.0;
   /// \brief Packing fraction φ_max used to turn layers into a grain count.
   double phi_max = 0.61;
+  /// \brief Mobile grains, if not 0; 0 (the default) counts them from the layers.
+  std::uint64_t mobile_grains = 0;
   /// \brief Fixed grains sit at a random height within ±roughness × d about z = 0.
   double roughness = 0.5;
   /// \brief Mobile diameters are uniform in d (1 ± diameter_spread); 0 for a monodisperse bed.
@@ -42,8 +44,10 @@ struct BedParameters {
   std::uint64_t seed = 1;
 };
 
-/// \brief Number of mobile grains for \p p: N φ_max l_x l_y d / (π d³/6), rounded.
+/// \brief Number of mobile grains for \p p: its mobile_grains if set, else
+/// N φ_max l_x l_y d / (π d³/6), rounded.
 inline std::size_t mobile_grain_count(const BedParameters& p) {
+  if (p.mobile_grains > 0) return static_cast<std::size_t>(p.mobile_grains);
   const double d = p.diameter;
   return static_cast<std::size_t>(std::llround(p.layers * p.phi_max * p.length_x * p.length_y * d /
                                                (constants::pi * d * d * d / 6.0)));

@@ -35,4 +35,19 @@ concept MixingLength = std::copy_constructible<M> &&
   model.validate();
 };
 
+namespace fluid {
+
+/// \brief Whether the mixing-length model \p M gives a Reynolds stress: true unless it declares
+/// `static constexpr bool turbulent = false` (as Laminar). Velocity fluctuations that follow the
+/// Reynolds stress need one.
+template <class M>
+inline constexpr bool turbulent_v = true;
+/// \brief A model that says.
+template <class M>
+requires requires {
+  M::turbulent;
+}
+inline constexpr bool turbulent_v<M> = static_cast<bool>(M::turbulent);
+
+}  // namespace fluid
 }  // namespace bedload

@@ -9,6 +9,9 @@ namespace bedload::fluid {
 
 /// \brief l_m = 0: a laminar column, only the viscous stress; a MixingLength.
 struct Laminar {
+  /// \brief No Reynolds stress (fluid::turbulent_v).
+  static constexpr bool turbulent = false;
+
   /// \brief No mixing length has no parameter: the configuration is not read.
   template <class Config>
   [[nodiscard]] static Laminar from_config(const Config&) noexcept {
