@@ -147,6 +147,34 @@ if(BEDLOAD_BUILD_TESTS)
     FILE ${CMAKE_CURRENT_BINARY_DIR}/rheometer_yade/summary.json
     MATCH "\"conventions\": \"yade\".*\"deposition\": \"yade\".*\"drag_coupling\": \"yade\".*\"drag_inertial\": 0.44,.*\"floor\": \"wall-half-mass\".*\"fluid_velocity_at_grain\": \"cell\".*\"mixing_phi_max\": 0.64,.*\"mixing_start\": \"above-packed\".*\"phi_max\": 0.61,.*\"steps_per_contact\": 5.6,.*\"stiffness_rule\": \"grains-in-series\""
     BOUNDS "slope:0.05:0.05#seed:3:3")
+  # A flume preset shrunk to 20 d and a fraction of a second: the side walls, the fluctuations
+  # (drawn), the grains counted as N l_x/d (7.08 x 20 = 141), the rate in grains per second; with
+  # the Yade conventions, the walls' m/2 damping and the flume's own phi_max.
+  bedload_check_run(rheometer_flume_preset
+    COMMAND $<TARGET_FILE:bedload_rheometer> --preset frey2014-exp6 --length 20 --spinup 0.05
+            --duration 0.1 --batches 2 --out ${CMAKE_CURRENT_BINARY_DIR}/rheometer_flume
+    CLEAN ${CMAKE_CURRENT_BINARY_DIR}/rheometer_flume
+    FILE ${CMAKE_CURRENT_BINARY_DIR}/rheometer_flume/summary.json
+    MATCH "\"fluctuations\": \{.*\"draws\": [1-9].*\"mobile_grains\": 141,.*\"fluctuations\": \"drw\".*\"phi_max\": 0.51,.*\"side_walls\": \"walls\".*\"transport_rate_grains_per_second\""
+    BOUNDS "length_y:0.0065:0.0065#free_surface_height:0.0529999:0.0530001")
+  bedload_check_run(rheometer_flume_yade_conventions
+    COMMAND $<TARGET_FILE:bedload_rheometer> --preset frey2014-exp14 --conventions yade
+            --length 20 --spinup 0.05 --duration 0.1 --batches 2
+            --out ${CMAKE_CURRENT_BINARY_DIR}/rheometer_flume_yade
+    CLEAN ${CMAKE_CURRENT_BINARY_DIR}/rheometer_flume_yade
+    FILE ${CMAKE_CURRENT_BINARY_DIR}/rheometer_flume_yade/summary.json
+    MATCH "\"mobile_grains\": 147,.*\"mixing_phi_max\": 0.51,.*\"side_walls\": \"walls-half-mass\".*\"wall_friction\": \"yade\""
+    BOUNDS "free_surface_height:0.0569999:0.0570001")
+  # The comparison with Frey's measurements, where Debian's yade package has installed them.
+  set(frey_data "/usr/share/doc/yade/examples/FluidCouplingVANS1D/validations/DEMCoupling/Maurinetal2015/expData")
+  if(BEDLOAD_PYTHON3 AND EXISTS "${frey_data}/Frey2014_EXP6.py")
+    bedload_check_run(plot_frey2014_flume_run
+      COMMAND ${BEDLOAD_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/plot_frey2014.py
+              6=${CMAKE_CURRENT_BINARY_DIR}/rheometer_flume
+              --out ${CMAKE_CURRENT_BINARY_DIR}/rheometer_flume/frey2014.png
+      MATCH "EXP6: q. = .*over 86 measured heights.*wrote")
+    set_tests_properties(plot_frey2014_flume_run PROPERTIES DEPENDS rheometer_flume_preset)
+  endif()
   # Hertz-Mindlin contacts through the same rheometer (--contact hertz, a Simulation of
   # bedload::HertzMindlinModel): the grains move and summary.json records the law and its
   # modulus, resolved from the rigid-grain rule.

@@ -80,7 +80,7 @@ struct Protocol {
 // grains in series (half the pair stiffness), Yade's time step (contact time / 5.6), the
 // floor box at z = 0 with its m/2 damping, the fluid velocity of the cell holding a grain's
 // centre, its implicit drag coupling and the timed deposition; side walls, if any, with the
-// floor's m/2 damping.
+// floor's m/2 damping and HydroForceEngine's friction on the fluid.
 inline void apply_yade_conventions(SimulationConfig& c, Protocol& p) {
   // HydroForceEngine's phi_max, left at its 0.64 by the periodic runs' scripts; the flume's
   // script gives its own packing (0.51), which the flume presets set as phi_max.
@@ -91,6 +91,8 @@ inline void apply_yade_conventions(SimulationConfig& c, Protocol& p) {
   c.steps_per_contact = 5.6;
   c.floor = bedload::BedFloor::wall_half_mass;
   if (c.side_walls == bedload::SideWalls::walls) c.side_walls = bedload::SideWalls::walls_half_mass;
+  if (c.side_walls != bedload::SideWalls::none && c.side_wall_friction == 1)
+    c.side_wall_friction = 2;  // HydroForceEngine's wall friction
   c.cell_velocity = 1;
   c.drag_coupling = bedload::DragCoupling::yade;
   p.deposition = "yade";
@@ -371,11 +373,17 @@ inline const std::vector<ChoiceFlag>& choice_flags() {
                                        : bedload::SideWalls::walls_half_mass;
        }},
       {"wall-friction",
-       "with side walls: on (their smooth-wall friction on the fluid) or off (the grains still "
-       "meet them)",
-       {"on", "off"},
-       [](const C& c, const P&) { return std::string(c.side_wall_friction ? "on" : "off"); },
-       [](C& c, P&, const std::string& v) { c.side_wall_friction = v == "on" ? 1 : 0; }},
+       "with side walls: on (their smooth-wall friction on the fluid), yade (the friction of "
+       "Yade's HydroForceEngine) or off (the grains still meet them)",
+       {"on", "yade", "off"},
+       [](const C& c, const P&) {
+         return std::string(c.side_wall_friction == 0   ? "off"
+                            : c.side_wall_friction == 2 ? "yade"
+                                                        : "on");
+       },
+       [](C& c, P&, const std::string& v) {
+         c.side_wall_friction = v == "off" ? 0 : v == "yade" ? 2 : 1;
+       }},
       {"fluctuations",
        "turbulent velocity fluctuations felt by the grains: none, or drw (a discrete random walk "
        "with the local Reynolds stress, coupling::DiscreteRandomWalk)",

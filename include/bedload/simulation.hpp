@@ -47,8 +47,9 @@ namespace bedload {
 
 /// \brief The coupled DEM / fluid system, specialised at compile time on a Model bundle.
 ///
-/// Coupling loop, one period T: the DEM advances T with the fluid velocity frozen, each grain
-/// feeling drag, buoyancy (and optionally lift); the drag impulses are collected per fluid cell;
+/// Coupling loop, one period T: the fluctuation model draws what is due; the DEM advances T with
+/// the fluid velocity frozen, each grain feeling drag, buoyancy (and optionally lift) with its
+/// velocity fluctuation, if any; the drag impulses are collected per fluid cell;
 /// then the grains are averaged (φ for the fluid) and the fluid advances T with the new φ and,
 /// as its sink, exactly the drag the grains received (momentum is conserved to round-off).
 /// Observers are plain callables `void(const Simulation&)` run after each period.

@@ -136,9 +136,10 @@ struct SimulationConfig {
   /// \brief Side walls at y = 0 and y = length_y (none by default: y periodic). The averages are
   /// then over the channel between them.
   SideWalls side_walls = SideWalls::none;
-  /// \brief With side walls: 1 (the default) puts their friction on the fluid
-  /// (fluid::SideWallFriction), 0 leaves it out (for comparison; the grains still meet the
-  /// walls). A 64-bit flag, so that the configuration has no padding bytes.
+  /// \brief With side walls: 1 (the default) puts their smooth-wall friction on the fluid
+  /// (fluid::SideWallFriction), 2 the friction of Yade's HydroForceEngine
+  /// (fluid::SideWallFriction::Law::yade), 0 leaves it out (for comparison; the grains still
+  /// meet the walls). 64 bits, so that the configuration has no padding bytes.
   std::uint64_t side_wall_friction = 1;
   /// \brief The turbulent velocity fluctuations the grains feel (none by default; the Model's
   /// fluctuations slot draws them, coupling::DiscreteRandomWalk by default).
@@ -151,7 +152,7 @@ struct SimulationConfig {
   /// \brief σ_w/u*, normal to the bed.
   double fluctuation_normal = 1.0;
   /// \brief σ_v/u*, across the flow.
-  double fluctuation_spanwise = 0.0;
+  double fluctuation_spanwise = 1.0;
   /// \brief The solid fraction that marks the bed surface, above which grains fluctuate.
   double fluctuation_bed_fraction = 0.5;
   /// \brief Fixed grains at random heights within ±roughness × d.
@@ -255,9 +256,9 @@ struct SimulationConfig {
       throw_parameter_error("side_walls", static_cast<double>(side_walls),
                             "none (0), walls (1) or walls_half_mass (2)");
     }
-    if (side_wall_friction > 1) {
+    if (side_wall_friction > 2) {
       throw_parameter_error("side_wall_friction", static_cast<double>(side_wall_friction),
-                            "0 or 1");
+                            "0 (off), 1 (smooth) or 2 (yade)");
     }
     if (fluctuations != coupling::Fluctuations::none &&
         fluctuations != coupling::Fluctuations::discrete_random_walk) {

@@ -52,8 +52,11 @@ inline fluid::ColumnParameters column_parameters(const SimulationConfig& c) {
   cp.slope = c.slope;
   cp.gravity = c.gravity;
   cp.grain_diameter = c.diameter;
-  if (c.side_walls != SideWalls::none && c.side_wall_friction != 0)
+  if (c.side_walls != SideWalls::none && c.side_wall_friction != 0) {
     cp.side_walls.width = c.length_y;
+    cp.side_walls.law = c.side_wall_friction == 2 ? fluid::SideWallFriction::Law::yade
+                                                  : fluid::SideWallFriction::Law::smooth;
+  }
   return cp;
 }
 

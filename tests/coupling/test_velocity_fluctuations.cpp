@@ -85,7 +85,7 @@ TEST_CASE("The fluctuations have the imposed variances and Reynolds stress", "[f
     double u, w, v;
   };
   for (const Intensities a :
-       {Intensities{std::sqrt(2.0), 1.0, 0.0}, Intensities{2.3, 1.27, 1.63}}) {
+       {Intensities{std::sqrt(2.0), 1.0, 1.0}, Intensities{2.3, 1.27, 1.63}}) {
     CAPTURE(a.u, a.w, a.v);
     auto f =
         walk({.streamwise_intensity = a.u, .normal_intensity = a.w, .spanwise_intensity = a.v});

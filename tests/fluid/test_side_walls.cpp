@@ -112,6 +112,52 @@ TEST_CASE("a turbulent narrow channel runs at the speed its side walls' friction
   REQUIRE(column.velocity().back() == Approx(u).epsilon(1e-9));
 }
 
+TEST_CASE("Yade's wall friction is its natural-log law with its steady sink") {
+  // f: the root of 1/sqrt(f) = 2 ln(Re sqrt(f)) + 0.32, by bisection on x = 1/sqrt(f) (the
+  // residual x - 2 ln(Re/x) - 0.32 increases with x), from Re = 10 to 1e6.
+  auto bisection = [](double re) {
+    double lo = 1e-6, hi = 100.0;
+    for (int k = 0; k < 200; ++k) {
+      const double x = 0.5 * (lo + hi);
+      (x - 2.0 * std::log(re / x) - 0.32 > 0.0 ? hi : lo) = x;
+    }
+    const double x = 0.5 * (lo + hi);
+    return 1.0 / (x * x);
+  };
+  for (const double re : {10.0, 100.0, 3250.0, 1e4, 1e6}) {
+    CAPTURE(re);
+    CHECK(fluid::yade_wall_friction_factor(re) == Approx(bisection(re)).epsilon(1e-12));
+  }
+  // At 0.5 m/s in the 6.5 mm flume: f = 0.0074 against the smooth law's 0.0347, and the sink
+  // (2/W)(f/8)(u^2 + u^3)/2 16% of the smooth one.
+  const fluid::SideWallFriction yade{.width = width, .law = fluid::SideWallFriction::Law::yade};
+  const fluid::SideWallFriction smooth{.width = width};
+  const double u = 0.5;
+  CHECK(fluid::yade_wall_friction_factor(u * width / nu) == Approx(0.0074).epsilon(0.01));
+  CHECK(yade.coefficient(u, nu) ==
+        Approx(2.0 / width * bisection(u * width / nu) / 8.0 * 0.5 * (u + u * u)).epsilon(1e-12));
+  CHECK(yade.coefficient(u, nu) / smooth.coefficient(u, nu) == Approx(0.161).epsilon(0.01));
+  CHECK(yade.coefficient(0.0, nu) == 0.0);
+  // A turbulent narrow channel with that law: far above the bed gravity balances the walls at
+  // g sin(alpha) = (2/W)(f/8)(u^2 + u^3)/2, solved here by bisection in u: 1.38 m/s. The weaker
+  // friction lets the wall's influence reach higher (viscous length sqrt(nu/beta) = 1.7 mm, the
+  // top 12 of them above it): the top cell reaches u_inf to 1e-7 (measured 3.4e-8).
+  const double slope = 0.05, h = 0.02;
+  auto p = narrow_channel(slope, h, 400);
+  p.side_walls.law = fluid::SideWallFriction::Law::yade;
+  fluid::Column<fluid::Laminar> column(p);
+  REQUIRE(column.advance_to_steady_state(0.01, 1e-14, 100000) > 0);
+  const double g_sin = column.gravity_along_slope();
+  double lo = 0.1, hi = 20.0;
+  for (int k = 0; k < 200; ++k) {
+    const double v = 0.5 * (lo + hi);
+    const double sink = 2.0 / width * bisection(v * width / nu) / 8.0 * 0.5 * (v * v + v * v * v);
+    (sink > g_sin ? hi : lo) = v;
+  }
+  INFO("u_inf = " << lo << " m/s");
+  REQUIRE(column.velocity().back() == Approx(lo).epsilon(1e-7));
+}
+
 TEST_CASE("the side walls' impulse closes the column's momentum budget") {
   // ρ Σ ε u dz changes by the gravity impulse minus the bed wall's and the side walls' to
   // round-off, from rest through the turbulent transient (solid fraction in the lower cells,

@@ -752,7 +752,7 @@ TEST_CASE("side walls refuse a width below one diameter and unknown choices, by 
   c.side_walls = static_cast<SideWalls>(5);
   BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<PaperModel>{c}, "side_walls");
   c = flume_config();
-  c.side_wall_friction = 2;
+  c.side_wall_friction = 3;
   BEDLOAD_REQUIRE_THROWS_NAMING(Simulation<PaperModel>{c}, "side_wall_friction");
   // A periodic box of that width is refused for another reason: two interaction ranges.
   c = flume_config();

@@ -23,9 +23,9 @@ namespace bedload::coupling {
 /// velocity u* = √(R_xz/ρ_f): σ_u = a_u u* streamwise, σ_w = a_w u* normal to the bed, σ_v =
 /// a_v u* across, and the streamwise and normal parts correlated so that ⟨u′w′⟩ = −u*², the
 /// Reynolds shear stress the mixing length gives: their correlation is −1/(a_u a_w), so
-/// a_u a_w ≥ 1. The defaults, (a_u, a_w, a_v) = (√2, 1, 0), are the published DRW runs' (Maurin
-/// et al. 2015): w′ = u* n₁ and u′ = u* (n₂ − n₁) for independent standard normals n₁, n₂, the
-/// fewest assumptions that give the Reynolds stress, in the two directions of a quasi-2D flume.
+/// a_u a_w ≥ 1. The defaults, (a_u, a_w, a_v) = (√2, 1, 1), are the published DRW runs' (Maurin
+/// et al. 2015, Yade's HydroForceEngine): w′ = u* n₁, u′ = u* (n₂ − n₁) and v′ = u* n₃ for
+/// independent standard normals, the fewest assumptions that give the Reynolds stress.
 /// Open-channel measurements near a bed give about (2.3, 1.27, 1.63) (Nezu & Nakagawa 1993), a
 /// choice of the user's.
 struct DiscreteRandomWalkParameters {
@@ -40,7 +40,7 @@ struct DiscreteRandomWalkParameters {
   /// \brief a_w = σ_w/u*.
   double normal_intensity = 1.0;
   /// \brief a_v = σ_v/u*.
-  double spanwise_intensity = 0.0;
+  double spanwise_intensity = 1.0;
   /// \brief The solid fraction that marks the bed surface (bed_elevation()), in (0, 1).
   double bed_fraction = 0.5;
   /// \brief Seed of the draws.
