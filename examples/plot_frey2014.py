@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Compare bedload_rheometer runs of the frey2014-* presets with Frey's (2014) measurements.
 
-Usage: plot_frey2014.py [--data DIR] [--out FIGURE] EXP=RUN_DIR ...
+Usage: plot_frey2014.py [--data DIR] [--out FIGURE] EXP[:LABEL]=RUN_DIR ...
   e.g. plot_frey2014.py 6=exp6 14=exp14 20=exp20 --out frey2014.png
+       plot_frey2014.py 14=exp14 "14:no fluctuations=exp14-nofluct" --out variants.png
 
 Each RUN_DIR is a finished run (profiles.csv, summary.json). The measured profiles of the solid
 fraction and the grain velocity, on the heights z/d above the mean centre of the fixed grains
@@ -55,7 +56,8 @@ def interpolate(x, xs, ys):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("runs", nargs="+", help="EXP=RUN_DIR, EXP one of 6, 14, 20")
+    parser.add_argument("runs", nargs="+",
+                        help="EXP[:LABEL]=RUN_DIR, EXP one of 6, 14, 20; LABEL names a variant")
     parser.add_argument("--data", default=DEFAULT_DATA, help="folder of Frey2014_EXP<n>.py")
     parser.add_argument("--out", default="frey2014.png", help="figure to write")
     args = parser.parse_args()
@@ -65,22 +67,31 @@ def main():
 
     fig, (ax_phi, ax_vp) = plt.subplots(1, 2, figsize=(9, 5), sharey=True)
     colors = {"6": "tab:green", "14": "tab:blue", "20": "tab:red"}
+    styles = ["-", "--", ":", "-."]
+    seen = {}
     for spec in args.runs:
-        exp, _, run = spec.partition("=")
+        key, _, run = spec.partition("=")
+        exp, _, label = key.partition(":")
         if exp not in colors or not run:
-            sys.exit(f"plot_frey2014.py: '{spec}': expected EXP=RUN_DIR with EXP 6, 14 or 20")
+            sys.exit(f"plot_frey2014.py: '{spec}': expected EXP[:LABEL]=RUN_DIR with EXP 6, 14 or 20")
         data = measured(os.path.join(args.data, f"Frey2014_EXP{exp}.py"))
         z, phi, vp, summary = simulated(run)
         c = colors[exp]
-        ax_phi.plot(phi, z, "-", color=c, label=f"EXP{exp} simulated")
-        ax_phi.plot(data["alphasData"], data["zData"], "o", ms=3, color=c, mfc="none",
-                    label=f"EXP{exp} measured")
-        ax_vp.plot(vp, z, "-", color=c)
-        ax_vp.plot(data["usData"], data["zData"], "o", ms=3, color=c, mfc="none")
+        variant = seen.get(exp, 0)
+        seen[exp] = variant + 1
+        style = styles[variant % len(styles)]
+        ax_phi.plot(phi, z, style, color=c, label=f"EXP{exp} simulated" + (f", {label}" if label else ""))
+        if variant == 0:
+            ax_phi.plot(data["alphasData"], data["zData"], "o", ms=3, color=c, mfc="none",
+                        label=f"EXP{exp} measured")
+            ax_vp.plot(data["usData"], data["zData"], "o", ms=3, color=c, mfc="none")
+        # v_p where there are grains to average (phi > 1e-3): above, a few saltating grains.
+        dense = [(v, h) for v, h, f in zip(vp, z, phi) if f > 1e-3]
+        ax_vp.plot([v for v, _ in dense], [h for _, h in dense], style, color=c)
         dphi = [interpolate(zm, z, phi) - m for zm, m in zip(data["zData"], data["alphasData"])]
         dvp = [interpolate(zm, z, vp) - m for zm, m in zip(data["zData"], data["usData"])]
         n = len(dphi)
-        print(f"EXP{exp}: q* = {summary.get('transport_rate', float('nan')):.4f} "
+        print(f"EXP{exp}{' (' + label + ')' if label else ''}: q* = {summary.get('transport_rate', float('nan')):.4f} "
               f"+- {summary.get('transport_rate_standard_error', float('nan')):.4f}, "
               f"{summary.get('transport_rate_grains_per_second', float('nan')):.3g} grains/s, "
               f"theta = {summary.get('shields', float('nan')):.4f}; over {n} measured heights "
