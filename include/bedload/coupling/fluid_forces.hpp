@@ -337,15 +337,13 @@ class FluidForces {
                       (w_top * w_top - w_bottom * w_bottom);
         }
       }
-      const double* across = fluctuates ? fluct_y : nullptr;
-      const double* normal = fluctuates ? fluct_z : nullptr;
       std::size_t k = 0;
       for (; k + w <= m; k += w)
         forces<T>(pass, first + k, u + k, s + k, lift ? lift_z + k : nullptr,
-                  fluctuates ? across + k : nullptr, fluctuates ? normal + k : nullptr, cd);
+                  fluctuates ? fluct_y + k : nullptr, fluctuates ? fluct_z + k : nullptr, cd);
       for (; k < m; ++k)
         forces<double>(pass, first + k, u + k, s + k, lift ? lift_z + k : nullptr,
-                       fluctuates ? across + k : nullptr, fluctuates ? normal + k : nullptr, cd);
+                       fluctuates ? fluct_y + k : nullptr, fluctuates ? fluct_z + k : nullptr, cd);
     }
   }
 
