@@ -47,13 +47,14 @@ bedload::SimulationConfig config_for(int cells) {
 // Load \p sim (made from config_for(side)) with the deposited bed in its steady flow, cached
 // as a checkpoint in the working directory (the paper bed takes minutes to deposit and flow); a
 // stale or foreign file is simply rebuilt.
-void steady_bed(bedload::Simulation<bedload::PaperModel>& sim, int side) {
+template <class Sim>
+void steady_bed(Sim& sim, int side, const std::string& law = "") {
   using namespace bedload;
   // The paper bed needs about 10 s of flow to reach its steady transport (θ ≈ 0.53,
   // grains saltating at up to 1.5 m/s), the quick bed about 1 s; a bed measured too early,
   // nearly at rest, rebuilds its neighbor list a fraction as often as the runs do. The flume
   // is timed after 10 s of flow as well.
-  const std::string cache = "bedload_coupled_bed_" + std::to_string(side) + ".bin";
+  const std::string cache = "bedload_coupled_bed_" + std::to_string(side) + law + ".bin";
   bool cached = false;
   if (std::filesystem::exists(cache)) {
     try {
@@ -246,8 +247,63 @@ void coupled_thread_scaling(benchmark::State& state) {
   }
 }
 
+// The quick bed's coupled period with each contact law for immersed collisions: law 0 the
+// paper's, 1 the lubrication film (contact::LubricatedSpringDashpot, roughness 10⁻³ d, reach
+// 0.1 R*), 2 the Stokes-number restitution (contact::StokesSpringDashpot, exp(−35/St)). Each
+// bed flows 2 s from its own deposit (cached). Counters: the contacts' and the list's memory
+// per grain, the DEM steps per period and the solid contacts per grain.
+template <class Model>
+void immersed_period(benchmark::State& state, bedload::contact::LubricationModel lubrication,
+                     const std::string& name) {
+  using namespace bedload;
+  parallel::set_thread_count(static_cast<int>(state.range(0)));
+  SimulationConfig c = config_for(10);
+  c.lubrication = lubrication;
+  Simulation<Model> sim(c);
+  steady_bed(sim, 10, name);
+  const double steps_before = sim.particle_steps();
+  for (auto _ : state)
+    sim.advance_period(0);
+  state.SetItemsProcessed(static_cast<int64_t>(sim.particle_steps() - steps_before));
+  const double grains = static_cast<double>(sim.grains().particles().size());
+  state.counters["bytes_per_grain"] = static_cast<double>(sim.grains().bytes()) / grains;
+  state.counters["steps_per_period"] = c.coupling_period / sim.grains().time_step();
+  state.counters["contacts_per_grain"] = static_cast<double>(sim.grains().contact_count()) / grains;
+  state.counters["transport_rate"] = sim.transport_rate();
+}
+
+void immersed_dry(benchmark::State& state) {
+  immersed_period<bedload::PaperModel>(state, bedload::contact::LubricationModel::none, "");
+}
+void immersed_film(benchmark::State& state) {
+  immersed_period<bedload::LubricatedModel>(state, bedload::contact::LubricationModel::film,
+                                            "_film");
+}
+void immersed_stokes(benchmark::State& state) {
+  immersed_period<bedload::StokesRestitutionModel>(
+      state, bedload::contact::LubricationModel::stokes_restitution, "_stokes");
+}
+
 }  // namespace
 
+BENCHMARK(immersed_dry)
+    ->ArgNames({"threads"})
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(5.0)
+    ->UseRealTime();
+BENCHMARK(immersed_film)
+    ->ArgNames({"threads"})
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(5.0)
+    ->UseRealTime();
+BENCHMARK(immersed_stokes)
+    ->ArgNames({"threads"})
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(5.0)
+    ->UseRealTime();
 BENCHMARK(coupled_period)
     ->ArgNames({"side", "threads", "samples"})
     ->Args({10, 1, 10})

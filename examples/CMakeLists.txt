@@ -13,6 +13,7 @@ bedload_add_example(open_channel 03_open_channel.cpp)
 bedload_add_example(static_bed 04_static_bed.cpp)
 bedload_add_example(custom_drag_policy 05_custom_drag_policy.cpp)
 bedload_add_example(embed_in_your_simulator 06_embed_in_your_simulator.cpp)
+bedload_add_example(immersed_rebound 07_immersed_rebound.cpp)
 bedload_add_example(bedload_rheometer bedload_rheometer.cpp)
 bedload_add_example(bedload_fit bedload_fit.cpp)
 
@@ -95,6 +96,33 @@ if(BEDLOAD_BUILD_TESTS)
     COLUMNS "slope:0.1:0.1#transport_rate:-1e-4:#bed_surface_over_d:3:4"
     LAST "transport_rate:0.01:"
     INCREASING "t#shields#mean_fluid_velocity")
+  # Tutorial 7: the rebound through a viscous film against lubrication theory, from no rebound
+  # (St < St_c = 8.3 here) to the dry restitution. At a fiftieth of the time to cross the
+  # roughness the film's discretisation and the dry collision's spread stay below 2e-3
+  # (tests/contact/test_lubrication.cpp; 9e-4 measured).
+  bedload_check_run(example_immersed_rebound
+    COMMAND $<TARGET_FILE:immersed_rebound> --target wall --restitution 0.9 --points 12
+            --film-resolution 0.02
+    MATCH "^stokes,pair_stokes,viscosity,restitution,"
+    COLUMNS "difference:-2e-3:2e-3#restitution:0:0.9"
+    LAST "restitution_over_dry:0.99:1.0"
+    INCREASING "stokes")
+  # The Stokes-number restitution, exp(-35/St): within 0.15% of e_dry f(St) measured (48
+  # calibrated dampings interpolated; tests/contact/test_lubrication.cpp allows 0.5%).
+  bedload_check_run(example_immersed_rebound_stokes
+    COMMAND $<TARGET_FILE:immersed_rebound> --model stokes --target grain --restitution 0.5
+            --points 12
+    COLUMNS "difference:-3e-3:3e-3#restitution:0:0.5"
+    LAST "restitution_over_dry:0.98:1.0")
+  bedload_check_run(example_immersed_rebound_bad_stokes
+    COMMAND $<TARGET_FILE:immersed_rebound> --model stokes --stokes-decay 0 EXIT 2
+    MATCH "--stokes-decay: .*parameter 'stokes_decay' = 0 is invalid")
+  bedload_check_run(example_immersed_rebound_bad_roughness
+    COMMAND $<TARGET_FILE:immersed_rebound> --roughness -1e-3 EXIT 2
+    MATCH "--roughness: .*parameter 'roughness' = -0.001 is invalid")
+  bedload_check_run(example_immersed_rebound_bad_range
+    COMMAND $<TARGET_FILE:immersed_rebound> --lubrication-range 2 EXIT 2
+    MATCH "--lubrication-range: .*parameter 'lubrication_range' = 2 is invalid")
   add_test(NAME rheometer_quick_run
     COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick
@@ -108,6 +136,14 @@ if(BEDLOAD_BUILD_TESTS)
     FILE ${CMAKE_CURRENT_BINARY_DIR}/rheometer_quick_seed_2/summary.json
     BOUNDS "transport_rate:0.1:10#seed:2:2")
   set_tests_properties(rheometer_quick_run_seed_2 PROPERTIES FIXTURES_SETUP quick_run)
+  # The lubricated law in a coupled run: it runs, and the summary records the film it used.
+  bedload_check_run(rheometer_lubricated_run
+    COMMAND $<TARGET_FILE:bedload_rheometer> --preset quick --lubrication film --roughness 2e-3
+            --spinup 0.3 --duration 0.3 --batches 2 --max-steady-wait 0
+            --out ${CMAKE_CURRENT_BINARY_DIR}/rheometer_lubricated
+    CLEAN ${CMAKE_CURRENT_BINARY_DIR}/rheometer_lubricated
+    FILE ${CMAKE_CURRENT_BINARY_DIR}/rheometer_lubricated/summary.json
+    BOUNDS "lubrication_roughness:1.19e-5:1.21e-5#lubrication_range:0.1:0.1#transport_rate:0:10")
   # The fits and figures of that run: bedload_fit and examples/plot_results.py.
   add_test(NAME bedload_fit_quick_run
     COMMAND ${CMAKE_COMMAND} -DFIT=$<TARGET_FILE:bedload_fit>

@@ -35,6 +35,7 @@
 #include <optional>
 #include <string>
 #include <system_error>
+#include <type_traits>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -495,6 +496,17 @@ std::vector<std::pair<std::string, std::string>> Rheometer<Sim>::outputs(bool co
   } else {
     summary["parameters"]["effective_modulus"] = law.normal().effective_modulus;
   }
+  // The lubrication film as the run used it (the roughness resolved), and its time step.
+  if constexpr (bedload::acts_across_gaps_v<std::remove_cvref_t<decltype(law)>>) {
+    summary["parameters"]["lubrication_roughness"] = law.lubrication().roughness;
+    summary["parameters"]["lubrication_range"] = law.lubrication().range;
+    summary["parameters"]["lubrication_viscosity"] = law.lubrication().viscosity;
+    summary["parameters"]["time_step"] = m_sim.grains().time_step();
+  }
+  if constexpr (std::remove_cvref_t<decltype(law)>::per_contact) {  // e_dry f(St)
+    summary["parameters"]["critical_stokes"] = c.critical_stokes;
+    summary["parameters"]["stokes_decay"] = c.stokes_decay;
+  }
   if (c.polydisperse()) {
     nlohmann::json list = nlohmann::json::array();
     for (std::size_t k = 0; k < c.grain_class_count(); ++k) {
@@ -816,6 +828,12 @@ int run(Options o) {
   // every contact law), build on it.
   const SimulationConfig c =
       o.restart ? bedload::Simulation<bedload::PaperModel>::checkpoint_config(*o.restart) : o.c;
+  if (c.lubrication == bedload::contact::LubricationModel::film) {
+    return run_with<bedload::Simulation<bedload::LubricatedModel>>(o, c);
+  }
+  if (c.lubrication == bedload::contact::LubricationModel::stokes_restitution) {
+    return run_with<bedload::Simulation<bedload::StokesRestitutionModel>>(o, c);
+  }
   if (c.contact_model == bedload::contact::ContactModel::hertz_mindlin) {
     return run_with<bedload::Simulation<bedload::HertzMindlinModel>>(o, c);
   }

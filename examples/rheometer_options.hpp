@@ -237,6 +237,18 @@ inline const std::vector<NumericFlag>& numeric_flags() {
        "with --contact hertz: E* of the Hertz contact, Pa (0: the force of the rigid-grain rule "
        "at an overlap of 1e-4 d)",
        "effective_modulus", false, [](C& c, P&) { return &c.effective_modulus; }},
+      {"roughness",
+       "with --lubrication film: roughness of the grains, where the film gives way to the solid "
+       "contact, in d (0: 1e-3)",
+       "lubrication_roughness", true, [](C& c, P&) { return &c.lubrication_roughness; }},
+      {"lubrication-range",
+       "with --lubrication film: the film's reach h_c / R*, in (0, 1] (R* = r_i r_j/(r_i + r_j))",
+       "lubrication_range", false, [](C& c, P&) { return &c.lubrication_range; }},
+      {"critical-stokes",
+       "with --lubrication stokes --stokes-correlation lubrication-theory: St_c of f = 1 - St_c/St",
+       "critical_stokes", false, [](C& c, P&) { return &c.critical_stokes; }},
+      {"stokes-decay", "with --lubrication stokes: beta of f = exp(-beta/St)", "stokes_decay",
+       false, [](C& c, P&) { return &c.stokes_decay; }},
       {"slope", "slope angle, rad", "slope", false, [](C& c, P&) { return &c.slope; }},
       {"length", "periodic length l_x, in d", "length_x", true,
        [](C& c, P&) { return &c.length_x; }},
@@ -344,6 +356,38 @@ inline const std::vector<ChoiceFlag>& choice_flags() {
        [](C& c, P&, const std::string& v) {
          c.contact_model = v == "hertz" ? bedload::contact::ContactModel::hertz_mindlin
                                         : bedload::contact::ContactModel::linear_spring_dashpot;
+       }},
+      {"lubrication",
+       "none; film: the normal lubrication force 6 pi eta R*^2 v_n/(h + roughness) between "
+       "grains within --lubrication-range of touching (contact::LubricatedSpringDashpot); or "
+       "stokes: no film, each collision's restitution e_dry f(St) from its Stokes number "
+       "(contact::StokesSpringDashpot, see --stokes-correlation). With --contact linear",
+       {"none", "film", "stokes"},
+       [](const C& c, const P&) {
+         using L = bedload::contact::LubricationModel;
+         return std::string(c.lubrication == L::film                 ? "film"
+                            : c.lubrication == L::stokes_restitution ? "stokes"
+                                                                     : "none");
+       },
+       [](C& c, P&, const std::string& v) {
+         using L = bedload::contact::LubricationModel;
+         c.lubrication = v == "film" ? L::film : v == "stokes" ? L::stokes_restitution : L::none;
+       }},
+      {"stokes-correlation",
+       "with --lubrication stokes: f(St) of e = e_dry f(St): exponential (exp(-beta/St), the fit "
+       "of Legendre et al. 2006 to the experiments, beta = --stokes-decay) or lubrication-theory "
+       "(1 - St_c/St, St_c = --critical-stokes)",
+       {"exponential", "lubrication-theory"},
+       [](const C& c, const P&) {
+         return std::string(c.stokes_correlation ==
+                                    bedload::contact::StokesCorrelation::lubrication_theory
+                                ? "lubrication-theory"
+                                : "exponential");
+       },
+       [](C& c, P&, const std::string& v) {
+         c.stokes_correlation = v == "lubrication-theory"
+                                    ? bedload::contact::StokesCorrelation::lubrication_theory
+                                    : bedload::contact::StokesCorrelation::exponential;
        }},
       {"mixing-start",
        "where the Li & Sawamoto integral starts: wall (each cell denser than phi_max adds "
@@ -595,6 +639,12 @@ inline std::string describe(const bedload::ParameterError& e, const Options* o =
 inline void validate(const Options& o) {
   const SimulationConfig& c = o.c;
   const Protocol& p = o.p;
+  if (c.lubrication != bedload::contact::LubricationModel::none &&
+      c.contact_model != bedload::contact::ContactModel::linear_spring_dashpot) {
+    throw bedload::ParameterError("--lubrication", "film or stokes",
+                                  "none with --contact hertz (the lubricated laws here are the "
+                                  "linear spring-dashpot's: --contact linear)");
+  }
   if (flume_preset(o.preset) && c.side_walls == bedload::SideWalls::none) {
     throw bedload::ParameterError(
         "--side-walls", "none",
@@ -603,6 +653,18 @@ inline void validate(const Options& o) {
             "grains");
   }
   c.validate();
+  // The contact law the run will use, built once here so that its own checks (a restitution
+  // its dashpot cannot deliver, say) name the flag before anything is written.
+  using Lubrication = bedload::contact::LubricationModel;
+  if (c.lubrication == Lubrication::film) {
+    (void)bedload::contact::LubricatedSpringDashpot::from_config(c);
+  } else if (c.lubrication == Lubrication::stokes_restitution) {
+    (void)bedload::contact::StokesSpringDashpot::from_config(c);
+  } else if (c.contact_model == bedload::contact::ContactModel::hertz_mindlin) {
+    (void)bedload::contact::HertzMindlin::from_config(c);
+  } else {
+    (void)bedload::contact::LinearSpringDashpot::from_config(c);
+  }
   bedload::require_non_negative("spinup", p.spinup);
   bedload::require_positive("duration", p.duration);
   bedload::require_positive("steady-window", p.steady_window);

@@ -64,10 +64,11 @@ bedload_add_test(test_core THREADED core/test_error.cpp core/test_version.cpp co
   core/test_simd.cpp)
 target_compile_definitions(test_core PRIVATE BEDLOAD_EXPECTED_VERSION="${PROJECT_VERSION}")
 bedload_add_test(test_dem THREADED dem/test_neighbor_list.cpp dem/test_system.cpp dem/test_bed.cpp
-  dem/test_parallel.cpp dem/test_walls.cpp)
+  dem/test_parallel.cpp dem/test_walls.cpp dem/test_lubrication_system.cpp)
 bedload_add_test(test_fluid THREADED fluid/test_column.cpp fluid/test_coupling.cpp
   fluid/test_side_walls.cpp coupling/test_velocity_fluctuations.cpp)
-bedload_add_test(test_simulation THREADED simulation/test_simulation.cpp simulation/test_mixture_run.cpp)
+bedload_add_test(test_simulation THREADED simulation/test_simulation.cpp simulation/test_mixture_run.cpp
+  simulation/test_immersed_run.cpp)
 if(BEDLOAD_THREADED_TESTS_ONLY)
   string(REPLACE ";" "#" threaded "${bedload_threaded_targets}")
   add_test(NAME threaded_tests_registered
@@ -132,7 +133,8 @@ if(BEDLOAD_CLANG_FORMAT)
     COMMENT "Formatting the sources with ${BEDLOAD_CLANG_FORMAT}")
 endif()
 
-bedload_add_test(test_contact contact/test_linear_spring_dashpot.cpp contact/test_hertz.cpp)
+bedload_add_test(test_contact contact/test_linear_spring_dashpot.cpp contact/test_hertz.cpp
+  contact/test_lubrication.cpp)
 bedload_add_test(test_drag drag/test_drag.cpp)
 bedload_add_test(test_averaging averaging/test_averaging.cpp averaging/test_mixture.cpp)
 bedload_add_test(test_analysis analysis/test_rheology.cpp)

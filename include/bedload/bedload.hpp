@@ -14,7 +14,9 @@
 #include <bedload/contact/concepts.hpp>
 #include <bedload/contact/contact_geometry.hpp>
 #include <bedload/contact/linear_spring_dashpot.hpp>
+#include <bedload/contact/lubrication.hpp>
 #include <bedload/contact/restitution.hpp>
+#include <bedload/contact/stokes_restitution.hpp>
 #include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/fluid_properties.hpp>
@@ -25,6 +27,7 @@
 #include <bedload/dem/bed_builder.hpp>
 #include <bedload/dem/binary_collision.hpp>
 #include <bedload/dem/domain.hpp>
+#include <bedload/dem/immersed_rebound.hpp>
 #include <bedload/dem/neighbor_list.hpp>
 #include <bedload/dem/particle_store.hpp>
 #include <bedload/dem/system.hpp>

@@ -6,6 +6,7 @@
 #include <bedload/averaging/slab_kernel.hpp>
 #include <bedload/contact/hertz.hpp>
 #include <bedload/contact/linear_spring_dashpot.hpp>
+#include <bedload/contact/stokes_restitution.hpp>
 #include <bedload/coupling/discrete_random_walk.hpp>
 #include <bedload/drag/dallavalle_richardson_zaki.hpp>
 #include <bedload/fluid/li_sawamoto.hpp>
@@ -68,5 +69,15 @@ using PaperModel = Model<contact::LinearSpringDashpot, drag::DallavalleRichardso
 /// \brief The paper's model with Hertz–Mindlin contacts (contact::HertzMindlin); its
 /// configuration sets `contact_model = contact::ContactModel::hertz_mindlin`.
 using HertzMindlinModel = PaperModel::with_contact_law<contact::HertzMindlin>;
+
+/// \brief The paper's model with the lubrication film between grains about to touch or just
+/// parted (contact::LubricatedSpringDashpot); its configuration sets
+/// `lubrication = contact::LubricationModel::film`.
+using LubricatedModel = PaperModel::with_contact_law<contact::LubricatedSpringDashpot>;
+
+/// \brief The paper's model with each collision's restitution from its Stokes number,
+/// e_dry f(St) (contact::StokesSpringDashpot); its configuration sets
+/// `lubrication = contact::LubricationModel::stokes_restitution`.
+using StokesRestitutionModel = PaperModel::with_contact_law<contact::StokesSpringDashpot>;
 
 }  // namespace bedload

@@ -459,9 +459,9 @@ class Simulation {
                                  m_mixture_diameter);
   }
 
-  /// \brief Format version of checkpoints (9: the configuration holds the size classes and
-  /// the size distribution); files of another version are refused.
-  static constexpr std::uint32_t checkpoint_version = 9;
+  /// \brief Format version of checkpoints (10: the configuration holds the lubrication
+  /// film's choice and parameters); files of another version are refused.
+  static constexpr std::uint32_t checkpoint_version = 10;
 
   /// \brief Write the whole state at a period boundary to \p path (atomically, checksummed);
   /// \p extra, if given, is called with the writer to append the caller's own state.

@@ -1,12 +1,13 @@
 #pragma once
 /// \file
 /// \brief SimulationConfig: every physical and numerical parameter of a bedload run, and the
-/// choices it names (stiffness rule, floor, side walls, drag coupling, contact model, velocity
-/// fluctuations).
+/// choices it names (simulation_choices.hpp, and the contact model, lubrication and velocity
+/// fluctuations of their axes).
 
 #include <algorithm>
 #include <array>
 #include <bedload/contact/law.hpp>
+#include <bedload/contact/stokes_restitution.hpp>
 #include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/fluid_properties.hpp>
@@ -16,63 +17,18 @@
 #include <bedload/dem/grain_sizes.hpp>
 #include <bedload/drag/dallavalle_richardson_zaki.hpp>
 #include <bedload/fluid/li_sawamoto.hpp>
+#include <bedload/simulation_choices.hpp>
 #include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <span>
 #include <string>
 #include <vector>
 
 namespace bedload {
-
-/// \brief How the rigid-grain rule gives the contact stiffness (SimulationConfig::stiffness_rule).
-enum class StiffnessRule : std::uint64_t {
-  /// \brief A pair's k_n is 10⁴ P_max d.
-  pair = 0,
-  /// \brief Each grain's k_n is 10⁴ P_max d and a pair's the two in series, half of it.
-  grains_in_series = 1
-};
-
-/// \brief A flat floor under the rough bed (SimulationConfig::floor).
-enum class BedFloor : std::uint64_t {
-  /// \brief None: a mobile grain may sink into any pocket between the fixed grains.
-  none = 0,
-  /// \brief The plane z = 0 (the mean height of the fixed grains' centres), a frictional wall
-  /// of infinite mass met through the contact law (dem::Walls, mass factor 1).
-  wall = 1,
-  /// \brief The same plane with Yade's damping: its ViscElMat gives the massless box the
-  /// grain's own mass, so the effective mass is m/2 (mass factor 0.5).
-  wall_half_mass = 2
-};
-
-/// \brief What bounds the bed across the flow (SimulationConfig::side_walls).
-enum class SideWalls : std::uint64_t {
-  /// \brief Nothing: y is periodic, the bed laterally infinite (the paper's runs).
-  none = 0,
-  /// \brief Two frictional walls of infinite mass, the planes y = 0 and y = length_y, met
-  /// through the contact law (dem::Walls, mass factor 1): a flume of width length_y.
-  walls = 1,
-  /// \brief The same walls with Yade's damping (effective mass m/2, as BedFloor::wall_half_mass).
-  walls_half_mass = 2
-};
-
-/// \brief How the fluid takes the drag the grains received (SimulationConfig::drag_coupling).
-enum class DragCoupling : std::uint64_t {
-  /// \brief Exactly: each cell's sink is the drag impulse its grains received over the
-  /// period, so the fluid loses every newton-second the grains gain (to round-off). Explicit in
-  /// the coupling: stable while the drag relaxes the fluid slower than the period, B T < 2 ρ_f ε
-  /// with B the cell's drag coefficient per volume (docs/validation.md).
-  exact = 0,
-  /// \brief As Yade's HydroForceEngine: the sink ρ_f τ (u − v_p), implicit in u, with v_p the
-  /// cell's grain velocity at the period's end and τ their drag per volume at that instant over
-  /// ρ_f max(|u − v_p|, 1e-5 m/s), u the velocity the grains saw, kept within
-  /// [0, 1/(10 dt_f)]; none in the bottom cell.
-  /// Stable for any period; the fluid then loses the grains' drag only while its velocity
-  /// relative to the grains stays what they saw, and nothing where the drag is negative.
-  yade = 1
-};
 
 /// \brief Every physical and numerical parameter of a bedload run, SI units.
 struct SimulationConfig {
@@ -96,6 +52,21 @@ struct SimulationConfig {
   /// \brief E* of contact::HertzMindlin, Pa; 0 chooses the modulus whose Hertz force equals the
   /// rigid-grain rule's at an overlap of 10⁻⁴ d (contact::HertzSpring::from_config).
   double effective_modulus = 0.0;
+  /// \brief Whether the contact law has a lubrication part (contact::LubricationModel): the
+  /// law's parts refuse a configuration that names another (the rheometer instantiates the
+  /// law named).
+  contact::LubricationModel lubrication = contact::LubricationModel::none;
+  /// \brief Roughness ε_r of the lubrication film, m; 0 chooses 10⁻³ diameter.
+  double lubrication_roughness = 0.0;
+  /// \brief Reach of the lubrication film, h_c/R*, in (0, 1].
+  double lubrication_range = 0.1;
+  /// \brief With `lubrication = stokes_restitution`: the f of e = e_dry f(St)
+  /// (contact::StokesRestitutionDamping).
+  contact::StokesCorrelation stokes_correlation = contact::StokesCorrelation::exponential;
+  /// \brief St_c of the lubrication-theory f = 1 − St_c/St (> 0).
+  double critical_stokes = 10.0;
+  /// \brief β of the exponential f = exp(−β/St) (> 0; Legendre et al. 2006: 35).
+  double stokes_decay = 35.0;
   /// \brief Mobile layers N: N φ_max l_x l_y d/(π d³/6) mobile grains (unless mobile_grains is
   /// set); the free surface stands (layers + water_depth) d above z = 0.
   double layers = 10.0;
@@ -247,6 +218,33 @@ struct SimulationConfig {
     return dem::largest_diameter(used_classes(), distribution(), diameter);
   }
 
+  /// \brief The smallest mobile diameter, m: of the classes, the distribution's lower bound,
+  /// or `diameter`.
+  [[nodiscard]] double smallest_mobile_diameter() const noexcept {
+    if (grain_class_count() > 0) {
+      double d = grain_classes[0].diameter;
+      for (const dem::GrainClass& g : used_classes())
+        d = std::min(d, g.diameter);
+      return d;
+    }
+    return size_distribution != dem::SizeDistribution::none ? size_min : diameter;
+  }
+
+  /// \brief The longest DEM step the lubrication film allows, s (infinite without one): the
+  /// bound dem::System applies, m/r² of the smallest mobile grain, halved by Yade's
+  /// half-mass walls.
+  [[nodiscard]] double lubrication_time_step() const noexcept {
+    if (lubrication != contact::LubricationModel::film) {
+      return std::numeric_limits<double>::infinity();
+    }
+    const double r = 0.5 * smallest_mobile_diameter();
+    const bool half = floor == BedFloor::wall_half_mass || side_walls == SideWalls::walls_half_mass;
+    const double mass_over_radius2 =
+        (half ? 0.5 : 1.0) * particle_density * (4.0 / 3.0) * std::numbers::pi * r;
+    return mass_over_radius2 * resolved_lubrication_roughness() /
+           (6.0 * std::numbers::pi * fluid.density * fluid.kinematic_viscosity);
+  }
+
   /// \brief The classes used (the leading grain_classes with a diameter > 0).
   [[nodiscard]] std::span<const dem::GrainClass> used_classes() const noexcept {
     return {grain_classes.data(), grain_class_count()};
@@ -290,6 +288,21 @@ struct SimulationConfig {
                             "linear_spring_dashpot (0) or hertz_mindlin (1)");
     }
     require_non_negative("effective_modulus", effective_modulus);
+    if (lubrication != contact::LubricationModel::none &&
+        lubrication != contact::LubricationModel::film &&
+        lubrication != contact::LubricationModel::stokes_restitution) {
+      throw_parameter_error("lubrication", static_cast<double>(lubrication),
+                            "none (0), film (1) or stokes_restitution (2)");
+    }
+    if (stokes_correlation != contact::StokesCorrelation::lubrication_theory &&
+        stokes_correlation != contact::StokesCorrelation::exponential) {
+      throw_parameter_error("stokes_correlation", static_cast<double>(stokes_correlation),
+                            "lubrication_theory (0) or exponential (1)");
+    }
+    require_positive("critical_stokes", critical_stokes);
+    require_positive("stokes_decay", stokes_decay);
+    require_non_negative("lubrication_roughness", lubrication_roughness);
+    require_in_range("lubrication_range", lubrication_range, 0.0, 1.0, Bounds::left_open);
     require_positive("kappa", kappa);
     require_positive("kernel_width", kernel_width);
     require_positive("layers", layers);
@@ -403,6 +416,11 @@ struct SimulationConfig {
                             "(0, coupling_period = " + detail::format_value(coupling_period) +
                                 "] s: the fluid advances whole periods");
     }
+    if (time_step > 0.0 && time_step > lubrication_time_step()) {
+      throw_parameter_error("time_step", time_step,
+                            "[0, " + detail::format_value(lubrication_time_step()) +
+                                "] s (the lubrication film's stability limit; 0: chosen)");
+    }
     if (time_step > coupling_period) {
       throw_parameter_error("time_step", time_step,
                             "[0, coupling_period = " + detail::format_value(coupling_period) +
@@ -468,6 +486,12 @@ struct SimulationConfig {
     visit("normal_stiffness", normal_stiffness);
     visit("contact_model", static_cast<std::uint64_t>(contact_model));
     visit("effective_modulus", effective_modulus);
+    visit("lubrication", static_cast<std::uint64_t>(lubrication));
+    visit("lubrication_roughness", lubrication_roughness);
+    visit("lubrication_range", lubrication_range);
+    visit("stokes_correlation", static_cast<std::uint64_t>(stokes_correlation));
+    visit("critical_stokes", critical_stokes);
+    visit("stokes_decay", stokes_decay);
     visit("layers", layers);
     visit("mobile_grains", mobile_grains);
     for (std::size_t k = 0; k < grain_classes.size(); ++k) {
@@ -548,6 +572,12 @@ struct SimulationConfig {
       ++k;
     });
     return differs;
+  }
+
+  /// \brief The lubrication film's roughness: lubrication_roughness, or 10⁻³ diameter if it
+  /// is 0.
+  [[nodiscard]] double resolved_lubrication_roughness() const noexcept {
+    return lubrication_roughness > 0.0 ? lubrication_roughness : 1e-3 * diameter;
   }
 
   /// \brief The skin the neighbor list uses: skin, or 0.25 × diameter if skin is 0.

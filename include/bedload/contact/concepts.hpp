@@ -47,4 +47,17 @@ concept BatchedContactLaw = ContactLaw<L> &&
   noexcept;
 };
 
+/// \brief Whether the contact law \p L acts on pairs that do not touch (a law with a
+/// lubrication part, whose `L::acts_across_gaps` is true): then `law.interaction_gap(r_i, r_j)`
+/// gives the largest gap at which it acts, and the contact pass, the neighbor list and the
+/// walls hand it every pair within that gap. False for a law without the member.
+template <class L>
+inline constexpr bool acts_across_gaps_v = [] {
+  if constexpr (requires { L::acts_across_gaps; }) {
+    return static_cast<bool>(L::acts_across_gaps);
+  } else {
+    return false;
+  }
+}();
+
 }  // namespace bedload

@@ -5,6 +5,7 @@
 #include <bedload/core/error.hpp>
 #include <bedload/core/simd.hpp>
 #include <bedload/core/types.hpp>
+#include <cmath>
 
 BEDLOAD_SIMD_KERNELS_BEGIN
 namespace bedload::contact {
@@ -33,6 +34,13 @@ class RestitutionDamping {
   /// \brief The dashpot for normal restitution \p restitution ∈ (0, 1].
   explicit RestitutionDamping(double restitution = 0.5) noexcept : m_restitution(restitution) {}
 
+  /// \brief The same, with ζ₂ found at the unit pair's step \p calibration_step (ω₀ dt for a
+  /// linear spring) instead of a tenth of this restitution's own contact time: for a damping
+  /// that borrows this one's ratios for collisions of other restitutions at one time step
+  /// (StokesRestitutionDamping).
+  RestitutionDamping(double restitution, double calibration_step) noexcept
+      : m_restitution(restitution), m_calibration_step(calibration_step) {}
+
   /// \brief e_n from the configuration's `restitution`.
   template <class Config>
   [[nodiscard]] static RestitutionDamping from_config(const Config& c) {
@@ -57,7 +65,9 @@ class RestitutionDamping {
     m_zeta = law.normal().damping_ratio_for_restitution(m_restitution);
     m_zeta_dt2 = 0.0;
     if (!(m_zeta > 0.0)) return;
-    const double unit_dt = law.normal().unit().contact_time(1.0, m_zeta) / 10.0;
+    const double unit_dt = m_calibration_step > 0.0
+                               ? m_calibration_step
+                               : law.normal().unit().contact_time(1.0, m_zeta) / 10.0;
     const double x2 = unit_dt * unit_dt;
     Law trial = law;
     auto delivered = [&](double zeta2) {
@@ -78,6 +88,14 @@ class RestitutionDamping {
       (delivered(mid) > m_restitution ? lo : hi) = mid;
     }
     m_zeta_dt2 = 0.5 * (lo + hi);
+    // Below e ≈ 0.03 (ζ ≈ 2.7) no correction makes the discrete collision at ten steps per
+    // contact that dissipative: the bisection then ends where the scheme is no longer
+    // accurate, and such a restitution is refused rather than delivered wrong.
+    if (!(std::abs(delivered(m_zeta_dt2) - m_restitution) <= 1e-3 * m_restitution)) {
+      throw_parameter_error("restitution", m_restitution,
+                            "a restitution the dashpot delivers at ten steps per contact (above "
+                            "about 0.03)");
+    }
   }
 
   /// \brief ζ₂ k dt² for the stiffness \p k (a double or a pack), into \p out.
@@ -96,6 +114,7 @@ class RestitutionDamping {
 
  private:
   double m_restitution;
+  double m_calibration_step = 0.0;
   double m_zeta = 0.0;
   double m_zeta_dt2 = 0.0;
 };

@@ -13,6 +13,8 @@
 /// calibration of the damping for the restitution requested.
 
 #include <bedload/contact/contact_geometry.hpp>
+#include <bedload/contact/lubrication.hpp>
+#include <bedload/core/error.hpp>
 #include <bedload/core/simd.hpp>
 #include <bedload/core/types.hpp>
 #include <bit>
@@ -21,6 +23,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <string>
+#include <type_traits>
 #include <utility>
 
 BEDLOAD_SIMD_KERNELS_BEGIN
@@ -84,8 +88,30 @@ struct SpringHistory {
 };
 static_assert(sizeof(SpringHistory) == 32);
 
+/// \brief The per-contact memory of a Law whose damping is chosen per collision
+/// (StokesRestitutionDamping): SpringHistory plus the contact's ζ and ζ₂, 48 bytes.
+struct ImpactHistory : SpringHistory {
+  /// \brief ζ of this contact, chosen at its first step; negative: the pair does not part
+  /// (a critical dashpot that may pull).
+  double damping_ratio = 0.0;
+  /// \brief ζ₂ of this contact's time-step correction.
+  double time_step_correction = 0.0;
+};
+static_assert(sizeof(ImpactHistory) == 48);
+
+/// \brief Whether the damping part \p D chooses its ratio per contact (its `per_contact`).
+template <class D>
+inline constexpr bool per_contact_damping_v = [] {
+  if constexpr (requires { D::per_contact; }) {
+    return static_cast<bool>(D::per_contact);
+  } else {
+    return false;
+  }
+}();
+
 /// \brief A ContactLaw (and BatchedContactLaw) composed of a normal elastic part \p Normal, a
-/// normal damping part \p Damping and a tangential part \p Tangential.
+/// normal damping part \p Damping, a tangential part \p Tangential and, optionally, a
+/// lubrication part \p Lubrication that acts across the gap of pairs not yet touching.
 ///
 /// F_n = max(0, F_e(δ) + c_n δ̇), with F_e and its tangent stiffness k(δ) from Normal and c_n
 /// from Damping (a function of k, m_eff and dt); the tangential force and the torques come from
@@ -100,12 +126,16 @@ static_assert(sizeof(SpringHistory) == 32);
 ///   second order in dt;
 /// - a contact never pulls (restitution.hpp);
 /// - the damping is calibrated once, at construction, so that a head-on collision delivers the
-///   restitution requested (Damping::calibrate()).
+///   restitution requested (Damping::calibrate());
+/// - with a lubrication part, a pair within its reach but not touching (δ ≤ 0) feels the
+///   film's normal force alone, and its history stays that of a pair not touching, so the
+///   solid contact that may follow starts as a fresh one.
 ///
 /// \tparam Normal a NormalPart: LinearSpring or HertzSpring.
 /// \tparam Damping RestitutionDamping.
 /// \tparam Tangential CoulombSpring.
-template <NormalPart Normal, class Damping, class Tangential>
+/// \tparam Lubrication NoLubrication (the default) or NormalLubrication.
+template <NormalPart Normal, class Damping, class Tangential, class Lubrication = NoLubrication>
 class Law {
  public:
   /// \brief The normal elastic part.
@@ -114,24 +144,72 @@ class Law {
   using damping_type = Damping;
   /// \brief The tangential part.
   using tangential_type = Tangential;
+  /// \brief The lubrication part.
+  using lubrication_type = Lubrication;
+  /// \brief Whether the damping is chosen per contact (StokesRestitutionDamping).
+  static constexpr bool per_contact = per_contact_damping_v<Damping>;
   /// \brief The per-contact memory.
-  using history_type = SpringHistory;
+  using history_type = std::conditional_t<per_contact, ImpactHistory, SpringHistory>;
+  /// \brief The lubrication a configuration for this law names: the lubrication part's, or
+  /// the damping part's when it models the film itself.
+  static constexpr LubricationModel lubrication_model = [] {
+    if constexpr (requires { Damping::lubrication_model; }) {
+      return Damping::lubrication_model;
+    } else {
+      return Lubrication::model;
+    }
+  }();
+  /// \brief Whether the law acts on pairs that do not touch (a lubrication part): the
+  /// contact pass and the walls then hand it every pair within interaction_gap().
+  static constexpr bool acts_across_gaps = Lubrication::enabled;
 
-  /// \brief Compose the three parts; each is validated, then the damping is calibrated for
+  /// \brief Compose the parts; each is validated, then the damping is calibrated for
   /// \p normal.
-  Law(const Normal& normal, const Damping& damping, const Tangential& tangential)
-      : m_normal(normal), m_damping(damping), m_tangential(tangential) {
+  Law(const Normal& normal, const Damping& damping, const Tangential& tangential,
+      const Lubrication& lubrication = {})
+      : m_normal(normal), m_damping(damping), m_tangential(tangential), m_lubrication(lubrication) {
     m_normal.validate();
     m_damping.validate();
     m_tangential.validate();
+    if constexpr (Lubrication::enabled) m_lubrication.validate();
     m_damping.calibrate(*this);
   }
 
   /// \brief The law's parts, each from the configuration (their `from_config`): any object
   /// with the fields they read, such as a SimulationConfig.
+  /// A configuration with a `lubrication` field must name this law's (Lubrication::model).
   template <class Config>
   [[nodiscard]] static Law from_config(const Config& c) {
-    return Law(Normal::from_config(c), Damping::from_config(c), Tangential::from_config(c));
+    require_lubrication(c, lubrication_model);
+    if constexpr (Lubrication::enabled) {
+      return Law(Normal::from_config(c), Damping::from_config(c), Tangential::from_config(c),
+                 Lubrication::from_config(c));
+    } else {
+      return Law(Normal::from_config(c), Damping::from_config(c), Tangential::from_config(c));
+    }
+  }
+
+  /// \brief The lubrication part.
+  [[nodiscard]] const Lubrication& lubrication() const noexcept { return m_lubrication; }
+
+  /// \brief The largest gap at which the law acts on grains of radii \p ri and \p rj, m: 0
+  /// without a lubrication part, the film's h_c with one.
+  [[nodiscard]] double interaction_gap(double ri, double rj) const noexcept {
+    if constexpr (Lubrication::enabled) {
+      return m_lubrication.reach(ri, rj);
+    } else {
+      return 0.0 * (ri + rj);
+    }
+  }
+
+  /// \brief The largest step that keeps the lubrication part stable for pairs whose
+  /// m_eff/R*² is at least \p mass_over_radius2 (kg/m²); infinite without one.
+  [[nodiscard]] double max_stable_lubrication_step(double mass_over_radius2) const noexcept {
+    if constexpr (Lubrication::enabled) {
+      return m_lubrication.max_stable_time_step(mass_over_radius2);
+    } else {
+      return std::numeric_limits<double>::infinity() + 0.0 * mass_over_radius2;
+    }
   }
 
   /// \brief The normal elastic part.
@@ -155,7 +233,8 @@ class Law {
   /// for ω dt < 2(√(1 + ζ²) − ζ).
   [[nodiscard]] double max_stable_time_step(double m_eff) const noexcept {
     const double k = m_normal.reference_stiffness(m_eff);
-    const double zeta_n = m_damping.damping_ratio();
+    double zeta_n = m_damping.damping_ratio();
+    if constexpr (per_contact) zeta_n = m_damping.largest_damping_ratio();
     const double omega_n = std::sqrt(k / m_eff);
     const double omega_t = std::sqrt(3.5 * m_tangential.stiffness(k) / m_eff);
     const double limit_n = 2.0 * (std::sqrt(1.0 + zeta_n * zeta_n) - zeta_n) / omega_n;
@@ -184,9 +263,17 @@ class Law {
     const bool touching = h.touching();
     l.previous = touching ? h.previous_approach : 0.0;
     l.touching = touching ? 1.0 : 0.0;
+    if constexpr (per_contact) {
+      l.zeta = touching ? h.damping_ratio : 0.0;
+      l.zeta2 = touching ? h.time_step_correction : 0.0;
+    }
     lane_force(l, terms(dt));
     h.spring = Vec3(l.sx, l.sy, l.sz);
     h.previous_approach = l.previous;  // the approach now: touching at the next step
+    if constexpr (per_contact) {
+      h.damping_ratio = l.zeta;
+      h.time_step_correction = l.zeta2;
+    }
     return ContactForce{Vec3(l.fx, l.fy, l.fz), Vec3(l.tix, l.tiy, l.tiz),
                         Vec3(l.tjx, l.tjy, l.tjz), l.fn};
   }
@@ -206,6 +293,8 @@ class Law {
     alignas(64) double sz[capacity];
     alignas(64) double previous[capacity];
     alignas(64) double touching[capacity];
+    alignas(64) double zeta[per_contact ? capacity : 1];
+    alignas(64) double zeta2[per_contact ? capacity : 1];
     count = count < capacity ? count : capacity;
     for (std::size_t k = 0; k < count; ++k) {
       const history_type& h = histories[g.entry[k]];
@@ -215,19 +304,27 @@ class Law {
       const bool was_touching = h.touching();
       previous[k] = was_touching ? h.previous_approach : 0.0;
       touching[k] = was_touching ? 1.0 : 0.0;
+      if constexpr (per_contact) {
+        zeta[k] = was_touching ? h.damping_ratio : 0.0;
+        zeta2[k] = was_touching ? h.time_step_correction : 0.0;
+      }
     }
     const Terms t = terms(dt);
     // Whole packs of P's width, then the rest one by one: the same arithmetic.
     constexpr std::size_t w = simd::width_of<P>;
     const std::size_t packed = count - count % w;
     for (std::size_t k = 0; k < packed; k += w)
-      lanes<P>(g, k, sx, sy, sz, previous, touching, t, out);
+      lanes<P>(g, k, sx, sy, sz, previous, touching, zeta, zeta2, t, out);
     for (std::size_t k = packed; k < count; ++k)
-      lanes<double>(g, k, sx, sy, sz, previous, touching, t, out);
+      lanes<double>(g, k, sx, sy, sz, previous, touching, zeta, zeta2, t, out);
     for (std::size_t k = 0; k < count; ++k) {
       history_type& h = histories[g.entry[k]];
       h.spring = Vec3(sx[k], sy[k], sz[k]);
       h.previous_approach = previous[k];
+      if constexpr (per_contact) {
+        h.damping_ratio = zeta[k];
+        h.time_step_correction = zeta2[k];
+      }
     }
   }
 
@@ -278,6 +375,7 @@ class Law {
   struct Lane {
     T nx, ny, nz, overlap, vx, vy, vz, mass, ri, rj;  // the geometry
     T sx, sy, sz, previous, touching;                 // the history, updated in place
+    T zeta, zeta2;                                    // a per-contact damping's ratios
     T fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, fn;   // the results
   };
   using ConstantResponse = NormalResponse<double, double>;
@@ -302,8 +400,8 @@ class Law {
   // Slots [k, k + width of T) of a batch through lane_force().
   template <class T>
   BEDLOAD_INLINE void lanes(const ContactGeometryBatch& g, std::size_t k, double* sx, double* sy,
-                            double* sz, double* previous, const double* touching, const Terms& t,
-                            ContactForceBatch& out) const noexcept {
+                            double* sz, double* previous, const double* touching, double* zeta,
+                            double* zeta2, const Terms& t, ContactForceBatch& out) const noexcept {
     Lane<T> l;
     l.nx = simd::load<T>(g.normal_x + k);
     l.ny = simd::load<T>(g.normal_y + k);
@@ -320,7 +418,15 @@ class Law {
     l.sz = simd::load<T>(sz + k);
     l.previous = simd::load<T>(previous + k);
     l.touching = simd::load<T>(touching + k);
+    if constexpr (per_contact) {
+      l.zeta = simd::load<T>(zeta + k);
+      l.zeta2 = simd::load<T>(zeta2 + k);
+    }
     lane_force(l, t);
+    if constexpr (per_contact) {
+      simd::store(zeta + k, l.zeta);
+      simd::store(zeta2 + k, l.zeta2);
+    }
     simd::store(sx + k, l.sx);
     simd::store(sy + k, l.sy);
     simd::store(sz + k, l.sz);
@@ -369,7 +475,13 @@ class Law {
     const T sqrt_m = simd::sqrt(l.mass);
     const T approach = (l.vx * l.nx + l.vy * l.ny) + l.vz * l.nz;
     T cn;
-    m_damping.coefficient(normal, damping, sqrt_m, l.mass, cn);
+    if constexpr (per_contact) {  // a new contact's ratios from its approach speed
+      const auto fresh = simd::equal(l.touching, 0.0);
+      if (simd::any(fresh)) m_damping.choose(l, fresh, approach);
+      m_damping.coefficient(normal, damping, sqrt_m, l.mass, l.zeta, l.zeta2, cn);
+    } else {
+      m_damping.coefficient(normal, damping, sqrt_m, l.mass, cn);
+    }
     const T vtx = l.vx - approach * l.nx;
     const T vty = l.vy - approach * l.ny;
     const T vtz = l.vz - approach * l.nz;
@@ -398,16 +510,60 @@ class Law {
     const T approach_now = 1.5 * approach - 0.5 * l.previous;
     const T fn_later = elastic + cn * approach_now;
     T fn = select(first, fn_first, fn_later);
+    // A pair that does not part (a per-contact damping's ζ < 0): a critical dashpot on the
+    // half-step approach speed, whose discrete motion does not oscillate, so the overlap
+    // relaxes to zero without crossing it; it may pull, and the pull is kept out of the
+    // Coulomb limit.
+    T pull = fn * 0.0;
+    if constexpr (per_contact) {
+      const auto held = simd::less(l.zeta, 0.0);
+      fn = select(held, elastic + normal.two_sqrt_stiffness * sqrt_m * approach, fn);
+      pull = select(both(held, simd::less(fn, 0.0)), fn, 0.0);
+    }
     fn = select(simd::greater(fn, 0.0), fn, 0.0);  // a contact never pulls (see restitution.hpp)
 
     m_tangential.apply(l, tangential, first, since_touch, vtx, vty, vtz, sqrt_m, fn, dt);
+    if constexpr (per_contact) {
+      l.fx = l.fx - pull * l.nx;
+      l.fy = l.fy - pull * l.ny;
+      l.fz = l.fz - pull * l.nz;
+      fn = fn + pull;
+    }
     l.previous = approach;
     l.fn = fn;
+    if constexpr (Lubrication::enabled) apart_lanes(l, approach);
+  }
+
+  // The lanes whose grains do not touch (δ ≤ 0) feel the film's force alone, and their history
+  // becomes that of a pair not touching (no spring; a NaN approach speed).
+  template <class T>
+  BEDLOAD_INLINE void apart_lanes(Lane<T>& l, const T& approach) const noexcept {
+    using simd::select;
+    const auto solid = simd::greater(l.overlap, 0.0);
+    const T gap = select(simd::less(l.overlap, 0.0), -l.overlap, 0.0);
+    T film;
+    m_lubrication.force(gap, approach, l.ri, l.rj, film);
+    constexpr double none = std::numeric_limits<double>::quiet_NaN();
+    l.fx = select(solid, l.fx, -film * l.nx);
+    l.fy = select(solid, l.fy, -film * l.ny);
+    l.fz = select(solid, l.fz, -film * l.nz);
+    l.tix = select(solid, l.tix, 0.0);
+    l.tiy = select(solid, l.tiy, 0.0);
+    l.tiz = select(solid, l.tiz, 0.0);
+    l.tjx = select(solid, l.tjx, 0.0);
+    l.tjy = select(solid, l.tjy, 0.0);
+    l.tjz = select(solid, l.tjz, 0.0);
+    l.sx = select(solid, l.sx, 0.0);
+    l.sy = select(solid, l.sy, 0.0);
+    l.sz = select(solid, l.sz, 0.0);
+    l.previous = select(solid, l.previous, none);
+    l.fn = select(solid, l.fn, film);
   }
 
   Normal m_normal;
   Damping m_damping;
   Tangential m_tangential;
+  [[no_unique_address]] Lubrication m_lubrication;
 };
 
 }  // namespace bedload::contact

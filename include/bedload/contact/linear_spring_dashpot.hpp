@@ -59,6 +59,7 @@ class LinearSpringDashpot : public Law<LinearSpring, RestitutionDamping, Coulomb
   /// `friction`).
   template <class Config>
   [[nodiscard]] static LinearSpringDashpot from_config(const Config& c) {
+    require_lubrication(c, LubricationModel::none);
     return LinearSpringDashpot(LinearSpring::from_config(c), RestitutionDamping::from_config(c),
                                CoulombSpring::from_config(c));
   }
@@ -89,5 +90,10 @@ class LinearSpringDashpot : public Law<LinearSpring, RestitutionDamping, Coulomb
                       const CoulombSpring& tangential)
       : Base(normal, damping, tangential) {}
 };
+
+/// \brief The paper's law with the lubrication film of NormalLubrication between grains about
+/// to touch or just parted (docs/contact.md, "Immersed collisions").
+using LubricatedSpringDashpot =
+    Law<LinearSpring, RestitutionDamping, CoulombSpring, NormalLubrication>;
 
 }  // namespace bedload::contact

@@ -38,7 +38,9 @@ inline constexpr std::size_t default_sort_strip_grains = 1000;
 ///
 /// Pairs of two fixed grains are never listed: they never interact. A build wraps every
 /// grain back into the box, bins the grains into cells at least one interaction range wide
-/// (2 r_max + skin) and keeps the pairs closer than r_i + r_j + skin. Between builds no grain is
+/// (2 r_max + reach + skin) and keeps the pairs closer than r_i + r_j + reach + skin, where
+/// `reach` is the farthest gap at which the contact law acts (0 for a law of touching pairs;
+/// the film's h_c for a lubricated one, set_reach()). Between builds no grain is
 /// re-wrapped, so the image shift stored with each pair stays valid and the force loop needs no
 /// minimum-image arithmetic. A build is due when some grain has moved more than half the skin
 /// since the last one (then no pair can have come into contact unseen). Build time and memory
@@ -77,6 +79,14 @@ class NeighborList {
 
   /// \brief The skin, m.
   [[nodiscard]] double skin() const noexcept { return m_skin; }
+  /// \brief The farthest gap at which the contact law acts, m (0: touching pairs alone).
+  [[nodiscard]] double reach() const noexcept { return m_reach; }
+  /// \brief Set it (\p reach ≥ 0, m), before the first build: the pairs closer than
+  /// r_i + r_j + reach + skin are listed, and a build is still due after half a skin of motion.
+  void set_reach(double reach) {
+    require_non_negative("reach", reach);
+    m_reach = reach;
+  }
   /// \brief Builds between two spatial sorts of the grains (0: never sorted).
   [[nodiscard]] std::size_t sort_interval() const noexcept { return m_sort_interval; }
   /// \brief How many times the list has been built.
@@ -326,7 +336,7 @@ class NeighborList {
     const std::int32_t* const members = m_cell_members.data();
     const std::int32_t* const old_index = sorted ? m_permutation.data() : nullptr;
     std::int32_t* const offsets = m_offsets.data();
-    const double skin = m_skin;
+    const double skin = m_skin + m_reach;
     const int ncx = grid.nx;
     const int ncy = grid.ny;
     const int ncz = grid.nz;
@@ -507,6 +517,7 @@ class NeighborList {
   }
 
   double m_skin;
+  double m_reach = 0.0;
   std::size_t m_sort_interval = 0;
   std::size_t m_strip_grains = default_sort_strip_grains;
   int m_strips = 1;  // strips of the last spatial sort

@@ -72,10 +72,14 @@ class System {
       throw_parameter_error("particle_count", m_particles.size(), "<= 2^31 - 1");
     }
     check_unique_ids();
+    if constexpr (acts_across_gaps_v<Law>) {  // the film's reach between the largest grains
+      m_list.set_reach(m_law.interaction_gap(m_particles.max_radius(), m_particles.max_radius()));
+    }
 
-    const double range = 2.0 * m_particles.max_radius() + m_list.skin();
-    const std::string periodic_range =
-        ">= 2 x interaction range (2 r_max + skin) = " + detail::format_value(2.0 * range) + " m";
+    const double range = 2.0 * m_particles.max_radius() + m_list.skin() + m_list.reach();
+    const std::string periodic_range = std::string(">= 2 x interaction range (2 r_max + skin") +
+                                       (m_list.reach() > 0.0 ? " + the film's reach" : "") +
+                                       ") = " + detail::format_value(2.0 * range) + " m";
     if (domain.length_x() < 2.0 * range) {
       throw_parameter_error("length_x", domain.length_x(), periodic_range);
     }
@@ -97,15 +101,23 @@ class System {
     m_lightest_pair_mass = lightest_pair_mass(m_particles);
     m_contact_time = m_law.contact_time(m_lightest_pair_mass);
     const double stable = m_law.max_stable_time_step(m_lightest_pair_mass);
+    // A lubricated law's film has a limit of its own (NormalLubrication::max_stable_time_step).
+    double film = std::numeric_limits<double>::infinity();
+    if constexpr (acts_across_gaps_v<Law>) {
+      film = m_law.max_stable_lubrication_step(
+          least_mass_over_radius2(m_particles, m_walls ? m_walls->planes() : std::vector<Plane>{}));
+    }
     if (parameters.time_step > 0.0) {
       m_dt = parameters.time_step;
-      if (m_dt > stable) {
+      if (m_dt > std::min(stable, film)) {
         throw_parameter_error("time_step", m_dt,
-                              "(0, " + detail::format_value(stable) + "] s (stability limit)");
+                              "(0, " + detail::format_value(std::min(stable, film)) + "] s (" +
+                                  (film < stable ? "the lubrication film's" : "the contacts'") +
+                                  " stability limit)");
       }
     } else {
       require_positive("steps_per_contact", parameters.steps_per_contact);
-      m_dt = m_contact_time / parameters.steps_per_contact;
+      m_dt = std::min(m_contact_time / parameters.steps_per_contact, film);
       if (m_dt > stable) {
         throw_parameter_error(
             "steps_per_contact", parameters.steps_per_contact,

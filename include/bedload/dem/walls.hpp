@@ -3,6 +3,8 @@
 /// \brief Plane walls met by the grains through the contact law: a flat floor under the bed
 /// (z = height) and the two side walls of a flume (y = 0 and y = width).
 
+#include <algorithm>
+#include <bedload/contact/concepts.hpp>
 #include <bedload/contact/contact_geometry.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/types.hpp>
@@ -11,6 +13,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -114,6 +117,21 @@ inline void check_between_planes(const ParticleStore& p, const std::vector<Plane
   }
 }
 
+/// \brief A lower bound of m_eff/R*² over the pairs a law acting across gaps may meet among
+/// the mobile grains of \p p and with the planes \p planes, kg/m²: for grains of one density
+/// it is at least min m/r² over the mobile grains (equal grains 2 m/r², a grain and a fixed one
+/// 4 m/r², a very small grain and a large one m/r²); a grain and a plane have mass_factor m/r².
+inline double least_mass_over_radius2(const ParticleStore& p, const std::vector<Plane>& planes) {
+  double least = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!p.fixed[i]) least = std::min(least, p.mass[i] / (p.radius[i] * p.radius[i]));
+  }
+  double factor = 1.0;
+  for (const Plane& plane : planes)
+    factor = std::min(factor, plane.mass_factor);
+  return least * factor;
+}
+
 /// \brief The plane walls of a System: each mobile grain that reaches across a plane touches
 /// it, with the normal n from the grain to the plane, the overlap r − (distance of the centre
 /// to the plane), the relative velocity of the contact point v + ω × (r n) and the effective
@@ -154,7 +172,11 @@ class Walls {
       for (std::size_t i = begin; i < end; ++i) {
         const double r = g.radius[i];
         const double overlap = plane.overlap(x[i], r);
-        if (!(overlap > 0.0) || g.fixed[i]) {
+        // A law that acts across gaps (lubrication) meets the grains within its reach.
+        double reach = 0.0;
+        if constexpr (acts_across_gaps_v<Law>)
+          reach = law.interaction_gap(r, plane_radius_factor * r);
+        if (!(overlap > -reach) || g.fixed[i]) {
           history[i] = History{};
           continue;
         }

@@ -115,7 +115,10 @@ std::size_t ContactPass<Law>::block_lanes(const Scene& s, std::size_t first_row,
       const double dx = x[j] + image_x[e] * lx - x[i];
       const double dy = y[j] + image_y[e] * ly - y[i];
       const double dz = z[j] - z[i];
-      const double reach = r[i] + r[j];
+      // A law that acts across gaps (lubrication) sees the pairs within its reach: the kept
+      // test uses it, the geometry the touching distance (step 3).
+      double reach = r[i] + r[j];
+      if constexpr (acts_across_gaps_v<Law>) reach += s.law.interaction_gap(r[i], r[j]);
       b.chunk_dx[q] = dx;
       b.chunk_dy[q] = dy;
       b.chunk_dz[q] = dz;
@@ -177,7 +180,11 @@ std::size_t ContactPass<Law>::block_lanes(const Scene& s, std::size_t first_row,
       b.dy[k] = b.chunk_dy[q];
       b.dz[k] = b.chunk_dz[q];
       b.d2[k] = b.chunk_d2[q];
-      b.reach[k] = b.chunk_reach[q];
+      if constexpr (acts_across_gaps_v<Law>) {
+        b.reach[k] = r[i] + r[j];
+      } else {
+        b.reach[k] = b.chunk_reach[q];
+      }
       b.dvx[k] = vx[i] - vx[j];
       b.dvy[k] = vy[i] - vy[j];
       b.dvz[k] = vz[i] - vz[j];
@@ -337,7 +344,11 @@ std::size_t ContactPass<Law>::evaluate_pair_batch(const Scene& s, PairBatch& b, 
           Contribution{{-b.force_row_x[k], -b.force_row_y[k], -b.force_row_z[k]},
                        {b.torque_partner_x[k], b.torque_partner_y[k], b.torque_partner_z[k]}});
     }
-    contacts += c.normal_force[k] > 0.0 ? 1 : 0;
+    if constexpr (acts_across_gaps_v<Law>) {  // the touching pairs, not those across a film
+      contacts += c.normal_force[k] > 0.0 && g.overlap[k] > 0.0 ? 1 : 0;
+    } else {
+      contacts += c.normal_force[k] > 0.0 ? 1 : 0;
+    }
     if constexpr (!std::is_same_v<std::remove_cvref_t<Visitor>, NoContactVisitor>) {
       // As the law saw the pair: from a to the image of b, the force on a.
       const bool forward = b.sign[k] > 0.0;

@@ -44,7 +44,7 @@ void NeighborList<History>::build(ParticleStore& p, const Domain& domain) {
   if (n == 0) zmin = zmax = 0.0;
 
   // Cells at least one interaction range wide in every direction.
-  const double range = 2.0 * p.max_radius() + m_skin;
+  const double range = 2.0 * p.max_radius() + m_skin + m_reach;
   const int ncx = std::max(1, static_cast<int>(lx / range));
   const int ncy = std::max(1, static_cast<int>(ly / range));
   const double cell_x = lx / ncx;
