@@ -3,7 +3,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 
 function(bedload_add_example name source)
-  add_executable(${name} ${source})
+  add_executable(${name} ${source} ${ARGN})
   target_link_libraries(${name} PRIVATE bedload_project_options CLI11::CLI11 nlohmann_json::nlohmann_json)
 endfunction()
 
@@ -14,7 +14,7 @@ bedload_add_example(static_bed 04_static_bed.cpp)
 bedload_add_example(custom_drag_policy 05_custom_drag_policy.cpp)
 bedload_add_example(embed_in_your_simulator 06_embed_in_your_simulator.cpp)
 bedload_add_example(immersed_rebound 07_immersed_rebound.cpp)
-bedload_add_example(bedload_rheometer bedload_rheometer.cpp)
+bedload_add_example(bedload_rheometer bedload_rheometer.cpp rheometer_immersed.cpp)
 bedload_add_example(bedload_fit bedload_fit.cpp)
 
 if(BEDLOAD_BUILD_TESTS)

@@ -59,6 +59,57 @@ bool same(double a, double b) {
   return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
 }
 
+// Slot k of \p g: the normal \p n, \p overlap and relative velocity \p v given, the mass and
+// radii drawn from \p rng, and the history entry count − 1 − k (another order).
+void set_slot(contact::ContactGeometryBatch& g, std::size_t k, std::size_t count, const Vec3& n,
+              double overlap, const Vec3& v, Random& rng) {
+  g.normal_x[k] = n.x();
+  g.normal_y[k] = n.y();
+  g.normal_z[k] = n.z();
+  g.overlap[k] = overlap;
+  g.velocity_x[k] = v.x();
+  g.velocity_y[k] = v.y();
+  g.velocity_z[k] = v.z();
+  g.effective_mass[k] = rng.uniform(1e-4, 1e-3);
+  g.radius_i[k] = rng.uniform(2e-3, 4e-3);
+  g.radius_j[k] = rng.uniform(2e-3, 4e-3);
+  g.entry[k] = static_cast<std::int32_t>(count - 1 - k);
+}
+
+// \p law's batch over the \p count slots of \p g against its pair-by-pair force: the same bits
+// in every result and every history (a per-contact damping's ratios included). Returns the
+// pair-by-pair forces.
+template <class Law>
+std::vector<contact::ContactForce> batch_against_pairs(
+    const Law& law, const contact::ContactGeometryBatch& g, std::size_t count,
+    std::vector<typename Law::history_type>& histories, double dt) {
+  auto one_by_one = histories;
+  contact::ContactForceBatch batch;
+  law.force_batch(g, count, histories.data(), dt, batch);
+  std::vector<contact::ContactForce> forces;
+  for (std::size_t k = 0; k < count; ++k) {
+    auto& h = one_by_one[g.entry[k]];
+    const auto c = law.force(g[k], h, dt);
+    const auto b = batch[k];
+    const auto& hb = histories[g.entry[k]];
+    CAPTURE(k);
+    for (int a = 0; a < 3; ++a) {
+      REQUIRE(same(b.force[a], c.force[a]));
+      REQUIRE(same(b.torque_i[a], c.torque_i[a]));
+      REQUIRE(same(b.torque_j[a], c.torque_j[a]));
+      REQUIRE(same(hb.spring[a], h.spring[a]));
+    }
+    REQUIRE(same(b.normal_force, c.normal_force));
+    REQUIRE(same(hb.previous_approach, h.previous_approach));
+    if constexpr (Law::per_contact) {
+      REQUIRE(same(hb.damping_ratio, h.damping_ratio));
+      REQUIRE(same(hb.time_step_correction, h.time_step_correction));
+    }
+    forces.push_back(c);
+  }
+  return forces;
+}
+
 }  // namespace
 
 static_assert(BatchedContactLaw<LubricatedSpringDashpot>);
@@ -113,42 +164,16 @@ TEST_CASE("a lubricated batch gives the bits of the pair-by-pair law, films and 
     const double overlap = film ? -rng.uniform(0.0, 1e-4) : rng.uniform(1e-8, 1e-5);
     films += film ? 1 : 0;
     contacts += film ? 0 : 1;
-    g.normal_x[k] = n.x();
-    g.normal_y[k] = n.y();
-    g.normal_z[k] = n.z();
-    g.overlap[k] = overlap;
-    g.velocity_x[k] = v.x();
-    g.velocity_y[k] = v.y();
-    g.velocity_z[k] = v.z();
-    g.effective_mass[k] = rng.uniform(1e-4, 1e-3);
-    g.radius_i[k] = rng.uniform(2e-3, 4e-3);
-    g.radius_j[k] = rng.uniform(2e-3, 4e-3);
-    g.entry[k] = static_cast<std::int32_t>(count - 1 - k);
+    set_slot(g, k, count, n, overlap, v, rng);
     History& h = histories[g.entry[k]];
     if (k % 2 == 0) {  // touching at the last step, with a spring
       h.previous_approach = rng.uniform(-0.1, 0.1);
       h.spring = n.cross(Vec3::UnitX()) * 1e-7;
     }
   }
-  std::vector<History> one_by_one = histories;
-  contact::ContactForceBatch batch;
-  law.force_batch(g, count, histories.data(), dt, batch);
-  for (std::size_t k = 0; k < count; ++k) {
-    History& h = one_by_one[g.entry[k]];
-    const auto c = law.force(g[k], h, dt);
-    const auto b = batch[k];
-    const History& hb = histories[g.entry[k]];
-    CAPTURE(k);
-    for (int a = 0; a < 3; ++a) {
-      REQUIRE(same(b.force[a], c.force[a]));
-      REQUIRE(same(b.torque_i[a], c.torque_i[a]));
-      REQUIRE(same(b.torque_j[a], c.torque_j[a]));
-      REQUIRE(same(hb.spring[a], h.spring[a]));
-    }
-    REQUIRE(same(b.normal_force, c.normal_force));
-    REQUIRE(hb.touching() == h.touching());
-    REQUIRE(hb.touching() == (g.overlap[k] > 0.0));
-  }
+  batch_against_pairs(law, g, count, histories, dt);
+  for (std::size_t k = 0; k < count; ++k)  // a film leaves the history of a pair apart
+    REQUIRE(histories[g.entry[k]].touching() == (g.overlap[k] > 0.0));
   REQUIRE(films > 20);
   REQUIRE(contacts > 10);
 }
@@ -438,17 +463,7 @@ TEST_CASE("a Stokes-number batch gives the bits of the pair-by-pair law, new and
     const Vec3 n =
         Vec3(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)).normalized();
     const Vec3 v = rng.uniform(-0.3, 0.3) * n + Vec3(rng.uniform(-0.1, 0.1), 0.0, 0.0);
-    g.normal_x[k] = n.x();
-    g.normal_y[k] = n.y();
-    g.normal_z[k] = n.z();
-    g.overlap[k] = rng.uniform(1e-8, 1e-6);
-    g.velocity_x[k] = v.x();
-    g.velocity_y[k] = v.y();
-    g.velocity_z[k] = v.z();
-    g.effective_mass[k] = rng.uniform(1e-4, 1e-3);
-    g.radius_i[k] = rng.uniform(2e-3, 4e-3);
-    g.radius_j[k] = rng.uniform(2e-3, 4e-3);
-    g.entry[k] = static_cast<std::int32_t>(count - 1 - k);
+    set_slot(g, k, count, n, rng.uniform(1e-8, 1e-6), v, rng);
     History& h = histories[g.entry[k]];
     if (k % 3 != 0) {  // already touching: a held (ζ < 0) or a rebounding contact
       h.previous_approach = rng.uniform(-0.1, 0.1);
@@ -459,24 +474,8 @@ TEST_CASE("a Stokes-number batch gives the bits of the pair-by-pair law, new and
       fresh += 1;
     }
   }
-  std::vector<History> one_by_one = histories;
-  contact::ContactForceBatch batch;
-  law.force_batch(g, count, histories.data(), 1e-6, batch);
   int pulling = 0;
-  for (std::size_t k = 0; k < count; ++k) {
-    History& h = one_by_one[g.entry[k]];
-    const auto c = law.force(g[k], h, 1e-6);
-    const auto b = batch[k];
-    const History& hb = histories[g.entry[k]];
-    CAPTURE(k);
-    for (int a = 0; a < 3; ++a) {
-      REQUIRE(same(b.force[a], c.force[a]));
-      REQUIRE(same(b.torque_i[a], c.torque_i[a]));
-      REQUIRE(same(hb.spring[a], h.spring[a]));
-    }
-    REQUIRE(same(b.normal_force, c.normal_force));
-    REQUIRE(same(hb.damping_ratio, h.damping_ratio));
-    REQUIRE(same(hb.time_step_correction, h.time_step_correction));
+  for (const auto& c : batch_against_pairs(law, g, count, histories, 1e-6)) {
     pulling += c.normal_force < 0.0 ? 1 : 0;
   }
   REQUIRE(fresh > 15);

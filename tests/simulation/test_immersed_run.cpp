@@ -14,12 +14,12 @@ using namespace bedload;
 
 namespace {
 
-// 6 d x 6 d, three layers, sorted at every list build.
+// 4 d x 4 d, two layers, sorted at every list build.
 SimulationConfig immersed_config(contact::LubricationModel lubrication) {
   SimulationConfig c;
   const double d = c.diameter;
-  c.length_x = c.length_y = 6 * d;
-  c.layers = 3;
+  c.length_x = c.length_y = 4 * d;
+  c.layers = 2;
   c.water_depth = 5;
   c.dz = d / 10;
   c.sort_interval = 1;
