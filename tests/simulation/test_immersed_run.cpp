@@ -2,6 +2,8 @@
 // restitution): the same bits at any thread count and across a checkpoint, and a
 // configuration refused by a law that is not the one it names.
 #include <bedload/simulation.hpp>
+#include <bit>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -77,4 +79,36 @@ TEST_CASE("a configuration naming a lubrication is refused by a law without it, 
   REQUIRE_THROWS_WITH(
       Simulation<StokesRestitutionModel>(immersed_config(contact::LubricationModel::film)),
       bedload_test::contains("'lubrication'"));
+}
+
+TEST_CASE("without lubrication a coupled run writes the bits it wrote before the film existed") {
+  // The hash of every grain's position and velocity and of the fluid's velocity after a deposit
+  // and five periods, as the library wrote them before the lubrication part and the
+  // Stokes-number restitution were added (commit 8533b98, these flags). The laws without them
+  // must compile to the same operations; a deliberate change of the paper model's physics
+  // updates this number.
+  SimulationConfig c = immersed_config(contact::LubricationModel::none);
+  c.sort_interval = SimulationConfig{}.sort_interval;
+  Simulation<PaperModel> sim(c);
+  sim.deposit();
+  for (int k = 0; k < 5; ++k)
+    sim.advance_period(1);
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a over the bits
+  auto mix = [&](double v) {
+    h ^= std::bit_cast<std::uint64_t>(v);
+    h *= 1099511628211ull;
+  };
+  const auto& p = sim.grains().particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    mix(p.position.x[i]);
+    mix(p.position.y[i]);
+    mix(p.position.z[i]);
+    mix(p.velocity.x[i]);
+    mix(p.velocity.y[i]);
+    mix(p.velocity.z[i]);
+  }
+  for (const double u : sim.column().velocity())
+    mix(u);
+  REQUIRE(p.size() == 53);
+  REQUIRE(h == 14500341743429704398ull);
 }
