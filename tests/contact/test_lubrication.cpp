@@ -34,16 +34,23 @@ LubricatedSpringDashpot lubricated(double restitution, double viscosity,
                                  NormalLubrication{viscosity, roughness, range});
 }
 
-// The rebound on a wall or a fixed grain at the Stokes number \p stokes (ρ_p v d/(9η)), the
-// speed 0.2 m/s, the time step a fraction \p resolution of the time to cross the roughness.
-dem::ImmersedReboundResult rebound(double restitution, double stokes, dem::ReboundTarget target,
-                                   double resolution = 0.02) {
+// A 6 mm glass grain arriving at 0.2 m/s on a wall or a fixed grain at the Stokes number
+// \p stokes (ρ_p v d/(9η)), which sets η.
+dem::ImmersedReboundSetup arrival(double stokes, dem::ReboundTarget target) {
   dem::ImmersedReboundSetup s;
   s.diameter = d;
   s.density = density;
   s.speed = 0.2;
   s.viscosity = density * s.speed * d / (9.0 * stokes);
   s.target = target;
+  return s;
+}
+
+// Its rebound through the film, the time step a fraction \p resolution of the time to cross
+// the roughness.
+dem::ImmersedReboundResult rebound(double restitution, double stokes, dem::ReboundTarget target,
+                                   double resolution = 0.02) {
+  dem::ImmersedReboundSetup s = arrival(stokes, target);
   s.roughness = 1e-3 * d;
   s.film_resolution = resolution;
   return dem::measure_immersed_rebound(lubricated(restitution, s.viscosity), s);
@@ -363,12 +370,7 @@ StokesSpringDashpot stokes_law(double restitution, double viscosity, StokesCorre
 dem::ImmersedReboundResult stokes_rebound(double restitution, double stokes,
                                           dem::ReboundTarget target, StokesCorrelation f,
                                           double constant) {
-  dem::ImmersedReboundSetup s;
-  s.diameter = d;
-  s.density = density;
-  s.speed = 0.2;
-  s.viscosity = density * s.speed * d / (9.0 * stokes);
-  s.target = target;
+  const dem::ImmersedReboundSetup s = arrival(stokes, target);
   return dem::measure_immersed_rebound(stokes_law(restitution, s.viscosity, f, constant), s);
 }
 
