@@ -241,8 +241,9 @@ struct SimulationConfig {
     const bool half = floor == BedFloor::wall_half_mass || side_walls == SideWalls::walls_half_mass;
     const double mass_over_radius2 =
         (half ? 0.5 : 1.0) * particle_density * (4.0 / 3.0) * std::numbers::pi * r;
-    return mass_over_radius2 * resolved_lubrication_roughness() /
-           (6.0 * std::numbers::pi * fluid.density * fluid.kinematic_viscosity);
+    const contact::NormalLubrication film{fluid.density * fluid.kinematic_viscosity,
+                                          resolved_lubrication_roughness(), lubrication_range};
+    return film.max_stable_time_step(mass_over_radius2);
   }
 
   /// \brief The classes used (the leading grain_classes with a diameter > 0).

@@ -100,7 +100,11 @@ struct NormalLubrication {
       throw ParameterError("lubrication", "a configuration without a fluid",
                            "a lubricated contact law needs the fluid's viscosity");
     }
-    l.roughness = c.lubrication_roughness > 0.0 ? c.lubrication_roughness : 1e-3 * c.diameter;
+    if constexpr (requires { c.resolved_lubrication_roughness(); }) {
+      l.roughness = c.resolved_lubrication_roughness();
+    } else {
+      l.roughness = c.lubrication_roughness > 0.0 ? c.lubrication_roughness : 1e-3 * c.diameter;
+    }
     l.range = c.lubrication_range;
     return l;
   }
