@@ -545,6 +545,58 @@ class Simulation {
     m_profile = m_sampler.sample(m_dem.particles(), m_grain_drag);
   }
 
+  /// \brief Change the slope (rad) and the water depth (in d above the mobile layers, as
+  /// SimulationConfig::water_depth) between two periods, as a Yade script changes them between
+  /// two runs, or as a study forks a settled, flowing bed into several. The grains keep their
+  /// state and feel the tilted gravity from the next step; the column is rebuilt up to the new
+  /// free surface with the velocity it had at each new cell centre (its surface velocity above
+  /// the old surface), the averaging grid follows it, and φ is re-sampled. The contact law is
+  /// kept: a stiffness the rigid-grain rule derived from the old slope is written into the
+  /// configuration (`normal_stiffness`, and `effective_modulus` for a Hertz law), so that a
+  /// checkpoint of the changed run restarts with the same law. config() and checkpoints then
+  /// hold the new slope and depth.
+  ///
+  /// Throws ParameterError (nothing changed) for a slope or depth the configuration refuses,
+  /// or a depth so shallow that a grain would lie above the new averaging grid.
+  void set_flow(double slope, double water_depth) {
+    SimulationConfig c = m_config;
+    c.slope = slope;
+    c.water_depth = water_depth;
+    if (!(c.normal_stiffness > 0.0)) c.normal_stiffness = m_config.rigid_grain_stiffness();
+    if (c.contact_model == contact::ContactModel::hertz_mindlin && !(c.effective_modulus > 0.0))
+      c.effective_modulus = contact::HertzSpring::from_config(m_config).effective_modulus;
+    c.validate();
+    fluid::Column<MixingLengthType> column(detail::column_parameters(c),
+                                           m_column.mixing_length_model());
+    std::vector<double> u(column.cells());
+    for (std::size_t k = 0; k < u.size(); ++k)
+      u[k] = m_column.velocity_at(column.cell_centre(k));
+    column.set_velocity(u);
+    averaging::SlabGrid grid = detail::make_grid(c, m_sampler.kernel());
+    const auto& g = m_dem.particles();
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      const double above = g.position.z[i] + m_sampler.kernel().reach(g.radius[i]) - grid.top();
+      if (above > 0.0) {
+        throw_parameter_error("water_depth", water_depth,
+                              ">= " + detail::format_value(water_depth + above / c.diameter) +
+                                  " d: a grain at z = " + detail::format_value(g.position.z[i]) +
+                                  " m would lie above the averaging grid, which ends ten "
+                                  "diameters above the free surface");
+      }
+    }
+    m_dem.set_slope(slope);
+    m_config = c;
+    m_column = std::move(column);
+    m_grid = grid;
+    m_sampler =
+        averaging::ProfileSampler<KernelType>(m_grid, c.length_x * c.length_y, m_sampler.kernel(),
+                                              true, averaging::ContactSharing::grain_volume);
+    m_drag =
+        coupling::DragAccumulator(m_column.cells(), m_column.cell_size(), c.length_x * c.length_y);
+    m_first_fluid_slab = static_cast<std::size_t>(std::llround(-m_grid.bottom() / m_grid.dz()));
+    sample_and_update_phi(false);
+  }
+
   /// \brief Particle-steps done by the DEM so far.
   [[nodiscard]] double particle_steps() const noexcept {
     return static_cast<double>(m_dem.steps()) * static_cast<double>(m_dem.particles().size());
