@@ -16,6 +16,7 @@ bedload_add_example(embed_in_your_simulator 06_embed_in_your_simulator.cpp)
 bedload_add_example(immersed_rebound 07_immersed_rebound.cpp)
 bedload_add_example(bedload_rheometer bedload_rheometer.cpp rheometer_immersed.cpp)
 bedload_add_example(bedload_fit bedload_fit.cpp)
+bedload_add_example(bedload_sweep bedload_sweep.cpp)
 
 if(BEDLOAD_BUILD_TESTS)
   # The examples' shared headers compile on their own, as the library's do (tests/CMakeLists.txt).
@@ -237,4 +238,46 @@ if(BEDLOAD_BUILD_TESTS)
     COMMAND ${CMAKE_COMMAND} -DRHEOMETER=$<TARGET_FILE:bedload_rheometer>
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/rheometer_bad
             -P ${PROJECT_SOURCE_DIR}/tests/rheometer/check_bad_flags.cmake)
+
+  # A target Shields number: the search ends within its tolerance, summary.json records the
+  # requested and the measured theta (the average after the search, over a short run, within
+  # 15% of the wanted 0.35).
+  bedload_check_run(rheometer_target_shields
+    COMMAND $<TARGET_FILE:bedload_rheometer> --shields 0.35 --shields-window 0.5
+            --shields-tolerance 0.05 --spinup 0.5 --duration 1 --batches 2 --max-steady-wait 0
+            --out ${CMAKE_CURRENT_BINARY_DIR}/rheometer_shields
+    CLEAN ${CMAKE_CURRENT_BINARY_DIR}/rheometer_shields
+    FILE ${CMAKE_CURRENT_BINARY_DIR}/rheometer_shields/summary.json
+    MATCH "\"shields\": 0.[2-4].*\"converged\": true"
+    BOUNDS "shields_requested:0.35:0.35#shields:0.2975:0.4025#water_depth_over_d:4.5:12")
+
+  # bedload_sweep: a three-case study (tests/sweep/plan.json) on two workers, skipped when
+  # finished, collected, plotted; then killed and resumed to the same bits.
+  if(BEDLOAD_PYTHON3)
+    add_test(NAME sweep_run
+      COMMAND bash ${PROJECT_SOURCE_DIR}/tests/sweep/check_sweep.sh run $<TARGET_FILE:bedload_sweep>
+              $<TARGET_FILE:bedload_rheometer> ${PROJECT_SOURCE_DIR}
+              ${CMAKE_CURRENT_BINARY_DIR}/sweep_run)
+    set_tests_properties(sweep_run PROPERTIES FIXTURES_SETUP sweep_reference TIMEOUT 900)
+    add_test(NAME sweep_resume_after_kill
+      COMMAND bash ${PROJECT_SOURCE_DIR}/tests/sweep/check_sweep.sh resume
+              $<TARGET_FILE:bedload_sweep> $<TARGET_FILE:bedload_rheometer> ${PROJECT_SOURCE_DIR}
+              ${CMAKE_CURRENT_BINARY_DIR}/sweep_resume ${CMAKE_CURRENT_BINARY_DIR}/sweep_run)
+    set_tests_properties(sweep_resume_after_kill PROPERTIES FIXTURES_REQUIRED sweep_reference
+      TIMEOUT 900)
+  endif()
+  # Manifests refused before anything runs, naming the case and the key.
+  foreach(bad IN ITEMS unknown_key:unknown.key.'shield'
+                       out_of_range:case.0.*--shields.5.*allowed
+                       same_directory:would.both.write.to
+                       unknown_fork:'nowhere'.is.no.case
+                       bad_grid:grid.key.'seed'..a.list)
+    string(REPLACE ":" ";" pair ${bad})
+    list(GET pair 0 name)
+    list(GET pair 1 pattern)
+    bedload_check_run(sweep_bad_${name}
+      COMMAND $<TARGET_FILE:bedload_sweep> ${PROJECT_SOURCE_DIR}/tests/sweep/bad_${name}.json
+              --list
+      EXIT 2 MATCH "${pattern}")
+  endforeach()
 endif()

@@ -44,8 +44,11 @@ int run(Options o) {
   bedload::parallel::set_thread_count(o.p.threads);
   // A restart's configuration is the checkpoint's: read it first (its head is the same for
   // every contact law), build on it.
+  // A fork starts from a checkpoint's state, with its configuration.
   const SimulationConfig c =
-      o.restart ? bedload::Simulation<bedload::PaperModel>::checkpoint_config(*o.restart) : o.c;
+      o.restart ? bedload::Simulation<bedload::PaperModel>::checkpoint_config(*o.restart)
+      : o.fork  ? bedload::Simulation<bedload::PaperModel>::checkpoint_config(*o.fork)
+                : o.c;
   if (c.lubrication == bedload::contact::LubricationModel::film) return run_film(o, c);
   if (c.lubrication == bedload::contact::LubricationModel::stokes_restitution) {
     return run_stokes(o, c);

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <bedload/analysis/shields_target.hpp>
 #include <bedload/core/parallel.hpp>
 #include <bedload/simulation.hpp>
 #include <bedload/version.hpp>
@@ -69,6 +70,13 @@ struct Protocol {
   double shear_rate_window = 1.0 / 6.0;  // half-width of the γ̇ regression, in d
   double min_inertial_number = 1e-3;     // smallest I of a dense point in the fits
   double inject_nan_at = -1.0;           // testing aid for the watchdog (< 0: never)
+  // A wanted Shields number (0: none): the water depth is found for it (analysis/shields_target
+  // .hpp), correcting it after each shields_window s of flow until the window's mean theta is
+  // within shields_tolerance of it, for at most max_shields_windows windows.
+  double target_shields = 0.0;
+  double shields_tolerance = 0.02;
+  double shields_window = 1.0;
+  static constexpr int max_shields_windows = 24;
   // How the bed is laid before the flow: "settle" (damped, then undamped, each until the bed
   // rests) or "yade" (damped 0.2 for sqrt(2 H / (g cos alpha)), H the fluid height, then the
   // flow starts on a bed not yet at rest, as the published Yade scripts).
@@ -297,6 +305,17 @@ inline const std::vector<NumericFlag>& numeric_flags() {
        [](C& c, P&) { return &c.size_max; }},
       {"size-sigma", "with --size-distribution lognormal: standard deviation of ln d", "size_sigma",
        false, [](C& c, P&) { return &c.size_sigma; }},
+      {"shields",
+       "a wanted Shields number: the water depth is estimated from the weight of the water "
+       "(Eq. 12), then corrected by the coupled flow until theta is within --shields-tolerance "
+       "(replaces --water-depth; 0: none)",
+       "shields", false, [](C&, P& p) { return &p.target_shields; }},
+      {"shields-tolerance", "with --shields: the relative tolerance of the theta found",
+       "shields-tolerance", false, [](C&, P& p) { return &p.shields_tolerance; }},
+      {"shields-window",
+       "with --shields: flow after each change of the water depth, s; theta is averaged over its "
+       "second half",
+       "shields-window", false, [](C&, P& p) { return &p.shields_window; }},
       {"spinup", "coupled flow before the steady-state search, s", "spinup", false,
        [](C&, P& p) { return &p.spinup; }},
       {"duration", "averaging time, s", "duration", false, [](C&, P& p) { return &p.duration; }},
@@ -511,6 +530,7 @@ struct Options {
   SimulationConfig c;
   Protocol p;
   std::optional<std::string> restart;
+  std::optional<std::string> fork;
   bool overwrite = false;
   // The flags given, as typed (name without "--" -> value), for a restart's checks.
   std::map<std::string, std::string> given;
@@ -626,7 +646,8 @@ inline std::string describe(const bedload::ParameterError& e, const Options* o =
   }
   if (e.parameter() == "seed" || e.parameter() == "mobile-grains" || e.parameter() == "threads" ||
       e.parameter() == "batches" || e.parameter() == "samples-per-period" ||
-      e.parameter() == "out" || e.parameter() == "restart" || e.parameter() == "preset") {
+      e.parameter() == "out" || e.parameter() == "restart" || e.parameter() == "fork" ||
+      e.parameter() == "preset") {
     return "--" + e.parameter() + ": " + e.what();
   }
   return e.what();
@@ -681,6 +702,27 @@ inline void validate(const Options& o) {
     bedload::require_non_negative("inject-nan-at", p.inject_nan_at);
   if (o.restart && !fs::is_regular_file(*o.restart))
     throw bedload::ParameterError("restart", *o.restart, "an existing checkpoint file");
+  if (o.fork && !fs::is_regular_file(*o.fork))
+    throw bedload::ParameterError("fork", *o.fork, "an existing checkpoint file");
+  if (o.fork && o.restart) {
+    throw bedload::ParameterError("--fork", *o.fork,
+                                  "no --fork with --restart (a restart continues a run, a fork "
+                                  "starts a new one from a run's state)");
+  }
+  bedload::require_in_range("shields-tolerance", p.shields_tolerance, 1e-4, 0.5);
+  if (p.shields_window < 2.0 * c.coupling_period) {
+    bedload::throw_parameter_error(
+        "shields-window", p.shields_window,
+        ">= 2 coupling periods = " + bedload::detail::format_value(2.0 * c.coupling_period) + " s");
+  }
+  if (p.target_shields != 0.0) {
+    if (o.given.count("water-depth")) {
+      throw bedload::ParameterError("--water-depth", o.given.at("water-depth"),
+                                    "no --water-depth with --shields (the water depth is what "
+                                    "--shields finds: give one of them)");
+    }
+    (void)bedload::analysis::water_depth_for_shields(c, p.target_shields);
+  }
   if (p.duration < p.batches * c.coupling_period) {
     bedload::throw_parameter_error(
         "duration", p.duration,
@@ -783,6 +825,46 @@ inline Options merge_restart(const Options& o, const SimulationConfig& saved_c,
   return m;
 }
 
+/// A fork starts a new run, with \p o's protocol, from the state of a checkpoint written for
+/// \p saved_c: its grains, laws and box are the checkpoint's, and a flag of \p o that would
+/// change them is refused by name, but for --slope and --water-depth, which change the flow
+/// (and --shields, part of the protocol, which sets the water depth). Returns the options to
+/// run: \p saved_c with the slope and depth given.
+inline Options merge_fork(const Options& o, const SimulationConfig& saved_c) {
+  Options m = o;
+  m.c = saved_c;
+  auto refuse = [](const std::string& flag, const std::string& given, const std::string& saved) {
+    throw bedload::ParameterError("--" + flag, given,
+                                  saved +
+                                      ", the checkpoint's (a fork keeps its grains, laws and "
+                                      "box: only --slope, --water-depth and --shields change)");
+  };
+  const auto given = [&](const char* name) { return o.given.count(name) != 0; };
+  for (const auto& flag : numeric_flags()) {
+    const std::string name = flag.name;
+    if (!given(flag.name) || name == "slope" || name == "water-depth") continue;
+    // A protocol flag reads the same Protocol on both sides: only the configuration's compare.
+    const double typed = flag_value(flag, o.c, o.p);
+    const double saved = flag_value(flag, saved_c, o.p);
+    if (!(typed == saved || (std::isnan(typed) && std::isnan(saved))))
+      refuse(name, o.given.at(name), bedload::detail::format_value(saved));
+  }
+  for (const auto& flag : choice_flags()) {
+    if (given(flag.name) && flag.get(o.c, o.p) != flag.get(saved_c, o.p))
+      refuse(flag.name, o.given.at(flag.name), flag.get(saved_c, o.p));
+  }
+  if (given("seed") && o.c.seed != saved_c.seed)
+    refuse("seed", o.given.at("seed"), std::to_string(saved_c.seed));
+  if (given("grain-class") && o.c.first_difference(saved_c).rfind("grain_class", 0) == 0)
+    refuse("grain-class", o.given.at("grain-class"), "the checkpoint's classes");
+  if (given("mobile-grains") && o.c.mobile_grains != saved_c.mobile_grains)
+    refuse("mobile-grains", o.given.at("mobile-grains"), std::to_string(saved_c.mobile_grains));
+  if (given("slope")) m.c.slope = o.c.slope;
+  if (given("water-depth")) m.c.water_depth = o.c.water_depth;
+  validate(m);
+  return m;
+}
+
 /// Parse and check the command line: the options, or the exit status to end with after the
 /// messages written to \p out and \p err (0 after --help or --version, exit_bad_input for any
 /// bad flag, value or combination). Writes no file. Throws nothing.
@@ -854,6 +936,12 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
                  "checkpoint's; only --threads, --checkpoint-every, --vtk-every, --out, "
                  "--inject-nan-at and a longer --duration with --batches in proportion may "
                  "differ");
+  std::optional<std::string> fork;
+  app.add_option("--fork", fork,
+                 "start a new run from the state saved in this checkpoint (another run's, at any "
+                 "phase), skipping the deposition: its grains, laws and box are the checkpoint's, "
+                 "and --slope, --water-depth or --shields may change the flow; the protocol "
+                 "(--spinup, --duration, ...) is this command line's");
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
@@ -877,7 +965,8 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
                                                                 {"batches", &batches},
                                                                 {"samples-per-period", &samples},
                                                                 {"out", &out_dir},
-                                                                {"restart", &restart}})
+                                                                {"restart", &restart},
+                                                                {"fork", &fork}})
     if (*v) o.given[name] = **v;
   if (!classes.empty()) {
     std::string joined;
@@ -930,9 +1019,12 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
           static_cast<int>(detail::integer("samples-per-period", *samples, 1, 100000));
     }
     if (out_dir) p.out = *out_dir;
+    if (p.target_shields != 0.0 && !value["water-depth"])
+      c.water_depth = bedload::analysis::water_depth_for_shields(c, p.target_shields);
     o.preset = preset;
     o.conventions = conventions;
     o.restart = restart;
+    o.fork = fork;
     o.overwrite = overwrite;
     validate(o);
   } catch (const bedload::ParameterError& e) {

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <bedload/analysis/rheology.hpp>
 #include <bedload/analysis/rheology_fit.hpp>
+#include <bedload/analysis/shields_target.hpp>
 #include <bedload/analysis/steady_state.hpp>
 #include <bedload/averaging/time_average.hpp>
 #include <bedload/io/vtk.hpp>
@@ -88,7 +89,8 @@ inline void save_options(bedload::io::BinaryWriter& w, const Options& o) {
   text(o.p.deposition);
   const Protocol& p = o.p;
   for (double v : {p.spinup, p.duration, p.steady_window, p.max_steady_wait, p.vtk_every,
-                   p.checkpoint_every, p.shear_rate_window, p.min_inertial_number})
+                   p.checkpoint_every, p.shear_rate_window, p.min_inertial_number, p.target_shields,
+                   p.shields_tolerance, p.shields_window})
     w.put(v);
   for (int v : {p.batches, p.samples_per_period})
     w.put(static_cast<std::int64_t>(v));
@@ -105,7 +107,8 @@ inline void load_options(bedload::io::BinaryReader& r, Protocol& p, std::string&
   conventions = text();
   p.deposition = text();
   for (double* v : {&p.spinup, &p.duration, &p.steady_window, &p.max_steady_wait, &p.vtk_every,
-                    &p.checkpoint_every, &p.shear_rate_window, &p.min_inertial_number})
+                    &p.checkpoint_every, &p.shear_rate_window, &p.min_inertial_number,
+                    &p.target_shields, &p.shields_tolerance, &p.shields_window})
     r.get(*v);
   for (int* v : {&p.batches, &p.samples_per_period}) {
     std::int64_t n = 0;
@@ -169,7 +172,9 @@ inline std::vector<std::string> fit_warnings(const bedload_report::Fits& f) {
 template <class Sim>
 class Rheometer {
  public:
-  enum Phase : std::uint32_t { spin_up = 0, steady_wait = 1, averaging = 2 };
+  // shields_search: the water depth is being corrected for the wanted theta (--shields),
+  // before the spin-up.
+  enum Phase : std::uint32_t { spin_up = 0, steady_wait = 1, averaging = 2, shields_search = 3 };
   struct State {
     std::uint32_t phase = spin_up;
     double spin_end = 0.0, wait_end = 0.0, average_start = 0.0, average_end = 0.0;
@@ -177,6 +182,14 @@ class Rheometer {
     std::uint8_t tested = 0;  // the detector was asked (not with --max-steady-wait 0)
     double q_sum = 0.0, theta_sum = 0.0;
     std::uint64_t samples = 0;
+    // The search of --shields: the current window's end, the theta sums and samples of its two
+    // halves, the corrections made and whether theta came within the tolerance.
+    double search_end = 0.0, search_sum[2] = {0.0, 0.0};
+    std::uint64_t search_samples[2] = {0, 0};
+    std::uint32_t search_windows = 0;
+    std::uint32_t corrections = 0;
+    std::uint8_t searched = 0, search_converged = 0;
+    std::uint8_t search_close = 0;  // the last window was within the tolerance
   };
 
   Rheometer(Options options, const SimulationConfig& c)
@@ -227,9 +240,96 @@ class Rheometer {
       std::fprintf(stderr, "fluid spun up for 1 s over the grains held still: theta = %.4f\n",
                    m_sim.shields_number());
     }
+    begin_flow();
+  }
+
+  // A new run from another run's state (--fork): its grains and flow, with the slope and water
+  // depth of the fork (merge_fork); with --shields the depth starts from the parent's, scaled by
+  // the wanted theta over the parent's (theta taken as proportional to the clear-water weight).
+  void fork(const fs::path& checkpoint) {
+    m_sim.load_checkpoint(checkpoint, [](bedload::io::BinaryReader& r) { r.skip_rest(); });
+    m_o = rh::merge_fork(m_o, m_sim.config());
+    m_forked_from = checkpoint.string();
+    m_forked_at = m_sim.time();
+    m_steps_origin = m_sim.particle_steps();
+    const SimulationConfig parent = m_sim.config();
+    double depth = m_o.c.water_depth;
+    if (m_o.p.target_shields != 0.0 && !m_o.given.count("water-depth")) {
+      const double theta = m_sim.shields_number();
+      depth = parent.water_depth * m_o.p.target_shields / theta *
+              bedload::analysis::shields_per_depth(parent) /
+              bedload::analysis::shields_per_depth(m_o.c);
+      depth = std::max(1.0, depth);
+    }
+    if (m_o.c.slope != parent.slope || depth != parent.water_depth)
+      m_sim.set_flow(m_o.c.slope, depth);
+    std::fprintf(stderr, "forked from %s at t = %.3f s: slope %.4g, water depth %.4g d\n",
+                 checkpoint.c_str(), m_forked_at, m_sim.config().slope, m_sim.config().water_depth);
+    begin_flow();
+  }
+
+  // The flow starts now: the search of --shields first, if asked, else the spin-up.
+  void begin_flow() {
     m_flow_start = m_sim.time();
     m_next_vtk = m_sim.time();
-    m_state.spin_end = m_sim.time() + m_o.p.spinup;
+    if (m_o.p.target_shields != 0.0) {
+      m_state.phase = shields_search;
+      m_state.searched = 1;
+      m_state.search_end = m_sim.time() + m_o.p.shields_window;
+    } else {
+      m_state.spin_end = m_sim.time() + m_o.p.spinup;
+    }
+  }
+
+  // The end of a window of the search. Each window's theta is the mean of its second half.
+  // - Not settled (the means of the two halves differ by more than twice the tolerance of the
+  //   second: the fluid still spinning up, the transport still growing): the window is flowed
+  //   again at the same depth.
+  // - Settled and within the tolerance of the wanted theta: once is not enough (a flow may go on
+  //   drifting slower than the halves tell), so the next window confirms it at the same depth;
+  //   two such windows in a row end the search.
+  // - Settled and further: the water depth is corrected (analysis::corrected_water_depth).
+  // After max_shields_windows windows the search ends anyway, unconverged. The spin-up follows.
+  void search_step() {
+    const Protocol& p = m_o.p;
+    const SimulationConfig& c = m_sim.config();
+    const auto mean = [&](int h) {
+      return m_state.search_sum[h] /
+             static_cast<double>(std::max<std::uint64_t>(1, m_state.search_samples[h]));
+    };
+    const double theta = mean(1);
+    const double before = mean(0);
+    const bool settled = std::abs(theta - before) <= 2.0 * p.shields_tolerance * theta;
+    ++m_state.search_windows;
+    m_search.push_back({m_sim.time() - m_flow_start, c.water_depth, theta});
+    const bool close = settled && std::abs(theta / p.target_shields - 1.0) <= p.shields_tolerance;
+    const bool confirmed = close && m_state.search_close;
+    m_state.search_close = close;
+    m_state.search_end = m_sim.time() + p.shields_window;
+    m_state.search_sum[0] = m_state.search_sum[1] = 0.0;
+    m_state.search_samples[0] = m_state.search_samples[1] = 0;
+    if (confirmed ||
+        m_state.search_windows >= static_cast<std::uint32_t>(Protocol::max_shields_windows)) {
+      m_state.search_converged = confirmed;
+      std::fprintf(stderr,
+                   "%stheta = %.4f at a water depth of %.4g d after %u corrections (wanted %.4g)\n",
+                   confirmed ? "" : "warning: no theta within the tolerance: ", theta,
+                   c.water_depth, m_state.corrections, p.target_shields);
+      m_state.phase = spin_up;
+      m_state.spin_end = m_sim.time() + p.spinup;
+      return;
+    }
+    if (!settled || close) {
+      std::fprintf(stderr, "theta = %.4f at a water depth of %.4g d, %s (%.4f before)\n", theta,
+                   c.water_depth, close ? "to be confirmed" : "still changing", before);
+      return;
+    }
+    const double depth =
+        bedload::analysis::corrected_water_depth(c, c.water_depth, p.target_shields, theta);
+    std::fprintf(stderr, "theta = %.4f at a water depth of %.4g d: now %.4g d\n", theta,
+                 c.water_depth, depth);
+    m_sim.set_flow(c.slope, depth);
+    ++m_state.corrections;
   }
 
   // Coupling periods to the end of the averaging; false if a signal stopped them first (the
@@ -240,6 +340,8 @@ class Rheometer {
     const fs::path out = p.out;
     double next_checkpoint = m_sim.time() + p.checkpoint_every;
     for (;;) {
+      if (m_state.phase == shields_search && m_sim.time() + half >= m_state.search_end)
+        search_step();
       if (m_state.phase == spin_up && m_sim.time() + half >= m_state.spin_end) {
         m_state.phase = steady_wait;
         m_state.wait_end = m_sim.time() + p.max_steady_wait;
@@ -262,6 +364,7 @@ class Rheometer {
       period();
       if (p.checkpoint_every > 0.0 && m_sim.time() + half >= next_checkpoint) {
         m_sim.save_checkpoint(out / "checkpoint.bin", [&](auto& w) { save(w); });
+        publish(out, {{"summary.json", status_summary("running")}});
         next_checkpoint += p.checkpoint_every;
       }
     }
@@ -271,6 +374,32 @@ class Rheometer {
   std::vector<std::pair<std::string, std::string>> outputs(bool complete) const;
 
   double flow_start() const noexcept { return m_flow_start; }
+  // summary.json while the run is not finished: \p status ("running", "stopped by the
+  // watchdog", "failed"), where the run is and its last checkpoint, so that a run killed
+  // without a chance to write (SIGKILL, a node lost) still says it did not finish.
+  std::string status_summary(const char* status) const {
+    static constexpr const char* phases[] = {"spin-up", "steady-state wait", "averaging",
+                                             "shields search"};
+    nlohmann::json j;
+    j["complete"] = false;
+    j["status"] = status;
+    j["version"] = bedload::version_string;
+    j["command_line"] = m_o.command_line;
+    j["preset"] = m_o.preset;
+    j["seed"] = m_sim.config().seed;
+    j["phase"] = phases[std::min<std::uint32_t>(m_state.phase, 3)];
+    j["flow_time"] = m_sim.time() - m_flow_start;
+    j["wall_time"] = wall();
+    const fs::path checkpoint = fs::path(m_o.p.out) / "checkpoint.bin";
+    j["checkpoint"] = fs::exists(checkpoint) ? checkpoint.string() : "";
+    if (m_o.p.target_shields != 0.0) j["shields_requested"] = m_o.p.target_shields;
+    return j.dump(2) + "\n";
+  }
+
+  // The state the run ends in, for a fork of it (--fork) or a longer restart.
+  void save_final_checkpoint() {
+    m_sim.save_checkpoint(fs::path(m_o.p.out) / "checkpoint.bin", [&](auto& w) { save(w); });
+  }
   // t, q*, θ and the mixing length's start of every period completed so far.
   const std::string& timeseries() const noexcept { return m_timeseries; }
   double wall() const {
@@ -325,8 +454,17 @@ class Rheometer {
         m_detector.add(m_sim.time(), m_sim.transport_rate());
         m_state.steady = m_detector.steady();
       }
-      after_period(m_state.phase == spin_up ? "spin-up" : "steady?",
-                   m_state.phase == spin_up ? m_state.spin_end : m_state.wait_end);
+      if (m_state.phase == shields_search) {
+        const int half = m_sim.time() > m_state.search_end - 0.5 * p.shields_window ? 1 : 0;
+        m_state.search_sum[half] += m_sim.shields_number();
+        ++m_state.search_samples[half];
+      }
+      after_period(m_state.phase == spin_up          ? "spin-up"
+                   : m_state.phase == shields_search ? "shields"
+                                                     : "steady?",
+                   m_state.phase == spin_up          ? m_state.spin_end
+                   : m_state.phase == shields_search ? m_state.search_end
+                                                     : m_state.wait_end);
     }
   }
 
@@ -382,6 +520,12 @@ class Rheometer {
     w.put(std::vector<char>(m_timeseries.begin(), m_timeseries.end()));
     m_detector.save(w);
     w.put(m_q_samples);
+    std::vector<double> search;
+    for (const auto& s : m_search)
+      search.insert(search.end(), {s.flow_time, s.water_depth, s.shields});
+    w.put(search);
+    w.put(std::vector<char>(m_forked_from.begin(), m_forked_from.end()));
+    w.put(m_forked_at);
     if (m_state.phase == averaging) {
       m_average->save(w);
       m_fluid->save(w);
@@ -400,6 +544,15 @@ class Rheometer {
     m_timeseries.assign(text.begin(), text.end());
     m_detector.load(r);
     r.get(m_q_samples);
+    std::vector<double> search;
+    r.get(search);
+    m_search.clear();
+    for (std::size_t k = 0; k + 2 < search.size(); k += 3)
+      m_search.push_back({search[k], search[k + 1], search[k + 2]});
+    std::vector<char> forked;
+    r.get(forked);
+    m_forked_from.assign(forked.begin(), forked.end());
+    r.get(m_forked_at);
     if (m_state.phase == averaging) {
       start_averaging(m_state.average_start);
       m_average->load(r);
@@ -416,6 +569,14 @@ class Rheometer {
   std::optional<bedload::averaging::BatchMeans> m_fluid;
   bedload_report::MixtureRecord m_mixture;
   std::vector<double> m_q_samples;
+  // Each window of the search of --shields: its end (flow time, s), the water depth (d) and
+  // the window's mean theta.
+  struct SearchWindow {
+    double flow_time, water_depth, shields;
+  };
+  std::vector<SearchWindow> m_search;
+  std::string m_forked_from;  // the checkpoint a fork started from, else empty
+  double m_forked_at = 0.0;   // its simulated time, s
   std::string m_timeseries = "t,transport_rate,shields,mixing_start_over_d\n";
   double m_flow_start = 0.0;
   double m_deposition_time = 0.0;
@@ -433,6 +594,7 @@ std::vector<std::pair<std::string, std::string>> Rheometer<Sim>::outputs(bool co
   const double d = c.diameter;
   nlohmann::json summary;
   summary["complete"] = complete;
+  summary["status"] = complete ? "finished" : "interrupted";
   summary["version"] = bedload::version_string;
   summary["command_line"] = m_o.command_line;
   summary["preset"] = m_o.preset;
@@ -527,6 +689,20 @@ std::vector<std::pair<std::string, std::string>> Rheometer<Sim>::outputs(bool co
     }
   }
   summary["deposition_time"] = m_deposition_time;
+  if (!m_forked_from.empty())
+    summary["forked_from"] = {{"checkpoint", m_forked_from}, {"time", m_forked_at}};
+  if (p.target_shields != 0.0) {
+    nlohmann::json windows = nlohmann::json::array();
+    for (const auto& s : m_search)
+      windows.push_back({{"flow_time", s.flow_time},
+                         {"depth_over_d", s.water_depth},
+                         {"mean_shields", s.shields}});
+    summary["shields_requested"] = p.target_shields;
+    summary["shields_search"] = {
+        {"tolerance", p.shields_tolerance},           {"window", p.shields_window},
+        {"corrections", m_state.corrections},         {"windows_flowed", m_state.search_windows},
+        {"converged", m_state.search_converged != 0}, {"windows", windows}};
+  }
   summary["steady_state_tested"] = m_state.tested != 0;
   summary["steady_state_reached"] = m_state.steady != 0;
   summary["drag_impulse_to_grains"] = m_sim.drag_impulse_to_grains();
@@ -752,6 +928,7 @@ int run_with(const Options& o, const SimulationConfig& c) {
   try {
     rheometer.emplace(o, c);
     if (o.restart) rheometer->restart(*o.restart);
+    if (o.fork) rheometer->fork(*o.fork);
   } catch (const bedload::ParameterError& e) {
     std::cerr << "bedload_rheometer: " << rh::describe(e, &o) << '\n';
     return rh::exit_bad_input;
@@ -781,8 +958,10 @@ int run_with(const Options& o, const SimulationConfig& c) {
         << "\n";
       if (!f) throw OutputError("cannot write '" + (out / "command.txt").string() + "'");
     }
-    if (!options.restart) r.deposit();
+    publish(out, {{"summary.json", r.status_summary("running")}});
+    if (!options.restart && !options.fork) r.deposit();
     const bool finished = r.run();
+    if (finished && options.p.checkpoint_every > 0.0) r.save_final_checkpoint();
     publish(out, r.outputs(finished));
     if (!finished) {
       std::cerr << "bedload_rheometer: stopped by signal " << stop_signal.load()
@@ -793,6 +972,10 @@ int run_with(const Options& o, const SimulationConfig& c) {
       return rh::exit_interrupted;
     }
   } catch (const bedload::WatchdogError& e) {
+    try {
+      publish(out, {{"summary.json", r.status_summary("stopped by the watchdog")}});
+    } catch (const std::exception&) {
+    }
     return stopped_by_watchdog(e, options, r.flow_start(), r.timeseries());
   } catch (const OutputError& e) {
     std::cerr << "bedload_rheometer: " << e.what() << '\n';
@@ -800,11 +983,12 @@ int run_with(const Options& o, const SimulationConfig& c) {
   } catch (const fs::filesystem_error& e) {
     std::cerr << "bedload_rheometer: " << e.what() << '\n';
     return rh::exit_output;
-  } catch (const bedload::StateError& e) {
+  } catch (const bedload::Error& e) {  // a StateError among them: the bed did not settle, say
     std::cerr << "bedload_rheometer: " << e.what() << '\n';
-    return rh::exit_failed;
-  } catch (const bedload::Error& e) {
-    std::cerr << "bedload_rheometer: " << e.what() << '\n';
+    try {
+      publish(out, {{"summary.json", r.status_summary("failed")}});
+    } catch (const std::exception&) {
+    }
     return rh::exit_failed;
   }
   return rh::exit_done;

@@ -102,6 +102,15 @@ set(cases
   "--restitution=0.01|--restitution"
   "--size-distribution=uniform|--size-min=0.1|--size-max=1.5|--size-min"
   "--size-distribution=uniform|--size-min=0.5|--size-max=1.5|--grain-class=1:3|--size-distribution"
+  "--shields=5|--shields 5: .*allowed: .0.05.*from the threshold of motion.*to suspension"
+  "--shields=0.01|--shields 0.01: "
+  "--shields=-1|--shields -1: "
+  "--shields=0.3|--water-depth=6|'--water-depth' = 6 .*no --water-depth with --shields"
+  "--shields=0.3|--slope=0|--shields 0.3: .*a flow on a slope"
+  "--shields=0.06|--slope=0.5|--slope 0.5: .*needs a water depth in \\[1, 1e6\\] d"
+  "--shields=0.3|--shields-tolerance=0|--shields-tolerance"
+  "--shields=0.3|--shields-window=0.001|--shields-window"
+  "--fork=/nonexistent/checkpoint.bin|--fork"
   "--out=|--out"
   "--out=/etc/passwd/sub|--out")
 set(index 0)

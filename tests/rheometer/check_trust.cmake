@@ -72,22 +72,33 @@ execute_process(COMMAND ${FIT} ${reference} --out /proc/bedload-cannot-be-made
 if(NOT rc EQUAL 3 OR NOT log MATCHES "/proc/bedload-cannot-be-made")
   message(FATAL_ERROR "bedload_fit --out /proc/...: expected exit 3 (${rc}):\n${log}")
 endif()
-# A final rename that fails (a directory stands where summary.json goes): the finished
-# outputs are kept, the message names them, exit 3.
+# A final rename that fails (a directory stands where timeseries.csv goes, a file written only
+# at the end): the finished outputs are kept, the message names them, exit 3.
 set(blocked ${WORK_DIR}/blocked)
 execute_process(COMMAND ${RHEOMETER} ${protocol} --out ${blocked}
-                COMMAND sh -c "while [ ! -f '${blocked}/command.txt' ]; do sleep 0.05; done; mkdir '${blocked}/summary.json'"
+                COMMAND sh -c "while [ ! -f '${blocked}/command.txt' ]; do sleep 0.05; done; mkdir '${blocked}/timeseries.csv'"
                 RESULTS_VARIABLE rcs ERROR_VARIABLE log)
 list(GET rcs 0 rc)
-if(NOT rc EQUAL 3 OR NOT log MATCHES "summary.json.tmp" OR NOT EXISTS ${blocked}/summary.json.tmp)
-  message(FATAL_ERROR "a failed rename: expected exit 3 and summary.json.tmp kept (${rc}):\n${log}")
+if(NOT rc EQUAL 3 OR NOT log MATCHES "timeseries.csv.tmp" OR NOT EXISTS ${blocked}/timeseries.csv.tmp)
+  message(FATAL_ERROR "a failed rename: expected exit 3 and timeseries.csv.tmp kept (${rc}):\n${log}")
 endif()
-json_get(kept_q ${blocked}/summary.json.tmp transport_rate)
+json_get(kept_q ${blocked}/summary.json transport_rate)
 json_get(reference_q ${reference}/summary.json transport_rate)
 if(NOT kept_q STREQUAL reference_q)
   message(FATAL_ERROR "the kept summary holds q* ${kept_q}, the run gave ${reference_q}")
 endif()
-same_outputs(${reference} ${blocked} "the run whose summary could not be renamed")
+foreach(name profiles.csv fit.csv)
+  file(SHA256 ${reference}/${name} ha)
+  file(SHA256 ${blocked}/${name} hb)
+  if(NOT ha STREQUAL hb)
+    message(FATAL_ERROR "the run whose time series could not be renamed: ${name} differs")
+  endif()
+endforeach()
+file(SHA256 ${reference}/timeseries.csv ha)
+file(SHA256 ${blocked}/timeseries.csv.tmp hb)
+if(NOT ha STREQUAL hb)
+  message(FATAL_ERROR "the kept timeseries.csv.tmp differs from the uninterrupted run's")
+endif()
 message(STATUS "1: unwritable --out refused before work; a failed rename keeps the outputs")
 
 # 2. Restarts: the checkpoint's configuration.
@@ -116,7 +127,8 @@ foreach(percent 50 30 70 15 85)
   file(REMOVE_RECURSE ${killed})
   execute_process(COMMAND ${RHEOMETER} ${protocol} --checkpoint-every 0.2 --out ${killed}
                   TIMEOUT ${limit} RESULT_VARIABLE rc ERROR_QUIET)
-  if(EXISTS ${killed}/checkpoint.bin AND NOT EXISTS ${killed}/summary.json)
+  stopped_after_checkpoint(${killed} stopped)
+  if(stopped)
     set(landed TRUE)
     break()
   endif()

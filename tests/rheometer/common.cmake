@@ -21,3 +21,21 @@ function(fraction_of_wall out wall percent extra_ms)
   string(SUBSTRING "${fraction}" 1 3 fraction)
   set(${out} "${seconds}.${fraction}" PARENT_SCOPE)
 endfunction()
+
+# Sets \p out to whether the run in \p dir was stopped after its first checkpoint: a checkpoint,
+# and a summary.json that does not say the run finished (a run writes one that reads "running"
+# from its start and at each checkpoint).
+function(stopped_after_checkpoint dir out)
+  set(stopped FALSE)
+  if(EXISTS ${dir}/checkpoint.bin)
+    set(stopped TRUE)
+    if(EXISTS ${dir}/summary.json)
+      file(READ ${dir}/summary.json text)
+      string(JSON complete ERROR_VARIABLE error GET "${text}" complete)
+      if(complete)
+        set(stopped FALSE)
+      endif()
+    endif()
+  endif()
+  set(${out} ${stopped} PARENT_SCOPE)
+endfunction()

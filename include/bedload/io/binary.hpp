@@ -159,6 +159,10 @@ class BinaryReader {
       std::memcpy(static_cast<void*>(values.data()), m_bytes.data() + m_pos, n * sizeof(T));
     m_pos += n * sizeof(T);
   }
+  /// \brief Leave what is left unread (the file was checked whole when it was opened): for a
+  /// reader that takes the library's part of a checkpoint and not its writer's own state.
+  void skip_rest() noexcept { m_pos = m_bytes.size(); }
+
   /// \brief Throw unless everything was read.
   void finish() const {
     if (m_pos != m_bytes.size())
