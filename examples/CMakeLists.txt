@@ -251,6 +251,15 @@ if(BEDLOAD_BUILD_TESTS)
     MATCH "\"shields\": 0.[2-4].*\"converged\": true"
     BOUNDS "shields_requested:0.35:0.35#shields:0.2975:0.4025#water_depth_over_d:4.5:12")
 
+  # Snapshots for ParaView: the collection lists every .vtp with its flow time
+  # (tests/io/test_vtk.cpp reads the files back).
+  bedload_check_run(rheometer_vtk_snapshots
+    COMMAND $<TARGET_FILE:bedload_rheometer> --spinup 0.3 --duration 0.3 --batches 2
+            --max-steady-wait 0 --vtk-every 0.25 --out ${CMAKE_CURRENT_BINARY_DIR}/rheometer_vtk
+    CLEAN ${CMAKE_CURRENT_BINARY_DIR}/rheometer_vtk
+    FILE ${CMAKE_CURRENT_BINARY_DIR}/rheometer_vtk/vtk/particles.pvd
+    MATCH "timestep=\"0.0099[0-9]*\" .*file=\"particles_00000.vtp\".*timestep=\"0.25[0-9]*\" .*file=\"particles_00001.vtp\".*file=\"particles_00002.vtp\"")
+
   # bedload_sweep: a three-case study (tests/sweep/plan.json) on two workers, skipped when
   # finished, collected, plotted; then killed and resumed to the same bits.
   if(BEDLOAD_PYTHON3)

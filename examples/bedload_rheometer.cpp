@@ -10,9 +10,9 @@
 // balance and the flow part of each slab), timeseries.csv (t, transport_rate, shields,
 // mixing_start_over_d), fit.csv (μ(I) and φ(I) fitted on the dense part), summary.json (the
 // version, the command line, every parameter, the seed, θ, q*, the balance residual, the fits and
-// how far to trust them, wall time, particle-steps per second, whether the run is complete), VTK
-// snapshots with
-// --vtk-every and checkpoints with --checkpoint-every. examples/plot_results.py draws the
+// how far to trust them, wall time, particle-steps per second, whether the run is complete;
+// "running" until it is), VTK XML snapshots (vtk/*.vtp, vtk/particles.pvd) and fluid_column.csv
+// with --vtk-every, and checkpoints with --checkpoint-every. examples/plot_results.py draws the
 // figures. The exit statuses are rheometer_options.hpp's ExitStatus (docs/simulation.md).
 #include <csignal>
 #include <iostream>

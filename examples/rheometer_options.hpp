@@ -51,9 +51,9 @@ inline constexpr const char* exit_status_help =
 /// --overwrite clears, and nothing else.
 inline const std::vector<std::string>& output_files() {
   static const std::vector<std::string> names = {
-      "profiles.csv", "timeseries.csv", "fit.csv",         "summary.json",
-      "command.txt",  "checkpoint.bin", "diagnostic.json", "diagnostic_timeseries.csv",
-      "vtk"};
+      "profiles.csv", "timeseries.csv",  "fit.csv",         "summary.json",
+      "command.txt",  "checkpoint.bin",  "diagnostic.json", "diagnostic_timeseries.csv",
+      "vtk",          "fluid_column.csv"};
   return names;
 }
 

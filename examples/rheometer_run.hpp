@@ -491,13 +491,7 @@ class Rheometer {
                                m_sim.class_centroids(), m_o.c.diameter, m_state.phase == averaging);
     }
     m_timeseries += '\n';
-    if (p.vtk_every > 0 && m_sim.time() >= m_next_vtk) {
-      char name[64];
-      std::snprintf(name, sizeof name, "particles_%05d.vtk", m_vtk_index++);
-      bedload::io::write_vtk(fs::path(p.out) / "vtk" / name, m_sim.grains().particles(),
-                             m_sim.time(), m_sim.config().seed);
-      m_next_vtk += p.vtk_every;
-    }
+    if (p.vtk_every > 0 && m_sim.time() >= m_next_vtk) snapshot();
     if (wall() - m_last_report > 2.0) {
       m_last_report = wall();
       const double remaining = std::max(0.0, phase_end - m_sim.time()) +
@@ -508,6 +502,30 @@ class Rheometer {
                    phase, m_sim.time() - m_flow_start, steps_per_second(), m_sim.transport_rate(),
                    m_sim.shields_number(), remaining * seconds_per_sim_second);
     }
+  }
+
+  // A snapshot (--vtk-every): the grains as vtk/particles_NNNNN.vtp, the collection
+  // vtk/particles.pvd listing every snapshot with its flow time, and the column's profiles at
+  // that time appended to fluid_column.csv's rows.
+  void snapshot() {
+    const double t = m_sim.time() - m_flow_start;
+    char name[64];
+    std::snprintf(name, sizeof name, "particles_%05d.vtp", m_vtk_index++);
+    const fs::path dir = fs::path(m_o.p.out) / "vtk";
+    bedload::io::write_vtp(dir / name, bedload::io::grain_snapshot(m_sim.grains().particles(), t,
+                                                                   m_sim.config().seed));
+    m_vtk_entries.push_back({t, name});
+    bedload::io::write_pvd(dir / "particles.pvd", m_vtk_entries);
+    auto& column = m_sim.column();
+    const auto nut = column.eddy_viscosity();
+    for (std::size_t k = 0; k < column.cells(); ++k) {
+      char row[160];
+      std::snprintf(row, sizeof row, "%.6g,%.8g,%.8g,%.8g,%.8g,%.8g\n", t, column.cell_centre(k),
+                    column.velocity()[k], column.solid_fraction()[k], 0.5 * (nut[k] + nut[k + 1]),
+                    0.5 * (column.reynolds_stress(k) + column.reynolds_stress(k + 1)));
+      m_fluid_column += row;
+    }
+    m_next_vtk += m_o.p.vtk_every;
   }
 
   void save(bedload::io::BinaryWriter& w) const {
@@ -526,6 +544,15 @@ class Rheometer {
     w.put(search);
     w.put(std::vector<char>(m_forked_from.begin(), m_forked_from.end()));
     w.put(m_forked_at);
+    std::vector<double> vtk_times;
+    std::string vtk_names;
+    for (const auto& e : m_vtk_entries) {
+      vtk_times.push_back(e.time);
+      vtk_names += e.file + '\n';
+    }
+    w.put(vtk_times);
+    w.put(std::vector<char>(vtk_names.begin(), vtk_names.end()));
+    w.put(std::vector<char>(m_fluid_column.begin(), m_fluid_column.end()));
     if (m_state.phase == averaging) {
       m_average->save(w);
       m_fluid->save(w);
@@ -553,6 +580,23 @@ class Rheometer {
     r.get(forked);
     m_forked_from.assign(forked.begin(), forked.end());
     r.get(m_forked_at);
+    std::vector<double> vtk_times;
+    std::vector<char> names;
+    r.get(vtk_times);
+    r.get(names);
+    m_vtk_entries.clear();
+    std::size_t from = 0;
+    const std::string all(names.begin(), names.end());
+    for (double t : vtk_times) {
+      const std::size_t end = all.find('\n', from);
+      if (end == std::string::npos)
+        throw bedload::Error("bedload_rheometer: checkpoint is malformed (snapshots)");
+      m_vtk_entries.push_back({t, all.substr(from, end - from)});
+      from = end + 1;
+    }
+    std::vector<char> column;
+    r.get(column);
+    m_fluid_column.assign(column.begin(), column.end());
     if (m_state.phase == averaging) {
       start_averaging(m_state.average_start);
       m_average->load(r);
@@ -575,6 +619,9 @@ class Rheometer {
     double flow_time, water_depth, shields;
   };
   std::vector<SearchWindow> m_search;
+  std::vector<bedload::io::PvdEntry> m_vtk_entries;  // the snapshots written, with their times
+  // fluid_column.csv: the column at each snapshot (t, z, u, phi, nu_t, R_xz per cell).
+  std::string m_fluid_column = "t,z,u,phi,nu_t,reynolds_xz\n";
   std::string m_forked_from;  // the checkpoint a fork started from, else empty
   double m_forked_at = 0.0;   // its simulated time, s
   std::string m_timeseries = "t,transport_rate,shields,mixing_start_over_d\n";
@@ -714,6 +761,7 @@ std::vector<std::pair<std::string, std::string>> Rheometer<Sim>::outputs(bool co
   summary["wall_time"] = wall();
   summary["particle_steps_per_second"] = steps_per_second();
   std::vector<std::pair<std::string, std::string>> files{{"timeseries.csv", m_timeseries}};
+  if (p.vtk_every > 0.0) files.emplace_back("fluid_column.csv", m_fluid_column);
   const std::size_t samples = static_cast<std::size_t>(m_state.samples);
   if (m_state.phase != averaging || samples < 2) {
     // Stopped before two periods were averaged: no profiles yet.

@@ -139,6 +139,7 @@ bedload_add_test(test_contact contact/test_linear_spring_dashpot.cpp contact/tes
 bedload_add_test(test_drag drag/test_drag.cpp)
 bedload_add_test(test_averaging averaging/test_averaging.cpp averaging/test_mixture.cpp)
 bedload_add_test(test_analysis analysis/test_rheology.cpp analysis/test_shields_target.cpp)
+bedload_add_test(test_io io/test_vtk.cpp)
 # 10⁶ DEM steps of the quick preset, about two minutes: its own executable, so that CTest runs it
 # beside the others.
 bedload_add_test(test_soak simulation/test_soak.cpp)

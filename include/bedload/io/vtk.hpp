@@ -1,60 +1,314 @@
 #pragma once
 /// \file
-/// \brief Particle snapshots as legacy VTK files for ParaView.
+/// \brief Particle snapshots for ParaView: binary VTK XML PolyData (`.vtp`, raw appended data,
+/// little-endian, 64-bit headers) and the `.pvd` collection that gives each file its time; and
+/// a reader of both, for post-processing in C++ and for the tests that prove what was written
+/// reads back.
 
 #include <bedload/core/error.hpp>
 #include <bedload/dem/particle_store.hpp>
+#include <bit>
+#include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <span>
+#include <sstream>
 #include <string>
 #include <system_error>
+#include <type_traits>
+#include <utility>
+#include <vector>
 
 namespace bedload::io {
 
-/// \brief Write the grains as a legacy-format VTK POLYDATA file (points with radius, velocity,
-/// angular velocity, fixed flag and id), atomically: to a temporary file renamed into place.
-/// The header records the simulated time and the seed of the run.
-inline void write_vtk(const std::filesystem::path& path, const dem::ParticleStore& p, double time,
-                      std::uint64_t seed) {
+static_assert(std::endian::native == std::endian::little,
+              "the VTK writer writes the machine's bytes and declares them little-endian");
+
+/// \brief One data array of a VTK file: its name, VTK type, components per tuple and values.
+struct VtkArray {
+  std::string name;
+  /// \brief "Float64", "Int64", "UInt64", "Int32" or "UInt8".
+  std::string type;
+  int components = 1;
+  std::vector<std::byte> bytes;
+
+  /// \brief The array \p name of \p values (double, std::int64_t, std::uint64_t, std::int32_t or
+  /// std::uint8_t), \p components per tuple.
+  template <class T>
+  static VtkArray of(std::string name, std::span<const T> values, int components = 1) {
+    VtkArray a{std::move(name), type_name<T>(), components, {}};
+    a.bytes.resize(values.size_bytes());
+    if (!values.empty()) std::memcpy(a.bytes.data(), values.data(), values.size_bytes());
+    return a;
+  }
+
+  /// \brief The values as \p T (which must be the array's type).
+  template <class T>
+  [[nodiscard]] std::vector<T> values() const {
+    if (type != type_name<T>())
+      throw Error("bedload: VTK array '" + name + "' is " + type + ", not " + type_name<T>());
+    std::vector<T> v(bytes.size() / sizeof(T));
+    if (!v.empty()) std::memcpy(v.data(), bytes.data(), v.size() * sizeof(T));
+    return v;
+  }
+
+  /// \brief Tuples held.
+  [[nodiscard]] std::size_t tuples() const {
+    return bytes.size() / (static_cast<std::size_t>(components) * type_size(type));
+  }
+
+  template <class T>
+  static std::string type_name() {
+    if constexpr (std::is_same_v<T, double>) return "Float64";
+    if constexpr (std::is_same_v<T, std::int64_t>) return "Int64";
+    if constexpr (std::is_same_v<T, std::uint64_t>) return "UInt64";
+    if constexpr (std::is_same_v<T, std::int32_t>) return "Int32";
+    if constexpr (std::is_same_v<T, std::uint8_t>) return "UInt8";
+  }
+
+  static std::size_t type_size(const std::string& type) {
+    if (type == "Float64" || type == "Int64" || type == "UInt64") return 8;
+    if (type == "Int32") return 4;
+    if (type == "UInt8") return 1;
+    throw Error("bedload: VTK type '" + type + "' is not one this reader takes");
+  }
+};
+
+/// \brief A VTK PolyData data set: points, one cell per point (vertices) or line cells, their
+/// data, and the time and seed of the run it comes from (FieldData TimeValue and seed).
+struct VtkPolyData {
+  /// \brief Three coordinates per point, m.
+  std::vector<double> points;
+  /// \brief Cells: vertices (one point each) unless `lines`.
+  bool lines = false;
+  /// \brief The cells' points, and where each cell's list ends.
+  std::vector<std::int64_t> connectivity, offsets;
+  std::vector<VtkArray> point_data, cell_data;
+  double time = 0.0;
+  std::uint64_t seed = 0;
+
+  /// \brief The point or cell array named \p name.
+  [[nodiscard]] const VtkArray& array(const std::string& name) const {
+    for (const auto* list : {&point_data, &cell_data}) {
+      for (const auto& a : *list)
+        if (a.name == name) return a;
+    }
+    throw Error("bedload: no VTK array '" + name + "'");
+  }
+};
+
+namespace detail {
+
+// Write \p text to \p path through a temporary file renamed into place.
+inline void write_atomically(const std::filesystem::path& path, const std::string& text) {
   const std::filesystem::path tmp = path.string() + ".tmp";
   {
-    std::ofstream out(tmp);
+    std::ofstream out(tmp, std::ios::binary);
     if (!out) throw Error("bedload: cannot write '" + tmp.string() + "'");
-    out.precision(10);
-    out << "# vtk DataFile Version 3.0\nbedload grains t=" << time << " s seed=" << seed
-        << "\nASCII\nDATASET POLYDATA\nPOINTS " << p.size() << " double\n";
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      out << p.position.x[i] << ' ' << p.position.y[i] << ' ' << p.position.z[i] << '\n';
-    }
-    out << "VERTICES " << p.size() << ' ' << 2 * p.size() << '\n';
-    for (std::size_t i = 0; i < p.size(); ++i)
-      out << "1 " << i << '\n';
-    out << "POINT_DATA " << p.size() << "\nSCALARS radius double 1\nLOOKUP_TABLE default\n";
-    for (double r : p.radius)
-      out << r << '\n';
-    out << "SCALARS fixed int 1\nLOOKUP_TABLE default\n";
-    for (auto f : p.fixed)
-      out << static_cast<int>(f) << '\n';
-    out << "SCALARS id long 1\nLOOKUP_TABLE default\n";
-    for (auto id : p.id)
-      out << id << '\n';
-    out << "VECTORS velocity double\n";
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      out << p.velocity.x[i] << ' ' << p.velocity.y[i] << ' ' << p.velocity.z[i] << '\n';
-    }
-    out << "VECTORS angular_velocity double\n";
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      out << p.angular_velocity.x[i] << ' ' << p.angular_velocity.y[i] << ' '
-          << p.angular_velocity.z[i] << '\n';
-    }
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
     if (!out) throw Error("bedload: writing '" + tmp.string() + "' failed");
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec)
+  if (ec) {
     throw Error("bedload: cannot rename '" + tmp.string() + "' to '" + path.string() +
                 "': " + ec.message());
+  }
+}
+
+inline std::string read_all(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("bedload: cannot open '" + path.string() + "'");
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// The value of attribute \p key in the XML tag \p tag, or "".
+inline std::string attribute(const std::string& tag, const std::string& key) {
+  const std::string k = " " + key + "=\"";
+  const auto at = tag.find(k);
+  if (at == std::string::npos) return "";
+  const auto from = at + k.size();
+  return tag.substr(from, tag.find('"', from) - from);
+}
+
+}  // namespace detail
+
+/// \brief Write \p d to \p path as a VTK XML PolyData file (binary, raw appended), atomically.
+inline void write_vtp(const std::filesystem::path& path, const VtkPolyData& d) {
+  if (d.points.size() % 3 != 0) throw Error("bedload: VTK points need three coordinates each");
+  const std::size_t n = d.points.size() / 3;
+  const std::size_t cells = d.offsets.size();
+  std::string xml, blob;
+  auto add = [&](const VtkArray& a, const std::string& indent) {
+    xml += indent + "<DataArray type=\"" + a.type + "\" Name=\"" + a.name +
+           "\" NumberOfComponents=\"" + std::to_string(a.components) +
+           "\" format=\"appended\" offset=\"" + std::to_string(blob.size()) + "\"/>\n";
+    const std::uint64_t size = a.bytes.size();
+    blob.append(reinterpret_cast<const char*>(&size), sizeof size);
+    blob.append(reinterpret_cast<const char*>(a.bytes.data()), a.bytes.size());
+  };
+  xml =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" "
+      "byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PolyData>\n    <FieldData>\n";
+  add(VtkArray::of<double>("TimeValue", std::span<const double>(&d.time, 1)), "      ");
+  add(VtkArray::of<std::uint64_t>("seed", std::span<const std::uint64_t>(&d.seed, 1)), "      ");
+  xml += "    </FieldData>\n    <Piece NumberOfPoints=\"" + std::to_string(n) +
+         "\" NumberOfVerts=\"" + std::to_string(d.lines ? 0 : cells) + "\" NumberOfLines=\"" +
+         std::to_string(d.lines ? cells : 0) + "\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
+  for (const auto& [tag, list] :
+       {std::pair{"PointData", &d.point_data}, std::pair{"CellData", &d.cell_data}}) {
+    xml += std::string("      <") + tag + ">\n";
+    for (const auto& a : *list) {
+      if (a.tuples() != (list == &d.point_data ? n : cells)) {
+        throw Error("bedload: VTK array '" + a.name + "' has " + std::to_string(a.tuples()) +
+                    " tuples for " + std::to_string(list == &d.point_data ? n : cells));
+      }
+      add(a, "        ");
+    }
+    xml += std::string("      </") + tag + ">\n";
+  }
+  xml += "      <Points>\n";
+  add(VtkArray::of<double>("Points", d.points, 3), "        ");
+  xml += "      </Points>\n";
+  xml += d.lines ? "      <Lines>\n" : "      <Verts>\n";
+  add(VtkArray::of<std::int64_t>("connectivity", d.connectivity), "        ");
+  add(VtkArray::of<std::int64_t>("offsets", d.offsets), "        ");
+  xml += d.lines ? "      </Lines>\n" : "      </Verts>\n";
+  xml += "    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _";
+  detail::write_atomically(path, xml + blob + "\n  </AppendedData>\n</VTKFile>\n");
+}
+
+/// \brief Read a file write_vtp() wrote (or any VTK XML PolyData file with raw appended data,
+/// UInt64 headers, little-endian, of the types VtkArray takes). Throws Error for anything else.
+inline VtkPolyData read_vtp(const std::filesystem::path& path) {
+  const std::string text = detail::read_all(path);
+  const std::string name = "VTK file '" + path.string() + "'";
+  const auto head = text.find("<VTKFile");
+  const auto data = text.find("<AppendedData encoding=\"raw\">");
+  if (head == std::string::npos || data == std::string::npos)
+    throw Error("bedload: " + name + " is not VTK XML with raw appended data");
+  const std::string root = text.substr(head, text.find('>', head) - head);
+  if (detail::attribute(root, "type") != "PolyData" ||
+      detail::attribute(root, "byte_order") != "LittleEndian" ||
+      detail::attribute(root, "header_type") != "UInt64")
+    throw Error("bedload: " + name + " is not little-endian PolyData with UInt64 headers");
+  const auto blob = text.find('_', data) + 1;
+  VtkPolyData d;
+  std::string section;
+  for (auto at = text.find('<', head); at < data; at = text.find('<', at + 1)) {
+    const std::string tag = text.substr(at, text.find('>', at) - at);
+    for (const char* s : {"FieldData", "PointData", "CellData", "Points", "Verts", "Lines"})
+      if (tag == std::string("<") + s) section = s;
+    if (tag.rfind("<DataArray", 0) != 0) continue;
+    VtkArray a;
+    a.name = detail::attribute(tag, "Name");
+    a.type = detail::attribute(tag, "type");
+    const std::string comps = detail::attribute(tag, "NumberOfComponents");
+    a.components = comps.empty() ? 1 : std::stoi(comps);
+    if (detail::attribute(tag, "format") != "appended")
+      throw Error("bedload: " + name + ": array '" + a.name + "' is not appended");
+    const std::size_t offset = blob + std::stoull(detail::attribute(tag, "offset"));
+    std::uint64_t size = 0;
+    if (offset + sizeof size > text.size())
+      throw Error("bedload: " + name + " is truncated (array '" + a.name + "')");
+    std::memcpy(&size, text.data() + offset, sizeof size);
+    if (offset + sizeof size + size > text.size())
+      throw Error("bedload: " + name + " is truncated (array '" + a.name + "')");
+    a.bytes.resize(size);
+    if (size > 0) std::memcpy(a.bytes.data(), text.data() + offset + sizeof size, size);
+    (void)VtkArray::type_size(a.type);
+    if (section == "FieldData" && a.name == "TimeValue") {
+      d.time = a.values<double>().at(0);
+    } else if (section == "FieldData" && a.name == "seed") {
+      d.seed = a.values<std::uint64_t>().at(0);
+    } else if (section == "PointData") {
+      d.point_data.push_back(std::move(a));
+    } else if (section == "CellData") {
+      d.cell_data.push_back(std::move(a));
+    } else if (section == "Points") {
+      d.points = a.values<double>();
+    } else if (section == "Verts" || section == "Lines") {
+      d.lines = section == "Lines";
+      (a.name == "connectivity" ? d.connectivity : d.offsets) = a.values<std::int64_t>();
+    }
+  }
+  return d;
+}
+
+/// \brief The grains as PolyData, one vertex each: radius, id, fixed, velocity,
+/// angular_velocity and force (the last step's contact and external force), at \p time of the
+/// run seeded \p seed.
+inline VtkPolyData grain_snapshot(const dem::ParticleStore& p, double time, std::uint64_t seed) {
+  VtkPolyData d;
+  d.time = time;
+  d.seed = seed;
+  const std::size_t n = p.size();
+  d.points.resize(3 * n);
+  std::vector<double> v(3 * n), w(3 * n), f(3 * n);
+  std::vector<std::int64_t> id(n);
+  std::vector<std::uint8_t> fixed(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const dem::Vec3Array* from[] = {&p.position, &p.velocity, &p.angular_velocity, &p.force};
+    std::vector<double>* to[] = {&d.points, &v, &w, &f};
+    for (int k = 0; k < 4; ++k) {
+      (*to[k])[3 * i] = from[k]->x[i];
+      (*to[k])[3 * i + 1] = from[k]->y[i];
+      (*to[k])[3 * i + 2] = from[k]->z[i];
+    }
+    id[i] = static_cast<std::int64_t>(p.id[i]);
+    fixed[i] = p.fixed[i] ? 1 : 0;
+  }
+  d.connectivity.resize(n);
+  d.offsets.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    d.connectivity[i] = static_cast<std::int64_t>(i);
+    d.offsets[i] = static_cast<std::int64_t>(i + 1);
+  }
+  d.point_data.push_back(VtkArray::of<double>("radius", p.radius));
+  d.point_data.push_back(VtkArray::of<std::int64_t>("id", id));
+  d.point_data.push_back(VtkArray::of<std::uint8_t>("fixed", fixed));
+  d.point_data.push_back(VtkArray::of<double>("velocity", v, 3));
+  d.point_data.push_back(VtkArray::of<double>("angular_velocity", w, 3));
+  d.point_data.push_back(VtkArray::of<double>("force", f, 3));
+  return d;
+}
+
+/// \brief A ParaView collection (`.pvd`): each data set's file and time.
+struct PvdEntry {
+  double time;
+  std::string file;  // relative to the .pvd's directory
+};
+
+/// \brief Write the collection \p entries to \p path, atomically (a run rewrites it after each
+/// snapshot, so that it always lists the files written so far).
+inline void write_pvd(const std::filesystem::path& path, std::span<const PvdEntry> entries) {
+  std::ostringstream x;
+  x.precision(17);
+  x << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "
+       "byte_order=\"LittleEndian\">\n  <Collection>\n";
+  for (const auto& e : entries)
+    x << "    <DataSet timestep=\"" << e.time << "\" group=\"\" part=\"0\" file=\"" << e.file
+      << "\"/>\n";
+  x << "  </Collection>\n</VTKFile>\n";
+  detail::write_atomically(path, x.str());
+}
+
+/// \brief The entries of a collection write_pvd() wrote.
+inline std::vector<PvdEntry> read_pvd(const std::filesystem::path& path) {
+  const std::string text = detail::read_all(path);
+  if (text.find("type=\"Collection\"") == std::string::npos)
+    throw Error("bedload: '" + path.string() + "' is not a VTK collection");
+  std::vector<PvdEntry> entries;
+  for (auto at = text.find("<DataSet"); at != std::string::npos;
+       at = text.find("<DataSet", at + 1)) {
+    const std::string tag = text.substr(at, text.find('>', at) - at);
+    entries.push_back(
+        {std::stod(detail::attribute(tag, "timestep")), detail::attribute(tag, "file")});
+  }
+  return entries;
 }
 
 }  // namespace bedload::io
