@@ -752,6 +752,35 @@ inline void validate(const Options& o) {
   }
 }
 
+/// Call \p refuse(flag, given, saved) for the first flag given in \p o whose value differs from
+/// the checkpoint's \p saved_c (and, for a protocol flag, \p saved_p's), but for the flags in
+/// \p free: every numeric and choice flag, --seed, --grain-class and --mobile-grains.
+template <class Refuse>
+void refuse_changed_flags(const Options& o, const SimulationConfig& saved_c,
+                          const Protocol& saved_p, const std::vector<std::string>& free,
+                          Refuse&& refuse) {
+  const auto given = [&](const std::string& name) {
+    return o.given.count(name) != 0 && std::find(free.begin(), free.end(), name) == free.end();
+  };
+  for (const auto& flag : numeric_flags()) {
+    if (!given(flag.name)) continue;
+    const double typed = flag_value(flag, o.c, o.p);
+    const double saved = flag_value(flag, saved_c, saved_p);
+    if (!(typed == saved || (std::isnan(typed) && std::isnan(saved))))
+      refuse(flag.name, o.given.at(flag.name), bedload::detail::format_value(saved));
+  }
+  for (const auto& flag : choice_flags()) {
+    if (given(flag.name) && flag.get(o.c, o.p) != flag.get(saved_c, saved_p))
+      refuse(flag.name, o.given.at(flag.name), flag.get(saved_c, saved_p));
+  }
+  if (given("seed") && o.c.seed != saved_c.seed)
+    refuse("seed", o.given.at("seed"), std::to_string(saved_c.seed));
+  if (given("grain-class") && o.c.first_difference(saved_c).rfind("grain_class", 0) == 0)
+    refuse("grain-class", o.given.at("grain-class"), "the checkpoint's classes");
+  if (given("mobile-grains") && o.c.mobile_grains != saved_c.mobile_grains)
+    refuse("mobile-grains", o.given.at("mobile-grains"), std::to_string(saved_c.mobile_grains));
+}
+
 /// A restart continues the checkpoint's run: the configuration and protocol are the saved
 /// ones (\p saved_c, \p saved_p, made from \p saved_preset and \p saved_conventions), and a
 /// flag of \p o that would change them is refused by name, but for those safe to change: the
@@ -780,26 +809,8 @@ inline Options merge_restart(const Options& o, const SimulationConfig& saved_c,
   if (given("preset") && o.preset != saved_preset) refuse("preset", o.preset, saved_preset);
   if (given("conventions") && o.conventions != saved_conventions)
     refuse("conventions", o.conventions, saved_conventions);
-  for (const auto& flag : numeric_flags()) {
-    const std::string name = flag.name;
-    if (!given(flag.name) || name == "checkpoint-every" || name == "vtk-every" ||
-        name == "inject-nan-at" || name == "duration")
-      continue;
-    const double typed = flag_value(flag, o.c, o.p);
-    const double saved = flag_value(flag, saved_c, saved_p);
-    if (!(typed == saved || (std::isnan(typed) && std::isnan(saved))))
-      refuse(name, o.given.at(name), bedload::detail::format_value(saved));
-  }
-  for (const auto& flag : choice_flags()) {
-    if (given(flag.name) && flag.get(o.c, o.p) != flag.get(saved_c, saved_p))
-      refuse(flag.name, o.given.at(flag.name), flag.get(saved_c, saved_p));
-  }
-  if (given("seed") && o.c.seed != saved_c.seed)
-    refuse("seed", o.given.at("seed"), std::to_string(saved_c.seed));
-  if (given("grain-class") && o.c.first_difference(saved_c).rfind("grain_class", 0) == 0)
-    refuse("grain-class", o.given.at("grain-class"), "the checkpoint's classes");
-  if (given("mobile-grains") && o.c.mobile_grains != saved_c.mobile_grains)
-    refuse("mobile-grains", o.given.at("mobile-grains"), std::to_string(saved_c.mobile_grains));
+  refuse_changed_flags(o, saved_c, saved_p,
+                       {"checkpoint-every", "vtk-every", "inject-nan-at", "duration"}, refuse);
   if (given("samples-per-period") && o.p.samples_per_period != saved_p.samples_per_period)
     refuse("samples-per-period", o.given.at("samples-per-period"),
            std::to_string(saved_p.samples_per_period));
@@ -839,28 +850,10 @@ inline Options merge_fork(const Options& o, const SimulationConfig& saved_c) {
                                       ", the checkpoint's (a fork keeps its grains, laws and "
                                       "box: only --slope, --water-depth and --shields change)");
   };
-  const auto given = [&](const char* name) { return o.given.count(name) != 0; };
-  for (const auto& flag : numeric_flags()) {
-    const std::string name = flag.name;
-    if (!given(flag.name) || name == "slope" || name == "water-depth") continue;
-    // A protocol flag reads the same Protocol on both sides: only the configuration's compare.
-    const double typed = flag_value(flag, o.c, o.p);
-    const double saved = flag_value(flag, saved_c, o.p);
-    if (!(typed == saved || (std::isnan(typed) && std::isnan(saved))))
-      refuse(name, o.given.at(name), bedload::detail::format_value(saved));
-  }
-  for (const auto& flag : choice_flags()) {
-    if (given(flag.name) && flag.get(o.c, o.p) != flag.get(saved_c, o.p))
-      refuse(flag.name, o.given.at(flag.name), flag.get(saved_c, o.p));
-  }
-  if (given("seed") && o.c.seed != saved_c.seed)
-    refuse("seed", o.given.at("seed"), std::to_string(saved_c.seed));
-  if (given("grain-class") && o.c.first_difference(saved_c).rfind("grain_class", 0) == 0)
-    refuse("grain-class", o.given.at("grain-class"), "the checkpoint's classes");
-  if (given("mobile-grains") && o.c.mobile_grains != saved_c.mobile_grains)
-    refuse("mobile-grains", o.given.at("mobile-grains"), std::to_string(saved_c.mobile_grains));
-  if (given("slope")) m.c.slope = o.c.slope;
-  if (given("water-depth")) m.c.water_depth = o.c.water_depth;
+  // A protocol flag reads the same Protocol on both sides: only the configuration's compare.
+  refuse_changed_flags(o, saved_c, o.p, {"slope", "water-depth"}, refuse);
+  if (o.given.count("slope")) m.c.slope = o.c.slope;
+  if (o.given.count("water-depth")) m.c.water_depth = o.c.water_depth;
   validate(m);
   return m;
 }

@@ -141,8 +141,11 @@ bedload_add_test(test_averaging averaging/test_averaging.cpp averaging/test_mixt
 bedload_add_test(test_analysis analysis/test_rheology.cpp analysis/test_shields_target.cpp)
 bedload_add_test(test_io io/test_vtk.cpp)
 # 10⁶ DEM steps of the quick preset, about two minutes: its own executable, so that CTest runs it
-# beside the others.
-bedload_add_test(test_soak simulation/test_soak.cpp)
+# beside the others. The sanitizer preset, which does not run it, does not build it either.
+option(BEDLOAD_SOAK_TEST "Build and register the soak test" ON)
+if(BEDLOAD_SOAK_TEST)
+  bedload_add_test(test_soak simulation/test_soak.cpp)
+endif()
 
 # The library's layers point one way (tests/support/check_layers.cmake lists them): a header
 # that includes one of a higher layer, or of another axis of its own, fails the first test; the

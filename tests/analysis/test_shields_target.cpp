@@ -2,6 +2,7 @@
 // its correction, against their closed forms.
 #include <bedload/analysis/shields_target.hpp>
 #include <bedload/drag/drag_formulas.hpp>
+#include <bedload/simulation_config.hpp>
 #include <cmath>
 
 #include "support/catch.hpp"

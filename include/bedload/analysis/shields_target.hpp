@@ -18,7 +18,6 @@
 #include <bedload/core/error.hpp>
 #include <bedload/drag/dallavalle_richardson_zaki.hpp>
 #include <bedload/drag/drag_formulas.hpp>
-#include <bedload/simulation_config.hpp>
 #include <cmath>
 #include <string>
 
@@ -38,10 +37,14 @@ struct ShieldsRange {
   double settling_speed = 0.0;
 };
 
+// Each function takes a configuration (a SimulationConfig, or any type with its fields:
+// diameter, particle_density, fluid, gravity, slope and the drag constants).
+
 /// \brief The range of \p c's grains: θ_c = 0.30/(1 + 1.2 D*) + 0.055 (1 − exp(−0.02 D*)),
 /// and θ_s = ρ_f w_s²/((ρ_p − ρ_f) g cos α d), w_s by the paper's drag (Eq. 7, with the
 /// configuration's constants), of the mixture's median diameter `diameter`.
-inline ShieldsRange shields_range(const SimulationConfig& c) {
+template <class Config>
+ShieldsRange shields_range(const Config& c) {
   const double d = c.diameter;
   const double s = c.particle_density / c.fluid.density - 1.0;
   require_positive("particle_density - fluid_density", s);
@@ -58,7 +61,8 @@ inline ShieldsRange shields_range(const SimulationConfig& c) {
 
 /// \brief dθ/dh_w of clear water on \p c's slope, per grain diameter of depth:
 /// tan α ρ_f/(ρ_p − ρ_f).
-inline double shields_per_depth(const SimulationConfig& c) {
+template <class Config>
+double shields_per_depth(const Config& c) {
   return std::tan(c.slope) * c.fluid.density / (c.particle_density - c.fluid.density);
 }
 
@@ -66,7 +70,8 @@ inline double shields_per_depth(const SimulationConfig& c) {
 /// \p c's slope puts the Shields number \p shields on the bed: θ / shields_per_depth(c).
 /// Throws ParameterError, naming `shields`, for a θ outside shields_range(c) or a slope of 0, and
 /// naming `slope` where the depth that gives θ is outside the configuration's [1, 10⁶] d.
-inline double water_depth_for_shields(const SimulationConfig& c, double shields) {
+template <class Config>
+double water_depth_for_shields(const Config& c, double shields) {
   const ShieldsRange r = shields_range(c);
   if (!(shields >= r.threshold && shields <= r.suspension)) {
     throw_parameter_error("shields", shields,
@@ -91,8 +96,8 @@ inline double water_depth_for_shields(const SimulationConfig& c, double shields)
 
 /// \brief The depth after a measured \p measured at depth \p depth (in d), aiming at \p wanted:
 /// depth + (wanted − measured)/shields_per_depth(c), kept at least 1 d.
-inline double corrected_water_depth(const SimulationConfig& c, double depth, double wanted,
-                                    double measured) {
+template <class Config>
+double corrected_water_depth(const Config& c, double depth, double wanted, double measured) {
   return std::max(1.0, depth + (wanted - measured) / shields_per_depth(c));
 }
 

@@ -29,10 +29,13 @@ static_assert(std::endian::native == std::endian::little,
 
 /// \brief One data array of a VTK file: its name, VTK type, components per tuple and values.
 struct VtkArray {
+  /// \brief The array's name (ParaView's field name).
   std::string name;
   /// \brief "Float64", "Int64", "UInt64", "Int32" or "UInt8".
   std::string type;
+  /// \brief Components per tuple (3 for a vector).
   int components = 1;
+  /// \brief The values, in the machine's (little-endian) byte order.
   std::vector<std::byte> bytes;
 
   /// \brief The array \p name of \p values (double, std::int64_t, std::uint64_t, std::int32_t or
@@ -60,6 +63,7 @@ struct VtkArray {
     return bytes.size() / (static_cast<std::size_t>(components) * type_size(type));
   }
 
+  /// \brief The VTK name of the type \p T.
   template <class T>
   static std::string type_name() {
     if constexpr (std::is_same_v<T, double>) return "Float64";
@@ -69,6 +73,7 @@ struct VtkArray {
     if constexpr (std::is_same_v<T, std::uint8_t>) return "UInt8";
   }
 
+  /// \brief Bytes per value of the VTK type \p type; throws Error for a type not taken.
   static std::size_t type_size(const std::string& type) {
     if (type == "Float64" || type == "Int64" || type == "UInt64") return 8;
     if (type == "Int32") return 4;
@@ -84,10 +89,17 @@ struct VtkPolyData {
   std::vector<double> points;
   /// \brief Cells: vertices (one point each) unless `lines`.
   bool lines = false;
-  /// \brief The cells' points, and where each cell's list ends.
-  std::vector<std::int64_t> connectivity, offsets;
-  std::vector<VtkArray> point_data, cell_data;
+  /// \brief The cells' points, cell after cell.
+  std::vector<std::int64_t> connectivity;
+  /// \brief Where each cell's points end in `connectivity`.
+  std::vector<std::int64_t> offsets;
+  /// \brief Arrays of one tuple per point.
+  std::vector<VtkArray> point_data;
+  /// \brief Arrays of one tuple per cell.
+  std::vector<VtkArray> cell_data;
+  /// \brief The time of the data set (FieldData TimeValue), s.
   double time = 0.0;
+  /// \brief The seed of the run it comes from.
   std::uint64_t seed = 0;
 
   /// \brief The point or cell array named \p name.
@@ -278,8 +290,10 @@ inline VtkPolyData grain_snapshot(const dem::ParticleStore& p, double time, std:
 
 /// \brief A ParaView collection (`.pvd`): each data set's file and time.
 struct PvdEntry {
+  /// \brief The data set's time, s.
   double time;
-  std::string file;  // relative to the .pvd's directory
+  /// \brief Its file, relative to the .pvd's directory.
+  std::string file;
 };
 
 /// \brief Write the collection \p entries to \p path, atomically (a run rewrites it after each
