@@ -257,7 +257,8 @@ std::string csv(const std::string& s) {
   return q + "\"";
 }
 
-// OUT/sweep.csv: one row per case, its varied parameters, then what its summary.json says.
+// OUT/sweep.csv: one row per case, the values of the keys the sweep varies as the manifest gives
+// them (given_KEY), then what its summary.json says.
 int collect(const Plan& plan) {
   static const std::vector<std::pair<std::string, std::string>> columns = {
       {"status", "/status"},
@@ -284,7 +285,7 @@ int collect(const Plan& plan) {
       {"wall_time", "/wall_time"}};
   std::string table = "case,name";
   for (const auto& k : plan.varied_keys)
-    table += "," + csv(k);
+    table += "," + csv("given_" + k);
   for (const auto& [name, path] : columns)
     table += "," + name;
   table += "\n";

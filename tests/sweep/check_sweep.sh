@@ -55,7 +55,8 @@ for r in rows[:2]:
     assert s["parameters"]["water_depth_over_d"] == search["windows"][-1]["depth_over_d"]
     assert float(r["shields_requested"]) == wanted and float(r["shields"]) > 0
 assert float(rows[1]["water_depth_over_d"]) > float(rows[0]["water_depth_over_d"])
-assert float(rows[2]["slope"]) == 0.12 and rows[2]["fork"] == "shields-0.3", rows[2]
+assert float(rows[2]["slope"]) == 0.12 and rows[2]["given_fork"] == "shields-0.3", rows[2]
+assert rows[2]["given_slope"] == "0.12" and rows[0]["given_shields"] == "0.3", rows
 assert float(rows[0]["slope"]) == 0.1
 print("collect: ok,", [(r["name"], r["shields"], r["transport_rate"]) for r in rows])
 EOF
