@@ -9,13 +9,15 @@
 // --program), into OUT/NAME, its messages into OUT/logs/NAME.log, with a checkpoint every
 // checkpoint_every s. A finished case (its summary.json complete) is skipped; one killed is
 // resumed from its checkpoint (--restart), or started again if it had none; a fork waits for
-// its parent. Progress: one line per running case with its phase and ETA, and the sweep's.
-// Exit status: 0 every case asked for finished; 2 bad manifest or flags (nothing run); 3 the
-// logs or the table could not be written; 5 SIGINT/SIGTERM (passed to the running cases,
-// which checkpoint: run the sweep again to resume); 6 a case failed (its status and log
-// named); 7 --case K is a fork whose parent has not finished.
+// its parent; a case another sweep is running (its OUT/logs/NAME.lock held) is left alone.
+// Progress: one line per running case with its phase and ETA, and the sweep's. Exit status: 0 every
+// case asked for finished; 2 bad manifest or flags (nothing run); 3 the logs or the table could not
+// be written; 5 SIGINT/SIGTERM (passed to the running cases, which checkpoint: run the sweep again
+// to resume); 6 a case failed (its status and log named); 7 --case K is a fork whose parent has not
+// finished.
 #include <fcntl.h>
 #include <spawn.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -73,7 +75,24 @@ struct Running {
   pid_t pid;
   std::size_t index;
   std::chrono::steady_clock::time_point start;
+  int lock;  // the case's lock file, held (and inherited by the run) until it ends
 };
+
+// Take OUT/logs/NAME.lock for case \p c (flock, released when the sweep and the run it starts
+// have both closed it, or died): a case that another sweep, or another array task, is running
+// is not started twice. Returns the descriptor, or -1 if another holds it.
+int lock_case(const Plan& plan, const Case& c) {
+  const fs::path logs = plan.out / "logs";
+  fs::create_directories(logs);
+  const fs::path path = logs / (c.name + ".lock");
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT, 0644);
+  if (fd < 0) throw std::runtime_error("cannot open the lock '" + path.string() + "'");
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
+}
 
 // Start case \p c: bedload_rheometer with case_command(), stdout and stderr into its log.
 pid_t start(const Plan& plan, const Case& c, const std::string& program, int threads) {
@@ -168,11 +187,20 @@ int run_cases(const Plan& plan, const std::vector<std::size_t>& wanted, int jobs
           continue;
         }
       }
+      const int lock = lock_case(plan, c);
+      if (lock < 0) {
+        failures.push_back("case " + std::to_string(c.index) + " (" + c.name +
+                           "): running elsewhere (another sweep holds " +
+                           (plan.out / "logs" / (c.name + ".lock")).string() + "); not started");
+        failed.insert(c.index);
+        it = pending.erase(it);
+        continue;
+      }
       std::fprintf(
           stderr, "case %zu (%s): %s\n", c.index, c.name.c_str(),
           case_state(plan, c) == CaseState::resumable ? "resumed from its checkpoint" : "started");
       running.push_back(
-          {start(plan, c, program, threads), c.index, std::chrono::steady_clock::now()});
+          {start(plan, c, program, threads), c.index, std::chrono::steady_clock::now(), lock});
       it = pending.erase(it);
     }
     // Reap what ended.
@@ -198,6 +226,7 @@ int run_cases(const Plan& plan, const std::vector<std::size_t>& wanted, int jobs
                            std::to_string(code) + "; see " + log.string());
         failed.insert(c.index);
       }
+      ::close(it->lock);
       it = running.erase(it);
     }
     const auto now = std::chrono::steady_clock::now();

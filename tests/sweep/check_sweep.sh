@@ -99,6 +99,19 @@ if [ "$mode" = resume ]; then
       [ "$a" = "$b" ] || fail "case $c: $key is $a resumed, $b uninterrupted"
     done
   done
+  # A case that another sweep is running is not started twice: it holds OUT/logs/NAME.lock.
+  rm -rf out/shields-0.45
+  "$sweep" plan.json --case 1 --threads-per-case 1 --program "$rheometer" 2> holder.err &
+  holder=$!
+  for _ in $(seq 300); do
+    [ -f out/shields-0.45/summary.json ] && break
+    sleep 0.02
+  done
+  status=0
+  "$sweep" plan.json --case 1 --program "$rheometer" 2> second_case.err || status=$?
+  wait "$holder" || { cat holder.err >&2; fail "the holding sweep failed"; }
+  [ "$status" = 6 ] && grep -q "running elsewhere" second_case.err ||
+    { cat second_case.err >&2; fail "a case ran twice at once (exit $status)"; }
   echo "resume: ok"
   exit 0
 fi
