@@ -14,7 +14,8 @@ bedload_add_example(static_bed 04_static_bed.cpp)
 bedload_add_example(custom_drag_policy 05_custom_drag_policy.cpp)
 bedload_add_example(embed_in_your_simulator 06_embed_in_your_simulator.cpp)
 bedload_add_example(immersed_rebound 07_immersed_rebound.cpp)
-bedload_add_example(bedload_rheometer bedload_rheometer.cpp rheometer_immersed.cpp)
+bedload_add_example(bedload_rheometer bedload_rheometer.cpp rheometer_immersed.cpp
+  rheometer_selectable.cpp)
 bedload_add_example(bedload_fit bedload_fit.cpp)
 bedload_add_example(bedload_sweep bedload_sweep.cpp)
 
@@ -251,6 +252,16 @@ if(BEDLOAD_BUILD_TESTS)
     MATCH "\"shields\": 0.[2-4].*\"converged\": true"
     BOUNDS "shields_requested:0.35:0.35#shields:0.2975:0.4025#water_depth_over_d:4.5:12")
 
+  # The drag, mixing length and kernel chosen at run time (bedload::SelectableModel): the run
+  # moves grains and summary.json records the three.
+  bedload_check_run(rheometer_selectable_policies
+    COMMAND $<TARGET_FILE:bedload_rheometer> --drag di-felice --mixing-length prandtl
+            --kernel gaussian --spinup 0.3 --duration 0.3 --batches 2 --max-steady-wait 0
+            --out ${CMAKE_CURRENT_BINARY_DIR}/rheometer_selectable
+    CLEAN ${CMAKE_CURRENT_BINARY_DIR}/rheometer_selectable
+    FILE ${CMAKE_CURRENT_BINARY_DIR}/rheometer_selectable/summary.json
+    MATCH "\"drag\": \"di-felice\".*\"kernel\": \"gaussian\".*\"mixing_length\": \"prandtl\""
+    BOUNDS "transport_rate:0.01:10")
   # Snapshots for ParaView: the collection lists every .vtp with its flow time
   # (tests/io/test_vtk.cpp reads the files back).
   bedload_check_run(rheometer_vtk_snapshots

@@ -49,6 +49,7 @@ int run(Options o) {
       o.restart ? bedload::Simulation<bedload::PaperModel>::checkpoint_config(*o.restart)
       : o.fork  ? bedload::Simulation<bedload::PaperModel>::checkpoint_config(*o.fork)
                 : o.c;
+  if (rh::selectable(c)) return run_selectable(o, c);
   if (c.lubrication == bedload::contact::LubricationModel::film) return run_film(o, c);
   if (c.lubrication == bedload::contact::LubricationModel::stokes_restitution) {
     return run_stokes(o, c);

@@ -267,6 +267,10 @@ inline const std::vector<NumericFlag>& numeric_flags() {
        "phi_max", false, [](C& c, P&) { return &c.phi_max; }},
       {"mixing-phi-max", "phi_max of the Li & Sawamoto mixing length (default: --phi-max)",
        "mixing_phi_max", false, [](C& c, P&) { return &c.mixing_phi_max; }},
+      {"kernel-width", "with --kernel gaussian: its standard deviation, in d", "kernel_width",
+       false, [](C& c, P&) { return &c.kernel_width; }},
+      {"kappa", "von Karman constant of the mixing length", "kappa", false,
+       [](C& c, P&) { return &c.kappa; }},
       {"drag-inertial", "inertial constant a of the drag, C_D = (a + b/Re)(1 - phi)^-n",
        "drag_inertial", false, [](C& c, P&) { return &c.drag_inertial; }},
       {"drag-viscous", "viscous constant b of the drag", "drag_viscous", false,
@@ -407,6 +411,53 @@ inline const std::vector<ChoiceFlag>& choice_flags() {
          c.stokes_correlation = v == "lubrication-theory"
                                     ? bedload::contact::StokesCorrelation::lubrication_theory
                                     : bedload::contact::StokesCorrelation::exponential;
+       }},
+      {"drag",
+       "the drag closure: dallavalle (the paper's Eq. 7, C_D = (a + b/Re)(1 - phi)^-n), "
+       "di-felice, schiller-naumann or stokes (bedload::SelectableModel for any but the paper's "
+       "three; with --contact linear, --lubrication none)",
+       {"dallavalle", "di-felice", "schiller-naumann", "stokes"},
+       [](const C& c, const P&) {
+         using D = bedload::DragChoice;
+         return std::string(c.drag_choice == D::di_felice          ? "di-felice"
+                            : c.drag_choice == D::schiller_naumann ? "schiller-naumann"
+                            : c.drag_choice == D::stokes           ? "stokes"
+                                                                   : "dallavalle");
+       },
+       [](C& c, P&, const std::string& v) {
+         using D = bedload::DragChoice;
+         c.drag_choice = v == "di-felice"          ? D::di_felice
+                         : v == "schiller-naumann" ? D::schiller_naumann
+                         : v == "stokes"           ? D::stokes
+                                                   : D::dallavalle_richardson_zaki;
+       }},
+      {"mixing-length",
+       "the mixing length: li-sawamoto (the paper's Eq. 5), prandtl (kappa z) or laminar (no "
+       "turbulence)",
+       {"li-sawamoto", "prandtl", "laminar"},
+       [](const C& c, const P&) {
+         using M = bedload::MixingLengthChoice;
+         return std::string(c.mixing_length_choice == M::prandtl   ? "prandtl"
+                            : c.mixing_length_choice == M::laminar ? "laminar"
+                                                                   : "li-sawamoto");
+       },
+       [](C& c, P&, const std::string& v) {
+         using M = bedload::MixingLengthChoice;
+         c.mixing_length_choice = v == "prandtl"   ? M::prandtl
+                                  : v == "laminar" ? M::laminar
+                                                   : M::li_sawamoto;
+       }},
+      {"kernel",
+       "the averaging kernel: slab (Jackson's step kernel, the paper's) or gaussian (of width "
+       "--kernel-width)",
+       {"slab", "gaussian"},
+       [](const C& c, const P&) {
+         return std::string(c.kernel_choice == bedload::KernelChoice::gaussian ? "gaussian"
+                                                                               : "slab");
+       },
+       [](C& c, P&, const std::string& v) {
+         c.kernel_choice =
+             v == "gaussian" ? bedload::KernelChoice::gaussian : bedload::KernelChoice::slab;
        }},
       {"mixing-start",
        "where the Li & Sawamoto integral starts: wall (each cell denser than phi_max adds "
@@ -653,6 +704,14 @@ inline std::string describe(const bedload::ParameterError& e, const Options* o =
   return e.what();
 }
 
+/// Whether \p c names a drag, mixing length or kernel other than the paper's: such a run is a
+/// Simulation<bedload::SelectableModel>.
+inline bool selectable(const SimulationConfig& c) {
+  return c.drag_choice != bedload::DragChoice::dallavalle_richardson_zaki ||
+         c.mixing_length_choice != bedload::MixingLengthChoice::li_sawamoto ||
+         c.kernel_choice != bedload::KernelChoice::slab;
+}
+
 /// Every check of \p o that needs no file written: the configuration, the protocol and their
 /// combinations, the restart file, and the output directory (a directory or nothing at that
 /// path, under a directory; empty unless --overwrite or --restart). Throws ParameterError
@@ -665,6 +724,18 @@ inline void validate(const Options& o) {
     throw bedload::ParameterError("--lubrication", "film or stokes",
                                   "none with --contact hertz (the lubricated laws here are the "
                                   "linear spring-dashpot's: --contact linear)");
+  }
+  if (selectable(c) && (c.lubrication != bedload::contact::LubricationModel::none ||
+                        c.contact_model != bedload::contact::ContactModel::linear_spring_dashpot)) {
+    const std::string flag =
+        c.drag_choice != bedload::DragChoice::dallavalle_richardson_zaki     ? "drag"
+        : c.mixing_length_choice != bedload::MixingLengthChoice::li_sawamoto ? "mixing-length"
+                                                                             : "kernel";
+    throw bedload::ParameterError(
+        "--" + flag, o.given.count(flag) ? o.given.at(flag) : std::string("(preset)"),
+        "its default with --contact hertz or --lubrication film/stokes (the run-time choice of "
+        "the drag, mixing length and kernel is compiled for --contact linear without "
+        "lubrication: bedload::SelectableModel)");
   }
   if (flume_preset(o.preset) && c.side_walls == bedload::SideWalls::none) {
     throw bedload::ParameterError(

@@ -1049,5 +1049,6 @@ int run_paper(const Options& o, const SimulationConfig& c);
 int run_hertz(const Options& o, const SimulationConfig& c);
 int run_film(const Options& o, const SimulationConfig& c);
 int run_stokes(const Options& o, const SimulationConfig& c);
+int run_selectable(const Options& o, const SimulationConfig& c);
 
 }  // namespace bedload_rheometer_run

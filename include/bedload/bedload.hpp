@@ -46,5 +46,6 @@
 #include <bedload/io/binary.hpp>
 #include <bedload/io/vtk.hpp>
 #include <bedload/model.hpp>
+#include <bedload/selectable_policies.hpp>
 #include <bedload/simulation.hpp>
 #include <bedload/version.hpp>

@@ -459,9 +459,9 @@ class Simulation {
                                  m_mixture_diameter);
   }
 
-  /// \brief Format version of checkpoints (10: the configuration holds the lubrication
-  /// film's choice and parameters); files of another version are refused.
-  static constexpr std::uint32_t checkpoint_version = 10;
+  /// \brief Format version of checkpoints (11: the configuration names the Selectable
+  /// policies' choices); files of another version are refused.
+  static constexpr std::uint32_t checkpoint_version = 11;
 
   /// \brief Write the whole state at a period boundary to \p path (atomically, checksummed);
   /// \p extra, if given, is called with the writer to append the caller's own state.

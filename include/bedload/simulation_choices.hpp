@@ -1,7 +1,8 @@
 #pragma once
 /// \file
 /// \brief The choices a SimulationConfig names that belong to the simulation itself: the
-/// stiffness rule, the floor, the side walls and the drag coupling.
+/// stiffness rule, the floor, the side walls, the drag coupling, and the policies the Selectable
+/// ones choose at run time.
 
 #include <cstdint>
 
@@ -36,6 +37,37 @@ enum class SideWalls : std::uint64_t {
   walls = 1,
   /// \brief The same walls with Yade's damping (effective mass m/2, as BedFloor::wall_half_mass).
   walls_half_mass = 2
+};
+
+/// \brief The drag closure of a drag::SelectableDrag (SimulationConfig::drag_choice).
+enum class DragChoice : std::uint64_t {
+  /// \brief drag::DallavalleRichardsonZaki, the paper's Eq. 7.
+  dallavalle_richardson_zaki = 0,
+  /// \brief drag::DiFelice.
+  di_felice = 1,
+  /// \brief drag::SchillerNaumann.
+  schiller_naumann = 2,
+  /// \brief drag::Stokes.
+  stokes = 3
+};
+
+/// \brief The mixing length of a fluid::SelectableMixingLength
+/// (SimulationConfig::mixing_length_choice).
+enum class MixingLengthChoice : std::uint64_t {
+  /// \brief fluid::LiSawamoto, the paper's Eq. 5.
+  li_sawamoto = 0,
+  /// \brief fluid::Prandtl, κ z.
+  prandtl = 1,
+  /// \brief fluid::Laminar: no turbulence.
+  laminar = 2
+};
+
+/// \brief The averaging kernel of an averaging::SelectableKernel (SimulationConfig::kernel_choice).
+enum class KernelChoice : std::uint64_t {
+  /// \brief averaging::Slab, Jackson's step kernel.
+  slab = 0,
+  /// \brief averaging::Gaussian, of width `kernel_width`.
+  gaussian = 1
 };
 
 /// \brief How the fluid takes the drag the grains received (SimulationConfig::drag_coupling).

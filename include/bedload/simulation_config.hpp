@@ -121,6 +121,13 @@ struct SimulationConfig {
   BedFloor floor = BedFloor::none;
   /// \brief How the fluid takes the grains' drag (exact by default).
   DragCoupling drag_coupling = DragCoupling::exact;
+  /// \brief The drag closure of a drag::SelectableDrag (a Model with a drag of its own ignores
+  /// it).
+  DragChoice drag_choice = DragChoice::dallavalle_richardson_zaki;
+  /// \brief The mixing length of a fluid::SelectableMixingLength.
+  MixingLengthChoice mixing_length_choice = MixingLengthChoice::li_sawamoto;
+  /// \brief The averaging kernel of an averaging::SelectableKernel.
+  KernelChoice kernel_choice = KernelChoice::slab;
   /// \brief Periodic length l_x, m.
   double length_x = 30 * 0.006;
   /// \brief Width l_y, m: periodic, or between the side walls.
@@ -364,6 +371,19 @@ struct SimulationConfig {
     }
     if (cell_velocity > 1)
       throw_parameter_error("cell_velocity", static_cast<double>(cell_velocity), "0 or 1");
+    if (drag_choice > DragChoice::stokes) {
+      throw_parameter_error("drag_choice", static_cast<double>(drag_choice),
+                            "dallavalle_richardson_zaki (0), di_felice (1), schiller_naumann (2) "
+                            "or stokes (3)");
+    }
+    if (mixing_length_choice > MixingLengthChoice::laminar) {
+      throw_parameter_error("mixing_length_choice", static_cast<double>(mixing_length_choice),
+                            "li_sawamoto (0), prandtl (1) or laminar (2)");
+    }
+    if (kernel_choice > KernelChoice::gaussian) {
+      throw_parameter_error("kernel_choice", static_cast<double>(kernel_choice),
+                            "slab (0) or gaussian (1)");
+    }
     if (drag_coupling != DragCoupling::exact && drag_coupling != DragCoupling::yade) {
       throw_parameter_error("drag_coupling", static_cast<double>(drag_coupling),
                             "exact (0) or yade (1)");
@@ -534,6 +554,9 @@ struct SimulationConfig {
     visit("cell_velocity", cell_velocity);
     visit("floor", static_cast<std::uint64_t>(floor));
     visit("drag_coupling", static_cast<std::uint64_t>(drag_coupling));
+    visit("drag_choice", static_cast<std::uint64_t>(drag_choice));
+    visit("mixing_length_choice", static_cast<std::uint64_t>(mixing_length_choice));
+    visit("kernel_choice", static_cast<std::uint64_t>(kernel_choice));
     visit("length_x", length_x);
     visit("length_y", length_y);
     visit("side_walls", static_cast<std::uint64_t>(side_walls));

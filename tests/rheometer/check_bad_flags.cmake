@@ -111,6 +111,11 @@ set(cases
   "--shields=0.3|--shields-tolerance=0|--shields-tolerance"
   "--shields=0.3|--shields-window=0.001|--shields-window"
   "--fork=/nonexistent/checkpoint.bin|--fork"
+  "--drag=unknown|--drag"
+  "--drag=di-felice|--contact=hertz|'--drag' = di-felice .*--contact linear"
+  "--kernel=gaussian|--lubrication=film|'--kernel' = gaussian "
+  "--mixing-length=laminar|--fluctuations=drw|--fluctuations drw: .*laminar"
+  "--kernel=gaussian|--kernel-width=0|--kernel-width"
   "--out=|--out"
   "--out=/etc/passwd/sub|--out")
 set(index 0)
