@@ -8,6 +8,7 @@
 
 #include "support/catch.hpp"
 #include "support/grain_state.hpp"
+#include "support/small_config.hpp"
 #include "support/temp_path.hpp"
 
 using namespace bedload;
@@ -15,13 +16,9 @@ using namespace bedload;
 namespace {
 
 SimulationConfig flow_config(double slope, double water_depth) {
-  SimulationConfig c;
-  const double d = c.diameter;
-  c.length_x = c.length_y = 6 * d;
-  c.layers = 3;
+  SimulationConfig c = bedload_test::small_config();
   c.slope = slope;
   c.water_depth = water_depth;
-  c.dz = d / 10;
   return c;
 }
 

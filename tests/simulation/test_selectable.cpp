@@ -7,22 +7,11 @@
 
 #include "support/catch.hpp"
 #include "support/grain_state.hpp"
+#include "support/small_config.hpp"
 
 using namespace bedload;
 
-namespace {
-
-SimulationConfig small_config() {
-  SimulationConfig c;
-  const double d = c.diameter;
-  c.length_x = c.length_y = 6 * d;
-  c.layers = 3;
-  c.water_depth = 5;
-  c.dz = d / 10;
-  return c;
-}
-
-}  // namespace
+using bedload_test::small_config;
 
 TEST_CASE("the policies a configuration selects give the compiled-in Model's run") {
   auto c = small_config();

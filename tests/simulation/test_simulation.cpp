@@ -15,6 +15,7 @@
 #include "support/catch.hpp"
 #include "support/grain_state.hpp"
 #include "support/profiles.hpp"
+#include "support/small_config.hpp"
 #include "support/temp_path.hpp"
 
 using namespace bedload;
@@ -35,15 +36,7 @@ struct FloorDrag {
 
 using MyModel = PaperModel::with_drag<FloorDrag>;
 
-SimulationConfig small_config() {
-  SimulationConfig c;
-  const double d = c.diameter;
-  c.length_x = c.length_y = 6 * d;
-  c.layers = 3;
-  c.water_depth = 5;
-  c.dz = d / 10;
-  return c;
-}
+using bedload_test::small_config;
 
 // Deposit, flow 20 periods: the water moves the grains, and the fluid loses exactly the drag
 // impulse they gain (to round-off).
