@@ -244,8 +244,8 @@ class Rheometer {
   }
 
   // A new run from another run's state (--fork): its grains and flow, with the slope and water
-  // depth of the fork (merge_fork); with --shields the depth starts from the parent's, scaled by
-  // the wanted theta over the parent's (theta taken as proportional to the clear-water weight).
+  // depth of the fork (merge_fork); with --shields the depth starts from the parent's, corrected
+  // for the wanted theta.
   void fork(const fs::path& checkpoint) {
     m_sim.load_checkpoint(checkpoint, [](bedload::io::BinaryReader& r) { r.skip_rest(); });
     m_o = rh::merge_fork(m_o, m_sim.config());
@@ -255,11 +255,17 @@ class Rheometer {
     const SimulationConfig parent = m_sim.config();
     double depth = m_o.c.water_depth;
     if (m_o.p.target_shields != 0.0 && !m_o.given.count("water-depth")) {
-      const double theta = m_sim.shields_number();
-      depth = parent.water_depth * m_o.p.target_shields / theta *
-              bedload::analysis::shields_per_depth(parent) /
-              bedload::analysis::shields_per_depth(m_o.c);
-      depth = std::max(1.0, depth);
+      // The parent's theta, taken to the fork's slope as clear water would (theta ~ tan alpha at
+      // a depth), corrected as the search corrects; a parent whose flow has not yet reached the
+      // threshold of motion (a checkpoint of the deposition, say) tells nothing, and the fork
+      // starts from the clear-water estimate, as a fresh run.
+      namespace an = bedload::analysis;
+      const double theta =
+          m_sim.shields_number() * an::shields_per_depth(m_o.c) / an::shields_per_depth(parent);
+      depth =
+          theta >= an::shields_range(m_o.c).threshold
+              ? an::corrected_water_depth(m_o.c, parent.water_depth, m_o.p.target_shields, theta)
+              : an::water_depth_for_shields(m_o.c, m_o.p.target_shields);
     }
     if (m_o.c.slope != parent.slope || depth != parent.water_depth)
       m_sim.set_flow(m_o.c.slope, depth);

@@ -47,7 +47,7 @@ for r in rows:
 # one asked for. (The averaged theta of 37 grains over 0.6 s after it is not that close: the
 # tolerance holds for the search's windows; docs/sweeps.md gives the accuracy of a real bed.)
 import json
-for r in rows[:2]:
+for r in rows:
     s = json.load(open(f"out/{r['name']}/summary.json"))
     search = s["shields_search"]
     wanted, last = s["shields_requested"], search["windows"][-1]["mean_shields"]
