@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # CTest of bedload_sweep on tests/sweep/plan.json: three tiny cases (two Shields numbers found by
-# --shields, and a fork of the first onto a steeper slope), run on two local workers.
+# --shields, and a fork of the first onto a steeper slope at a third), run on two local workers.
 #
 #   check_sweep.sh run    SWEEP RHEOMETER SOURCE_DIR WORK_DIR
 #     the sweep finishes every case; a second sweep skips them all; collect's table has a row
