@@ -23,6 +23,27 @@ inline std::uint64_t fnv1a(const unsigned char* data, std::size_t n) noexcept {
   return h;
 }
 
+/// \brief Write \p path through a temporary file PATH.tmp renamed into place, so that a crash
+/// while writing never leaves a partial file under the name: \p write(out) fills the binary
+/// stream. \p what ("checkpoint ", or "") names the file in the errors. Throws Error.
+template <class Write>
+void write_atomically(const std::filesystem::path& path, const std::string& what, Write&& write) {
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw Error("bedload: cannot write " + what + "'" + tmp.string() + "'");
+    write(out);
+    out.flush();
+    if (!out) throw Error("bedload: writing " + what + "'" + tmp.string() + "' failed");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    throw Error("bedload: cannot rename '" + tmp.string() + "' to '" + path.string() +
+                "': " + ec.message());
+  }
+}
+
 /// \brief Appends trivially copyable values and vectors of them to a byte buffer.
 class BinaryWriter {
  public:
@@ -58,10 +79,7 @@ class BinaryWriter {
   /// checksum to \p path through a temporary file renamed into place, so that a crash while
   /// writing never destroys the previous file.
   void write_file(const std::filesystem::path& path, std::uint32_t version) const {
-    const std::filesystem::path tmp = path.string() + ".tmp";
-    {
-      std::ofstream out(tmp, std::ios::binary);
-      if (!out) throw Error("bedload: cannot write checkpoint '" + tmp.string() + "'");
+    write_atomically(path, "checkpoint ", [&](std::ofstream& out) {
       const std::uint64_t size = m_bytes.size();
       const std::uint64_t sum = fnv1a(m_bytes.data(), m_bytes.size());
       out.write(magic, 8);
@@ -69,14 +87,7 @@ class BinaryWriter {
       out.write(reinterpret_cast<const char*>(&size), sizeof size);
       out.write(reinterpret_cast<const char*>(m_bytes.data()), static_cast<std::streamsize>(size));
       out.write(reinterpret_cast<const char*>(&sum), sizeof sum);
-      out.flush();
-      if (!out) throw Error("bedload: writing checkpoint '" + tmp.string() + "' failed");
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, path, ec);
-    if (ec)
-      throw Error("bedload: cannot rename '" + tmp.string() + "' to '" + path.string() +
-                  "': " + ec.message());
+    });
   }
 
   /// \brief The file signature.

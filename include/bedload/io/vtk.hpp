@@ -7,6 +7,7 @@
 
 #include <bedload/core/error.hpp>
 #include <bedload/dem/particle_store.hpp>
+#include <bedload/io/binary.hpp>
 #include <bit>
 #include <cstddef>
 #include <cstdint>
@@ -116,19 +117,9 @@ namespace detail {
 
 // Write \p text to \p path through a temporary file renamed into place.
 inline void write_atomically(const std::filesystem::path& path, const std::string& text) {
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw Error("bedload: cannot write '" + tmp.string() + "'");
+  io::write_atomically(path, "", [&](std::ofstream& out) {
     out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    if (!out) throw Error("bedload: writing '" + tmp.string() + "' failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    throw Error("bedload: cannot rename '" + tmp.string() + "' to '" + path.string() +
-                "': " + ec.message());
-  }
+  });
 }
 
 inline std::string read_all(const std::filesystem::path& path) {
