@@ -65,6 +65,7 @@ struct Protocol {
   int batches = 10;
   int threads = bedload::parallel::thread_count();  // OMP_NUM_THREADS, else every core
   double vtk_every = 0.0;
+  bool vtk_contacts = false;   // --vtk-fields contacts: the force network and grain stresses
   int samples_per_period = 1;  // per preset below; see docs/simulation.md
   double checkpoint_every = 0.0;
   double shear_rate_window = 1.0 / 6.0;  // half-width of the γ̇ regression, in d
@@ -570,7 +571,14 @@ inline const std::vector<ChoiceFlag>& choice_flags() {
        "fluid alone, then the flow)",
        {"settle", "yade"},
        [](const C&, const P& p) { return p.deposition; },
-       [](C&, P& p, const std::string& v) { p.deposition = v; }}};
+       [](C&, P& p, const std::string& v) { p.deposition = v; }},
+      {"vtk-fields",
+       "with --vtk-every: grains (positions, velocities, forces) or contacts (also each grain's "
+       "contact stress tensor and vtk/contacts_NNNNN.vtp, the force network: one line per "
+       "contact with its normal and tangential force)",
+       {"grains", "contacts"},
+       [](const C&, const P& p) { return std::string(p.vtk_contacts ? "contacts" : "grains"); },
+       [](C&, P& p, const std::string& v) { p.vtk_contacts = v == "contacts"; }}};
   return flags;
 }
 
@@ -762,6 +770,8 @@ inline void validate(const Options& o) {
   bedload::require_positive("steady-window", p.steady_window);
   bedload::require_non_negative("max-steady-wait", p.max_steady_wait);
   bedload::require_non_negative("vtk-every", p.vtk_every);
+  if (p.vtk_contacts && p.vtk_every == 0.0)
+    throw bedload::ParameterError("vtk-fields", "contacts", "grains, unless --vtk-every is > 0");
   bedload::require_in_range("threads", p.threads, 1, 1024);
   bedload::require_in_range("batches", p.batches, 2, 100000);
   bedload::require_in_range("samples-per-period", p.samples_per_period, 1, 100000);
@@ -871,6 +881,7 @@ inline Options merge_restart(const Options& o, const SimulationConfig& saved_c,
   m.p.out = o.p.out;
   m.p.checkpoint_every = o.p.checkpoint_every;
   m.p.vtk_every = o.p.vtk_every;
+  m.p.vtk_contacts = o.p.vtk_contacts;
   m.p.inject_nan_at = o.p.inject_nan_at;
   auto refuse = [](const std::string& flag, const std::string& given, const std::string& saved) {
     throw bedload::ParameterError("--" + flag, given,
@@ -881,7 +892,8 @@ inline Options merge_restart(const Options& o, const SimulationConfig& saved_c,
   if (given("conventions") && o.conventions != saved_conventions)
     refuse("conventions", o.conventions, saved_conventions);
   refuse_changed_flags(o, saved_c, saved_p,
-                       {"checkpoint-every", "vtk-every", "inject-nan-at", "duration"}, refuse);
+                       {"checkpoint-every", "vtk-every", "vtk-fields", "inject-nan-at", "duration"},
+                       refuse);
   if (given("samples-per-period") && o.p.samples_per_period != saved_p.samples_per_period)
     refuse("samples-per-period", o.given.at("samples-per-period"),
            std::to_string(saved_p.samples_per_period));
@@ -995,11 +1007,12 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
   app.add_flag("--overwrite", overwrite,
                "replace this program's files in a non-empty --out (and nothing else there)");
   std::optional<std::string> restart;
-  app.add_option("--restart", restart,
-                 "continue the run saved in this checkpoint: its configuration is the "
-                 "checkpoint's; only --threads, --checkpoint-every, --vtk-every, --out, "
-                 "--inject-nan-at and a longer --duration with --batches in proportion may "
-                 "differ");
+  app.add_option(
+      "--restart", restart,
+      "continue the run saved in this checkpoint: its configuration is the "
+      "checkpoint's; only --threads, --checkpoint-every, --vtk-every, --vtk-fields, --out, "
+      "--inject-nan-at and a longer --duration with --batches in proportion may "
+      "differ");
   std::optional<std::string> fork;
   app.add_option("--fork", fork,
                  "start a new run from the state saved in this checkpoint (another run's, at any "

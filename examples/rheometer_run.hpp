@@ -12,6 +12,7 @@
 #include <bedload/averaging/time_average.hpp>
 #include <bedload/io/vtk.hpp>
 #include <bedload/simulation.hpp>
+#include <bedload/snapshots.hpp>
 #include <bedload/version.hpp>
 #include <chrono>
 #include <cmath>
@@ -442,6 +443,9 @@ class Rheometer {
       }
       p.inject_nan_at = -1.0;
     }
+    // A period that may end at a snapshot records its last step's contacts for it.
+    if (p.vtk_contacts && t + 1.5 * m_sim.config().coupling_period > m_next_vtk)
+      m_sim.record_contacts_at_period_end();
     if (m_state.phase == averaging) {
       m_sim.advance_period(static_cast<std::size_t>(p.samples_per_period));
       for (const auto& sample : m_sim.samples()) {
@@ -513,13 +517,30 @@ class Rheometer {
   // A snapshot (--vtk-every): the grains as vtk/particles_NNNNN.vtp, the collection
   // vtk/particles.pvd listing every snapshot with its flow time, and the column's profiles at
   // that time appended to fluid_column.csv's rows.
+  // With --vtk-fields contacts, the grains carry their contact stress and the force network of
+  // the same step goes to vtk/contacts_NNNNN.vtp, listed in vtk/contacts.pvd.
   void snapshot() {
     const double t = m_sim.time() - m_flow_start;
     char name[64];
-    std::snprintf(name, sizeof name, "particles_%05d.vtp", m_vtk_index++);
+    std::snprintf(name, sizeof name, "particles_%05d.vtp", m_vtk_index);
     const fs::path dir = fs::path(m_o.p.out) / "vtk";
-    bedload::io::write_vtp(dir / name, bedload::io::grain_snapshot(m_sim.grains().particles(), t,
-                                                                   m_sim.config().seed));
+    const auto& grains = m_sim.grains().particles();
+    const std::uint64_t seed = m_sim.config().seed;
+    if (m_o.p.vtk_contacts) {
+      if (m_sim.contacts_time() != m_sim.time())
+        throw bedload::Error("bedload_rheometer: the snapshot's contacts were not recorded");
+      char network[64];
+      std::snprintf(network, sizeof network, "contacts_%05d.vtp", m_vtk_index);
+      bedload::io::write_vtp(dir / network,
+                             bedload::io::contact_network(grains, m_sim.contacts(), t, seed));
+      m_contact_entries.push_back({t, network});
+      bedload::io::write_pvd(dir / "contacts.pvd", m_contact_entries);
+      bedload::io::write_vtp(dir / name,
+                             bedload::io::grain_snapshot(grains, m_sim.contacts(), t, seed));
+    } else {
+      bedload::io::write_vtp(dir / name, bedload::io::grain_snapshot(grains, t, seed));
+    }
+    ++m_vtk_index;
     m_vtk_entries.push_back({t, name});
     bedload::io::write_pvd(dir / "particles.pvd", m_vtk_entries);
     auto& column = m_sim.column();
@@ -550,14 +571,16 @@ class Rheometer {
     w.put(search);
     w.put(std::vector<char>(m_forked_from.begin(), m_forked_from.end()));
     w.put(m_forked_at);
-    std::vector<double> vtk_times;
-    std::string vtk_names;
-    for (const auto& e : m_vtk_entries) {
-      vtk_times.push_back(e.time);
-      vtk_names += e.file + '\n';
+    for (const auto* entries : {&m_vtk_entries, &m_contact_entries}) {
+      std::vector<double> times;
+      std::string names;
+      for (const auto& e : *entries) {
+        times.push_back(e.time);
+        names += e.file + '\n';
+      }
+      w.put(times);
+      w.put(std::vector<char>(names.begin(), names.end()));
     }
-    w.put(vtk_times);
-    w.put(std::vector<char>(vtk_names.begin(), vtk_names.end()));
     w.put(std::vector<char>(m_fluid_column.begin(), m_fluid_column.end()));
     if (m_state.phase == averaging) {
       m_average->save(w);
@@ -586,19 +609,21 @@ class Rheometer {
     r.get(forked);
     m_forked_from.assign(forked.begin(), forked.end());
     r.get(m_forked_at);
-    std::vector<double> vtk_times;
-    std::vector<char> names;
-    r.get(vtk_times);
-    r.get(names);
-    m_vtk_entries.clear();
-    std::size_t from = 0;
-    const std::string all(names.begin(), names.end());
-    for (double t : vtk_times) {
-      const std::size_t end = all.find('\n', from);
-      if (end == std::string::npos)
-        throw bedload::Error("bedload_rheometer: checkpoint is malformed (snapshots)");
-      m_vtk_entries.push_back({t, all.substr(from, end - from)});
-      from = end + 1;
+    for (auto* entries : {&m_vtk_entries, &m_contact_entries}) {
+      std::vector<double> times;
+      std::vector<char> names;
+      r.get(times);
+      r.get(names);
+      entries->clear();
+      std::size_t from = 0;
+      const std::string all(names.begin(), names.end());
+      for (double t : times) {
+        const std::size_t end = all.find('\n', from);
+        if (end == std::string::npos)
+          throw bedload::Error("bedload_rheometer: checkpoint is malformed (snapshots)");
+        entries->push_back({t, all.substr(from, end - from)});
+        from = end + 1;
+      }
     }
     std::vector<char> column;
     r.get(column);
@@ -625,7 +650,8 @@ class Rheometer {
     double flow_time, water_depth, shields;
   };
   std::vector<SearchWindow> m_search;
-  std::vector<bedload::io::PvdEntry> m_vtk_entries;  // the snapshots written, with their times
+  std::vector<bedload::io::PvdEntry> m_vtk_entries;      // the snapshots written, with their times
+  std::vector<bedload::io::PvdEntry> m_contact_entries;  // the force networks written
   // fluid_column.csv: the column at each snapshot (t, z, u, phi, nu_t, R_xz per cell).
   std::string m_fluid_column = "t,z,u,phi,nu_t,reynolds_xz\n";
   std::string m_forked_from;  // the checkpoint a fork started from, else empty

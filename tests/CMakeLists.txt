@@ -69,7 +69,7 @@ bedload_add_test(test_fluid THREADED fluid/test_column.cpp fluid/test_coupling.c
   fluid/test_side_walls.cpp coupling/test_velocity_fluctuations.cpp)
 bedload_add_test(test_simulation THREADED simulation/test_simulation.cpp simulation/test_mixture_run.cpp
   simulation/test_flow_change.cpp simulation/test_selectable.cpp
-  simulation/test_immersed_run.cpp)
+  simulation/test_immersed_run.cpp simulation/test_contact_snapshots.cpp)
 if(BEDLOAD_THREADED_TESTS_ONLY)
   string(REPLACE ";" "#" threaded "${bedload_threaded_targets}")
   add_test(NAME threaded_tests_registered

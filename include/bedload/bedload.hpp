@@ -6,6 +6,7 @@
 #include <bedload/averaging/concepts.hpp>
 #include <bedload/averaging/contact_recorder.hpp>
 #include <bedload/averaging/gaussian_kernel.hpp>
+#include <bedload/averaging/grain_stress.hpp>
 #include <bedload/averaging/profiles.hpp>
 #include <bedload/averaging/slab_grid.hpp>
 #include <bedload/averaging/slab_kernel.hpp>
@@ -48,4 +49,5 @@
 #include <bedload/model.hpp>
 #include <bedload/selectable_policies.hpp>
 #include <bedload/simulation.hpp>
+#include <bedload/snapshots.hpp>
 #include <bedload/version.hpp>

@@ -290,6 +290,13 @@ class Simulation {
                                                                     &m_contacts, m_classes, k,
                                                                     m_samples.back().profile));
         }
+        m_contacts_time = m_dem.time();
+      } else if (m_contacts_wanted && !in_period(m_dem.time() + m_dem.time_step())) {
+        // The period's last step, its contacts asked for (record_contacts_at_period_end()):
+        // recorded as a sample's are, the same bits.
+        m_contacts.clear();
+        m_dem.step(add_fluid, m_contacts);
+        m_contacts_time = m_dem.time();
       } else if (in_period(m_dem.time() + m_dem.time_step())) {
         // Not the period's last step: its closing half kick is given with the next step's
         // opening kick (the same bits); until then only positions and forces are read.
@@ -301,6 +308,7 @@ class Simulation {
       if (s % m_config.drag_spread_interval == 0) spread_drag();
     }
     spread_drag();
+    m_contacts_wanted = false;
     m_drag_to_grains += m_drag.total();
     if (last_recorded) {
       // The last sample is the state the period ends in (one sample per period, the paper
@@ -403,6 +411,21 @@ class Simulation {
   /// \brief The instants recorded by the last advance_period(samples).
   [[nodiscard]] const std::vector<Sample>& samples() const noexcept { return m_samples; }
 
+  /// \brief Record the contacts of the next advance_period()'s last step, so that contacts()
+  /// holds those of the state the period ends in (for a snapshot of the force network or of
+  /// averaging::grain_contact_stress()). That step's contact pass then runs on one thread, with
+  /// the same arithmetic: the run's bits do not change. A period whose last step is a sample
+  /// records it anyway.
+  void record_contacts_at_period_end() noexcept { m_contacts_wanted = true; }
+  /// \brief The contacts of the last step recorded (a sample's, or the one
+  /// record_contacts_at_period_end() asked for), their pairs indexing grains() as that step
+  /// left them.
+  [[nodiscard]] const averaging::ContactRecorder& contacts() const noexcept { return m_contacts; }
+  /// \brief The time at the end of the step whose contacts contacts() holds, s; NaN when none
+  /// was recorded since the start or the last load_checkpoint(). contacts() describes the
+  /// present state when this equals time().
+  [[nodiscard]] double contacts_time() const noexcept { return m_contacts_time; }
+
   /// \brief Advance \p duration (s) in whole periods, calling \p observer(*this) after each.
   template <class Observer>
   void run(double duration, Observer&& observer) {
@@ -461,7 +484,7 @@ class Simulation {
 
   /// \brief Format version of checkpoints (11: the configuration names the Selectable
   /// policies' choices); files of another version are refused.
-  static constexpr std::uint32_t checkpoint_version = 11;
+  static constexpr std::uint32_t checkpoint_version = 12;
 
   /// \brief Write the whole state at a period boundary to \p path (atomically, checksummed);
   /// \p extra, if given, is called with the writer to append the caller's own state.
@@ -542,6 +565,7 @@ class Simulation {
     m_fluctuations = std::move(fluctuations);
     m_contacts = averaging::ContactRecorder(m_dem.particles());
     if (m_classes.size() > 1) m_contacts.set_classes(&m_classes);
+    m_contacts_time = std::numeric_limits<double>::quiet_NaN();
     m_profile = m_sampler.sample(m_dem.particles(), m_grain_drag);
   }
 
@@ -633,6 +657,8 @@ class Simulation {
   averaging::SlabGrid m_grid;
   averaging::ProfileSampler<KernelType> m_sampler;
   averaging::ContactRecorder m_contacts;
+  double m_contacts_time = std::numeric_limits<double>::quiet_NaN();  // see contacts_time()
+  bool m_contacts_wanted = false;  // record_contacts_at_period_end() asked for them
   FluctuationsType m_fluctuations;
   dem::SizeClasses m_classes;
   double m_mixture_diameter = 0.0;

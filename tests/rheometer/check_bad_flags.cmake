@@ -112,6 +112,8 @@ set(cases
   "--shields=0.3|--shields-window=0.001|--shields-window"
   "--fork=/nonexistent/checkpoint.bin|--fork"
   "--drag=unknown|--drag"
+  "--vtk-fields=network|--vtk-fields"
+  "--vtk-fields=contacts|--vtk-fields contacts:.*--vtk-every is > 0"
   "--drag=di-felice|--contact=hertz|'--drag' = di-felice .*--contact linear"
   "--kernel=gaussian|--lubrication=film|'--kernel' = gaussian "
   "--mixing-length=laminar|--fluctuations=drw|--fluctuations drw: .*laminar"

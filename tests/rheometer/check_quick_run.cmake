@@ -1,11 +1,14 @@
 # Runs bedload_rheometer on the quick preset and checks what it wrote: the grains moved, the
 # fluid lost exactly the drag the grains received, and once averaged the mixture momentum
 # balance (paper Eq. 12) closes within 5% of the bed shear stress at every depth. Then a second
-# run is killed part-way and restarted from its last checkpoint: its outputs must be identical.
+# run is killed part-way and restarted from its last checkpoint: its outputs, the snapshots of
+# the grains with their contact stress and of the force network included, must be identical.
 cmake_minimum_required(VERSION 3.25)
 include(${CMAKE_CURRENT_LIST_DIR}/common.cmake)
 file(REMOVE_RECURSE ${WORK_DIR})
-execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 --out ${WORK_DIR}
+set(snapshots --vtk-every 1 --vtk-fields contacts)
+execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 ${snapshots}
+                        --out ${WORK_DIR}
                 RESULT_VARIABLE rc ERROR_VARIABLE log)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "bedload_rheometer failed (${rc}):\n${log}")
@@ -81,7 +84,8 @@ set(landed FALSE)
 foreach(percent 50 70 35 85 20)
   math(EXPR seconds "(${wall_seconds} * ${percent}) / 100 + 1")
   file(REMOVE_RECURSE ${killed})
-  execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 --out ${killed}
+  execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 ${snapshots}
+                          --out ${killed}
                   TIMEOUT ${seconds} RESULT_VARIABLE rc ERROR_QUIET)
   stopped_after_checkpoint(${killed} stopped)
   if(stopped)
@@ -93,11 +97,33 @@ endforeach()
 if(NOT landed)
   message(FATAL_ERROR "no kill landed between the first checkpoint and the end of the run")
 endif()
-execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 --out ${killed}
-                        --restart ${killed}/checkpoint.bin
+execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 ${snapshots}
+                        --out ${killed} --restart ${killed}/checkpoint.bin
                 RESULT_VARIABLE rc ERROR_VARIABLE log)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "the restarted run failed (${rc}):\n${log}")
 endif()
 same_outputs(${WORK_DIR} ${killed} "the killed and restarted run")
-message(STATUS "killed and restarted run: outputs identical")
+# The snapshots too: the grains with their stress, the force networks, the collections and
+# the fluid column, byte for byte.
+file(GLOB written RELATIVE ${WORK_DIR} ${WORK_DIR}/vtk/*)
+list(LENGTH written count)
+foreach(name vtk/particles.pvd vtk/contacts.pvd vtk/contacts_00003.vtp)
+  if(NOT name IN_LIST written)
+    message(FATAL_ERROR "snapshots: no ${name} among ${written}")
+  endif()
+endforeach()
+file(STRINGS ${WORK_DIR}/vtk/contacts_00003.vtp network REGEX "Name=\"normal_force\"")
+file(STRINGS ${WORK_DIR}/vtk/particles_00003.vtp stress
+     REGEX "Name=\"stress\" NumberOfComponents=\"9\"")
+if(NOT network OR NOT stress)
+  message(FATAL_ERROR "snapshots: the network has no normal_force or the grains no stress")
+endif()
+foreach(name IN LISTS written fluid_column.csv)
+  file(SHA256 ${WORK_DIR}/${name} ha)
+  file(SHA256 ${killed}/${name} hb)
+  if(NOT ha STREQUAL hb)
+    message(FATAL_ERROR "${name} differs between the uninterrupted and the restarted run")
+  endif()
+endforeach()
+message(STATUS "killed and restarted run: outputs and ${count} snapshot files identical")

@@ -26,7 +26,8 @@ struct ContactRecord {
 };
 
 /// \brief A contact visitor for dem::System::step(): pass it on the steps to be averaged, then
-/// hand it to ProfileSampler::sample(). It keeps the contacts of the last step it saw.
+/// hand it to ProfileSampler::sample(). It keeps the contacts of the last step it saw, with the
+/// indices of each contact's two grains (valid until the next step, which may reorder them).
 class ContactRecorder {
  public:
   /// \brief Remember the grains, to read their heights and radii.
@@ -39,6 +40,7 @@ class ContactRecorder {
   /// \brief Forget the recorded contacts (call before the step to record).
   void clear() noexcept {
     m_records.clear();
+    m_pairs.clear();
     m_labels.clear();
   }
 
@@ -48,6 +50,7 @@ class ContactRecorder {
     if (c.normal_force <= 0.0 && c.force.squaredNorm() == 0.0) return;
     m_records.push_back({m_grains->position.z[i], 0.5 * (m_grains->radius[i] + m_grains->radius[j]),
                          -c.force, branch});
+    m_pairs.push_back({i, j});
     if (m_classes) {
       const dem::ParticleStore& g = *m_grains;
       m_labels.push_back({m_classes->label(g.radius[i], g.fixed[i] != 0),
@@ -57,6 +60,10 @@ class ContactRecorder {
 
   /// \brief The contacts recorded.
   [[nodiscard]] const std::vector<ContactRecord>& records() const noexcept { return m_records; }
+  /// \brief The indices in the grains of each record's grain 1 and grain 2.
+  [[nodiscard]] const std::vector<std::array<std::size_t, 2>>& pairs() const noexcept {
+    return m_pairs;
+  }
   /// \brief The size-class labels (dem::SizeClasses::label) of each record's two grains, when
   /// set_classes() was given classes; else empty.
   [[nodiscard]] const std::vector<std::array<std::uint8_t, 2>>& labels() const noexcept {
@@ -67,6 +74,7 @@ class ContactRecorder {
   const dem::ParticleStore* m_grains;
   const dem::SizeClasses* m_classes = nullptr;
   std::vector<ContactRecord> m_records;
+  std::vector<std::array<std::size_t, 2>> m_pairs;
   std::vector<std::array<std::uint8_t, 2>> m_labels;
 };
 

@@ -5,6 +5,7 @@
 /// a reader of both, for post-processing in C++ and for the tests that prove what was written
 /// reads back.
 
+#include <Eigen/Core>
 #include <bedload/core/error.hpp>
 #include <bedload/dem/particle_store.hpp>
 #include <bedload/io/binary.hpp>
@@ -243,8 +244,11 @@ inline VtkPolyData read_vtp(const std::filesystem::path& path) {
 
 /// \brief The grains as PolyData, one vertex each: radius, id, fixed, velocity,
 /// angular_velocity and force (the last step's contact and external force), at \p time of the
-/// run seeded \p seed.
-inline VtkPolyData grain_snapshot(const dem::ParticleStore& p, double time, std::uint64_t seed) {
+/// run seeded \p seed; with \p stress (one tensor per grain, as
+/// averaging::grain_contact_stress() gives), also the point tensor "stress" (Pa, nine
+/// components row by row, ParaView's tensor layout).
+inline VtkPolyData grain_snapshot(const dem::ParticleStore& p, double time, std::uint64_t seed,
+                                  std::span<const Eigen::Matrix3d> stress = {}) {
   VtkPolyData d;
   d.time = time;
   d.seed = seed;
@@ -276,6 +280,73 @@ inline VtkPolyData grain_snapshot(const dem::ParticleStore& p, double time, std:
   d.point_data.push_back(VtkArray::of<double>("velocity", v, 3));
   d.point_data.push_back(VtkArray::of<double>("angular_velocity", w, 3));
   d.point_data.push_back(VtkArray::of<double>("force", f, 3));
+  if (!stress.empty()) {
+    if (stress.size() != n) {
+      throw Error("bedload: a grain snapshot's stress has " + std::to_string(stress.size()) +
+                  " tensors for " + std::to_string(n) + " grains");
+    }
+    std::vector<double> s(9 * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+          s[9 * i + 3 * static_cast<std::size_t>(a) + static_cast<std::size_t>(b)] =
+              stress[i](a, b);
+    }
+    d.point_data.push_back(VtkArray::of<double>("stress", s, 9));
+  }
+  return d;
+}
+
+/// \brief The force network as PolyData, one line cell per contact, at \p time of the run
+/// seeded \p seed. Contact c joins the centre of grain \p first[c] to \p first[c] +
+/// \p branch[c] (grain 2's centre, or its periodic image, so that no line crosses the box),
+/// each line with points of its own. \p force[c] is the force on grain 2 by grain 1. Cell
+/// data: "force" (N, that vector), "normal_force" (N, its component along the branch, > 0
+/// pushing the grains apart), "tangential_force" (N, the rest of it, the friction) and
+/// "grains" (the ids of grain 1 and grain 2).
+inline VtkPolyData contact_lines(const dem::ParticleStore& p, std::span<const std::size_t> first,
+                                 std::span<const std::size_t> second,
+                                 std::span<const Eigen::Vector3d> branch,
+                                 std::span<const Eigen::Vector3d> force, double time,
+                                 std::uint64_t seed) {
+  const std::size_t m = first.size();
+  if (second.size() != m || branch.size() != m || force.size() != m)
+    throw Error("bedload: contact lines need one pair, branch and force per contact");
+  VtkPolyData d;
+  d.time = time;
+  d.seed = seed;
+  d.lines = true;
+  d.points.resize(6 * m);
+  d.connectivity.resize(2 * m);
+  d.offsets.resize(m);
+  std::vector<double> f(3 * m), ft(3 * m), fn(m);
+  std::vector<std::int64_t> ids(2 * m);
+  for (std::size_t c = 0; c < m; ++c) {
+    if (first[c] >= p.size() || second[c] >= p.size()) {
+      throw Error("bedload: contact " + std::to_string(c) + " names a grain beyond the " +
+                  std::to_string(p.size()) + " of the snapshot");
+    }
+    const Eigen::Vector3d a(p.position.x[first[c]], p.position.y[first[c]], p.position.z[first[c]]);
+    const Eigen::Vector3d b = a + branch[c];
+    const Eigen::Vector3d n = branch[c].normalized();
+    const Eigen::Vector3d t = force[c] - force[c].dot(n) * n;
+    fn[c] = force[c].dot(n);
+    for (int k = 0; k < 3; ++k) {
+      d.points[6 * c + static_cast<std::size_t>(k)] = a[k];
+      d.points[6 * c + 3 + static_cast<std::size_t>(k)] = b[k];
+      f[3 * c + static_cast<std::size_t>(k)] = force[c][k];
+      ft[3 * c + static_cast<std::size_t>(k)] = t[k];
+    }
+    d.connectivity[2 * c] = static_cast<std::int64_t>(2 * c);
+    d.connectivity[2 * c + 1] = static_cast<std::int64_t>(2 * c + 1);
+    d.offsets[c] = static_cast<std::int64_t>(2 * c + 2);
+    ids[2 * c] = static_cast<std::int64_t>(p.id[first[c]]);
+    ids[2 * c + 1] = static_cast<std::int64_t>(p.id[second[c]]);
+  }
+  d.cell_data.push_back(VtkArray::of<double>("force", f, 3));
+  d.cell_data.push_back(VtkArray::of<double>("normal_force", fn));
+  d.cell_data.push_back(VtkArray::of<double>("tangential_force", ft, 3));
+  d.cell_data.push_back(VtkArray::of<std::int64_t>("grains", ids, 2));
   return d;
 }
 
