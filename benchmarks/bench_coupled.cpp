@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <bedload/core/parallel.hpp>
+#include <bedload/selectable_policies.hpp>
 #include <bedload/simulation.hpp>
 #include <chrono>
 #include <cstdio>
@@ -272,6 +273,46 @@ void immersed_period(benchmark::State& state, bedload::contact::LubricationModel
   state.counters["transport_rate"] = sim.transport_rate();
 }
 
+// The price of choosing the policies at run time: Simulation<SelectableModel> with the paper's
+// three choices against the compiled Simulation<PaperModel>, one period of each in turn on the
+// same steady quick bed, with `samples` recorded samples per period. Counters: each one's
+// particle-steps per second, their ratio, and whether the two runs still hold the same bits.
+void selectable_dispatch(benchmark::State& state) {
+  using namespace bedload;
+  parallel::set_thread_count(static_cast<int>(state.range(0)));
+  const auto samples = static_cast<std::size_t>(state.range(1));
+  const SimulationConfig c = config_for(10);
+  Simulation<PaperModel> paper(c);
+  Simulation<SelectableModel> chosen(c);
+  steady_bed(paper, 10);
+  steady_bed(chosen, 10);  // the same checkpoint: the choices are the paper's
+  double paper_seconds = 0.0, chosen_seconds = 0.0;
+  const double paper_before = paper.particle_steps();
+  const double chosen_before = chosen.particle_steps();
+  for (auto _ : state) {
+    auto t0 = std::chrono::steady_clock::now();
+    paper.advance_period(samples);
+    auto t1 = std::chrono::steady_clock::now();
+    chosen.advance_period(samples);
+    auto t2 = std::chrono::steady_clock::now();
+    paper_seconds += std::chrono::duration<double>(t1 - t0).count();
+    chosen_seconds += std::chrono::duration<double>(t2 - t1).count();
+  }
+  const double paper_steps = paper.particle_steps() - paper_before;
+  const double chosen_steps = chosen.particle_steps() - chosen_before;
+  state.SetItemsProcessed(static_cast<int64_t>(paper_steps + chosen_steps));
+  state.counters["paper_M"] = paper_steps / paper_seconds / 1e6;
+  state.counters["selectable_M"] = chosen_steps / chosen_seconds / 1e6;
+  state.counters["selectable_vs_paper"] =
+      (chosen_steps / chosen_seconds) / (paper_steps / paper_seconds);
+  const auto& a = paper.grains().particles();
+  const auto& b = chosen.grains().particles();
+  state.counters["same_bits"] = a.position.x == b.position.x && a.velocity.x == b.velocity.x &&
+                                        paper.transport_rate() == chosen.transport_rate()
+                                    ? 1.0
+                                    : 0.0;
+}
+
 void immersed_dry(benchmark::State& state) {
   immersed_period<bedload::PaperModel>(state, bedload::contact::LubricationModel::none, "");
 }
@@ -286,6 +327,13 @@ void immersed_stokes(benchmark::State& state) {
 
 }  // namespace
 
+BENCHMARK(selectable_dispatch)
+    ->ArgNames({"threads", "samples"})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(300)
+    ->UseRealTime();
 BENCHMARK(immersed_dry)
     ->ArgNames({"threads"})
     ->Arg(1)

@@ -8,13 +8,18 @@
 /// Each call pays a branch on the choice; the policies' results are unchanged, so a run gives the
 /// bits of the Model with that policy compiled in, grains and fluid (the Gaussian kernel's
 /// contact stress to round-off: SelectableKernel::segment); tests/simulation/test_selectable.cpp.
+/// SelectableDrag is a PackedDragClosure, so the fluid forces keep their per-cell hindrance and
+/// SIMD lanes: with the paper's choices a period runs at 0.98–0.99 of Simulation<PaperModel>'s
+/// speed (bench_coupled's selectable_dispatch, docs/performance.md).
 /// A Model of one's own policy stays the way to add one.
 
 #include <bedload/averaging/gaussian_kernel.hpp>
 #include <bedload/averaging/slab_kernel.hpp>
 #include <bedload/contact/linear_spring_dashpot.hpp>
 #include <bedload/core/error.hpp>
+#include <bedload/core/simd.hpp>
 #include <bedload/coupling/discrete_random_walk.hpp>
+#include <bedload/drag/concepts.hpp>
 #include <bedload/drag/dallavalle_richardson_zaki.hpp>
 #include <bedload/drag/di_felice.hpp>
 #include <bedload/drag/schiller_naumann.hpp>
@@ -26,7 +31,10 @@
 #include <bedload/simulation_choices.hpp>
 #include <cstddef>
 #include <span>
+#include <type_traits>
 #include <variant>
+
+BEDLOAD_SIMD_KERNELS_BEGIN
 
 namespace bedload {
 
@@ -59,6 +67,58 @@ struct SelectableDrag {
   /// \brief The closure's C_D.
   [[nodiscard]] double drag_coefficient(double re, double phi) const noexcept {
     return std::visit([&](const auto& d) noexcept { return d.drag_coefficient(re, phi); }, closure);
+  }
+  /// \brief What FluidForces evaluates once per fluid cell (a SeparableDragClosure): the
+  /// closure's hindrance h(φ) where it has one, else φ itself, which drag_coefficient_hindered()
+  /// then hands to the closure's own C_D(Re, φ). Either way C_D has the closure's bits, and the
+  /// power function of φ is taken per cell, not per grain.
+  [[nodiscard]] double hindrance(double phi) const noexcept {
+    return std::visit(
+        [&](const auto& d) noexcept -> double {
+          if constexpr (SeparableDragClosure<std::decay_t<decltype(d)>>) {
+            return d.hindrance(phi);
+          } else {
+            return phi;
+          }
+        },
+        closure);
+  }
+  /// \brief C_D at \p re for \p h = hindrance(φ): for one grain (T = double) or for a pack of
+  /// grains (T = simd::Pack; a PackedDragClosure), in the closure's own lanes where it has them
+  /// (the paper's, Stokes), else lane by lane; the same bits either way.
+  template <class T>
+  [[nodiscard, gnu::always_inline]] T drag_coefficient_hindered(T re, T h) const noexcept {
+    // A switch, not std::visit's table of calls: the pack kernels must inline into the
+    // dispatched function of their target.
+    switch (closure.index()) {
+      case 1:
+        return hindered(*std::get_if<1>(&closure), re, h);
+      case 2:
+        return hindered(*std::get_if<2>(&closure), re, h);
+      case 3:
+        return hindered(*std::get_if<3>(&closure), re, h);
+      default:
+        return hindered(*std::get_if<0>(&closure), re, h);
+    }
+  }
+
+ private:
+  template <class D, class T>
+  [[gnu::always_inline]] static T hindered(const D& d, T re, T h) noexcept {
+    if constexpr (std::is_same_v<T, double>) {
+      if constexpr (SeparableDragClosure<D>) {
+        return d.drag_coefficient_hindered(re, h);
+      } else {
+        return d.drag_coefficient(re, h);
+      }
+    } else if constexpr (PackedDragClosure<D>) {
+      return d.drag_coefficient_hindered(re, h);
+    } else {
+      T out = re;
+      for (std::size_t k = 0; k < simd::width_of<T>; ++k)
+        out[k] = hindered(d, double(re[k]), double(h[k]));
+      return out;
+    }
   }
 };
 
@@ -152,3 +212,5 @@ using SelectableModel = Model<contact::LinearSpringDashpot, drag::SelectableDrag
                               fluid::SelectableMixingLength, averaging::SelectableKernel>;
 
 }  // namespace bedload
+
+BEDLOAD_SIMD_KERNELS_END

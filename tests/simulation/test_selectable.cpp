@@ -51,6 +51,41 @@ TEST_CASE("the policies a configuration selects give the compiled-in Model's run
   CHECK(largest <= 1e-12 * scale);
 }
 
+static_assert(PackedDragClosure<drag::SelectableDrag>);
+
+namespace {
+
+// A run of SelectableModel choosing \p choice against the paper's Model with \p Drag compiled in.
+template <class Drag>
+void same_run_as_compiled(DragChoice choice) {
+  auto c = small_config();
+  c.drag_choice = choice;
+  Simulation<SelectableModel> a(c);
+  Simulation<PaperModel::with_drag<Drag>> b(c);
+  a.deposit();
+  b.deposit();
+  for (int k = 0; k < 4; ++k) {
+    a.advance_period(1);
+    b.advance_period(1);
+  }
+  REQUIRE(bedload_test::state_by_id(a.grains().particles()) ==
+          bedload_test::state_by_id(b.grains().particles()));
+  REQUIRE(std::vector<double>(a.column().velocity().begin(), a.column().velocity().end()) ==
+          std::vector<double>(b.column().velocity().begin(), b.column().velocity().end()));
+  REQUIRE(a.drag_impulse_to_grains() == b.drag_impulse_to_grains());
+}
+
+}  // namespace
+
+TEST_CASE("every drag a configuration selects gives its compiled-in Model's bits") {
+  // The closures' C_D per cell's hindrance and in SIMD lanes (the paper's, Stokes) or lane by
+  // lane (Di Felice, Schiller-Naumann) through SelectableDrag: the bits of each compiled alone.
+  same_run_as_compiled<drag::DallavalleRichardsonZaki>(DragChoice::dallavalle_richardson_zaki);
+  same_run_as_compiled<drag::DiFelice>(DragChoice::di_felice);
+  same_run_as_compiled<drag::SchillerNaumann>(DragChoice::schiller_naumann);
+  same_run_as_compiled<drag::Stokes>(DragChoice::stokes);
+}
+
 TEST_CASE("the default choices are the paper's policies, and bad ones are refused by name") {
   const SimulationConfig c = small_config();
   CHECK(std::holds_alternative<drag::DallavalleRichardsonZaki>(
