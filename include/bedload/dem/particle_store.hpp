@@ -15,13 +15,15 @@ namespace bedload::dem {
 
 /// \brief Reorder \p values so that element k becomes the old element \p order[k]; \p order
 /// is a permutation of [0, values.size()), e.g. NeighborList::permutation(). Any per-grain
-/// array a caller keeps can follow a spatial sort this way.
+/// array a caller keeps can follow a spatial sort this way. The values are copied back into
+/// \p values' own storage, so that a pointer to its data (a numpy view of the Python module)
+/// stays valid across sorts.
 template <class T>
 void permute(std::vector<T>& values, const std::vector<std::int32_t>& order) {
   std::vector<T> reordered(values.size());
   for (std::size_t k = 0; k < order.size(); ++k)
     reordered[k] = values[static_cast<std::size_t>(order[k])];
-  values.swap(reordered);
+  std::copy(reordered.begin(), reordered.end(), values.begin());
 }
 
 /// \brief Three contiguous arrays, one per Cartesian component, so that loops over grains
