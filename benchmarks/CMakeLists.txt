@@ -22,3 +22,14 @@ target_include_directories(bench_coupled PRIVATE ${PROJECT_SOURCE_DIR}/examples)
 # pair style on the same grains.
 add_executable(lammps_export_bed lammps/export_bed.cpp)
 target_link_libraries(lammps_export_bed PRIVATE bedload_project_options)
+
+# The Python module's overhead: its run() from an embedded interpreter against C++.
+if(TARGET bedload_python)
+  find_package(Python 3 COMPONENTS Interpreter Development REQUIRED)
+  find_package(pybind11 CONFIG REQUIRED)
+  bedload_add_benchmark(bench_python bench_python.cpp)
+  target_link_libraries(bench_python PRIVATE pybind11::embed)
+  target_compile_definitions(bench_python
+    PRIVATE BEDLOAD_PYTHON_MODULE_DIR="$<TARGET_FILE_DIR:bedload_python>")
+  add_dependencies(bench_python bedload_python)
+endif()

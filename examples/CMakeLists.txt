@@ -14,9 +14,33 @@ bedload_add_example(static_bed 04_static_bed.cpp)
 bedload_add_example(custom_drag_policy 05_custom_drag_policy.cpp)
 bedload_add_example(embed_in_your_simulator 06_embed_in_your_simulator.cpp)
 bedload_add_example(immersed_rebound 07_immersed_rebound.cpp)
-bedload_add_example(bedload_rheometer bedload_rheometer.cpp rheometer_immersed.cpp
+# The rheometer's logic, one compiled Simulation per translation unit so that the builds compile
+# them side by side; position-independent, as the Python module links it too.
+add_library(bedload_rheometer_core OBJECT rheometer_models.cpp rheometer_immersed.cpp
   rheometer_selectable.cpp)
+target_link_libraries(bedload_rheometer_core
+  PUBLIC bedload_project_options CLI11::CLI11 nlohmann_json::nlohmann_json)
+set_target_properties(bedload_rheometer_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+bedload_add_example(bedload_rheometer bedload_rheometer.cpp)
+target_link_libraries(bedload_rheometer PRIVATE bedload_rheometer_core)
 bedload_add_example(bedload_fit bedload_fit.cpp)
+
+# The Python module: on when pybind11 and the Python headers are found.
+find_package(Python 3 COMPONENTS Interpreter Development.Module QUIET)
+if(Python_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(Python_FOUND AND pybind11_FOUND)
+  option(BEDLOAD_PYTHON "Build the bedload Python module (pybind11)" ON)
+else()
+  option(BEDLOAD_PYTHON "Build the bedload Python module (pybind11)" OFF)
+endif()
+if(BEDLOAD_PYTHON)
+  if(NOT pybind11_FOUND)
+    message(FATAL_ERROR "BEDLOAD_PYTHON needs pybind11 (Debian: pybind11-dev python3-dev)")
+  endif()
+  add_subdirectory(python)
+endif()
 bedload_add_example(bedload_sweep bedload_sweep.cpp)
 
 if(BEDLOAD_BUILD_TESTS)

@@ -16,65 +16,11 @@
 // figures. The exit statuses are rheometer_options.hpp's ExitStatus (docs/simulation.md).
 #include <csignal>
 #include <iostream>
-#include <variant>
 
 #include "rheometer_run.hpp"
 
-namespace bedload_rheometer_run {
-
-int run_paper(const Options& o, const SimulationConfig& c) {
-  return run_with<bedload::Simulation<bedload::PaperModel>>(o, c);
-}
-
-int run_hertz(const Options& o, const SimulationConfig& c) {
-  return run_with<bedload::Simulation<bedload::HertzMindlinModel>>(o, c);
-}
-
-}  // namespace bedload_rheometer_run
-
-namespace {
-
-using namespace bedload_rheometer_run;
-
-extern "C" void on_stop_signal(int signal) {
-  stop_signal.store(signal);
-}
-
-int run(Options o) {
-  bedload::parallel::set_thread_count(o.p.threads);
-  // A restart's configuration is the checkpoint's: read it first (its head is the same for
-  // every contact law), build on it.
-  // A fork starts from a checkpoint's state, with its configuration.
-  const SimulationConfig c =
-      o.restart ? bedload::Simulation<bedload::PaperModel>::checkpoint_config(*o.restart)
-      : o.fork  ? bedload::Simulation<bedload::PaperModel>::checkpoint_config(*o.fork)
-                : o.c;
-  if (rh::selectable(c)) return run_selectable(o, c);
-  if (c.lubrication == bedload::contact::LubricationModel::film) return run_film(o, c);
-  if (c.lubrication == bedload::contact::LubricationModel::stokes_restitution) {
-    return run_stokes(o, c);
-  }
-  if (c.contact_model == bedload::contact::ContactModel::hertz_mindlin) return run_hertz(o, c);
-  return run_paper(o, c);
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
-  auto parsed = rh::parse_options(argc, argv, std::cout, std::cerr);
-  if (const int* status = std::get_if<int>(&parsed)) return *status;
-  try {
-    return run(std::get<Options>(std::move(parsed)));
-  } catch (const fs::filesystem_error& e) {
-    std::cerr << "bedload_rheometer: " << e.what() << '\n';
-    return rh::exit_output;
-  } catch (const bedload::Error& e) {  // a checkpoint that cannot be read, say
-    std::cerr << "bedload_rheometer: " << e.what() << '\n';
-    return rh::exit_bad_input;
-  } catch (const std::exception& e) {
-    std::cerr << "bedload_rheometer: internal error: " << e.what() << '\n';
-    return rh::exit_internal;
-  }
+  std::signal(SIGINT, bedload_rheometer_on_stop_signal);
+  std::signal(SIGTERM, bedload_rheometer_on_stop_signal);
+  return bedload_rheometer_run::run_rheometer(argc, argv, std::cout, std::cerr);
 }

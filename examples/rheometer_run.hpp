@@ -1083,4 +1083,13 @@ int run_film(const Options& o, const SimulationConfig& c);
 int run_stokes(const Options& o, const SimulationConfig& c);
 int run_selectable(const Options& o, const SimulationConfig& c);
 
+/// The whole program on the command line \p argv (argv[0] the program's name): the options
+/// parsed (help and errors to \p out and \p err), the run of the compiled Simulation they need,
+/// every failure turned into its ExitStatus. Returns the exit status (rheometer_models.cpp).
+int run_rheometer(int argc, char** argv, std::ostream& out, std::ostream& err);
+
 }  // namespace bedload_rheometer_run
+
+/// SIGINT and SIGTERM: sets stop_signal, so that the run checkpoints and stops at the next
+/// period boundary (exit status 5).
+extern "C" void bedload_rheometer_on_stop_signal(int signal);
