@@ -11,18 +11,18 @@
 #include <filesystem>
 #include <string>
 
+#include "rheometer_options.hpp"
+
 namespace py = pybind11;
 
 namespace {
 
-// The quick preset's bed, deposited and flowed 2 s, cached in the working directory.
+// The rheometer's quick preset: its bed, deposited and flowed 2 s, is cached in the working
+// directory.
 bedload::SimulationConfig quick_config() {
   bedload::SimulationConfig c;
-  const double d = c.diameter;
-  c.length_x = c.length_y = 10 * d;
-  c.layers = 4;
-  c.water_depth = 6;
-  c.dz = d / 20;
+  bedload_rheometer::Protocol p;
+  bedload_rheometer::apply_preset("quick", c, p);
   return c;
 }
 

@@ -265,6 +265,51 @@ PYBIND11_MODULE(bedload, m) {
         },
         flag.help);
   }
+  config.def_property(
+      "grain_classes",
+      [](const SimulationConfig& c) {
+        py::list out;
+        for (const auto& g : c.grain_classes) {
+          if (g.diameter <= 0.0) break;
+          py::dict d;
+          d["diameter"] = g.diameter;
+          d["layers"] = g.layers;
+          d["share"] = g.share;
+          d["placement"] = g.placement == bedload::dem::Placement::top ? "top" : "mixed";
+          out.append(d);
+        }
+        return out;
+      },
+      [](SimulationConfig& c, const py::list& classes) {
+        if (classes.size() > c.grain_classes.size()) {
+          throw bedload::ParameterError("grain_classes",
+                                        std::to_string(classes.size()) + " classes",
+                                        "at most " + std::to_string(c.grain_classes.size()));
+        }
+        c.grain_classes = {};
+        std::size_t k = 0;
+        for (const auto& item : classes) {
+          const auto d = item.cast<py::dict>();
+          for (const auto& [key, value] : d) {
+            const auto name = key.cast<std::string>();
+            if (name != "diameter" && name != "layers" && name != "share" && name != "placement")
+              throw py::type_error("grain_classes: no field '" + name + "'");
+          }
+          auto& g = c.grain_classes[k++];
+          g.diameter = d.contains("diameter") ? d["diameter"].cast<double>() : 0.0;
+          g.layers = d.contains("layers") ? d["layers"].cast<double>() : 0.0;
+          g.share = d.contains("share") ? d["share"].cast<double>() : 0.0;
+          const std::string placement =
+              d.contains("placement") ? d["placement"].cast<std::string>() : "mixed";
+          if (placement != "mixed" && placement != "top")
+            throw bedload::ParameterError("grain_classes placement", placement, "mixed or top");
+          g.placement =
+              placement == "top" ? bedload::dem::Placement::top : bedload::dem::Placement::mixed;
+        }
+      },
+      "The size classes of the mobile grains: a list of at most 8 dicts {'diameter' (m), "
+      "'layers' (of its own diameter) or 'share' (of the volume), 'placement': 'mixed' or "
+      "'top'}; empty: one size, `diameter`.");
   config.def("validate", &SimulationConfig::validate,
              "Raise ValueError, naming the parameter, if the configuration cannot run.");
   config.def(

@@ -232,3 +232,18 @@ def test_a_sweep_runs_and_collects_its_table():
         with open(bad, "w") as f:
             json.dump({"out": "o", "no_such": 1}, f)
         bedload.sweep.run(bad)
+
+
+def test_size_classes_are_set_from_python():
+    c = small_config()
+    c.grain_classes = [{"diameter": D, "layers": 2}, {"diameter": D / 2, "layers": 1,
+                                                       "placement": "top"}]
+    assert c.grain_classes[1] == {"diameter": D / 2, "layers": 1.0, "share": 0.0,
+                                  "placement": "top"}
+    sim = bedload.Simulation(c)
+    radii = np.unique(np.round(sim.grains.radius[sim.grains.fixed == 0] / D, 6))
+    assert list(radii) == [0.25, 0.5]
+    with pytest.raises(TypeError, match="no field 'size'"):
+        c.grain_classes = [{"size": D}]
+    with pytest.raises(ValueError, match="placement"):
+        c.grain_classes = [{"diameter": D, "layers": 1, "placement": "bottom"}]

@@ -103,7 +103,6 @@ execute_process(COMMAND ${RHEOMETER} --preset quick --checkpoint-every 1 ${snaps
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "the restarted run failed (${rc}):\n${log}")
 endif()
-same_outputs(${WORK_DIR} ${killed} "the killed and restarted run")
 # The snapshots too: the grains with their stress, the force networks, the collections and
 # the fluid column, byte for byte.
 file(GLOB written RELATIVE ${WORK_DIR} ${WORK_DIR}/vtk/*)
@@ -119,11 +118,5 @@ file(STRINGS ${WORK_DIR}/vtk/particles_00003.vtp stress
 if(NOT network OR NOT stress)
   message(FATAL_ERROR "snapshots: the network has no normal_force or the grains no stress")
 endif()
-foreach(name IN LISTS written fluid_column.csv)
-  file(SHA256 ${WORK_DIR}/${name} ha)
-  file(SHA256 ${killed}/${name} hb)
-  if(NOT ha STREQUAL hb)
-    message(FATAL_ERROR "${name} differs between the uninterrupted and the restarted run")
-  endif()
-endforeach()
+same_outputs(${WORK_DIR} ${killed} "the killed and restarted run" ${written} fluid_column.csv)
 message(STATUS "killed and restarted run: outputs and ${count} snapshot files identical")

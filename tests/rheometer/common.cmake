@@ -1,9 +1,10 @@
 # Helpers shared by the rheometer's test scripts.
 
 # Fails unless the runs in directories \p a and \p b wrote byte-identical profiles.csv,
-# timeseries.csv and fit.csv (\p what says which runs, in the message).
+# timeseries.csv and fit.csv, and any further files named after \p what (which says which runs,
+# in the message).
 function(same_outputs a b what)
-  foreach(name profiles.csv timeseries.csv fit.csv)
+  foreach(name profiles.csv timeseries.csv fit.csv ${ARGN})
     file(SHA256 ${a}/${name} ha)
     file(SHA256 ${b}/${name} hb)
     if(NOT ha STREQUAL hb)
