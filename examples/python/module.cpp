@@ -586,11 +586,15 @@ PYBIND11_MODULE(bedload, m) {
       "sweep", "bedload_sweep: studies of many rheometer cases from a JSON manifest.");
   sweep.attr("PROGRAM") = BEDLOAD_SWEEP_PROGRAM;
   sweep.attr("RheometerError") = m.attr("RheometerError");
-  py::exec(R"(
+  py::exec(R"py(
 import csv, json, os, subprocess
 
 def _program(program):
-    return program or os.environ.get("BEDLOAD_SWEEP") or PROGRAM
+    path = program or os.environ.get("BEDLOAD_SWEEP") or PROGRAM
+    if not os.path.exists(path):
+        raise FileNotFoundError("bedload.sweep: no bedload_sweep at '%s' (give program= or set "
+                                "BEDLOAD_SWEEP)" % path)
+    return path
 
 def _call(arguments, program):
     done = subprocess.run([_program(program)] + arguments, stderr=subprocess.PIPE, text=True)
@@ -627,6 +631,6 @@ def run(manifest, jobs=1, case=None, threads_per_case=None, program=None, rheome
         arguments += ["--program", str(rheometer)]
     _call(arguments, program)
     return collect(manifest, program)
-)",
+)py",
            sweep.attr("__dict__"));
 }

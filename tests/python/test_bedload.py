@@ -232,6 +232,8 @@ def test_a_sweep_runs_and_collects_its_table():
         with open(bad, "w") as f:
             json.dump({"out": "o", "no_such": 1}, f)
         bedload.sweep.run(bad)
+    with pytest.raises(FileNotFoundError, match="BEDLOAD_SWEEP"):
+        bedload.sweep.run(manifest, program=os.path.join(root, "no_such_program"))
 
 
 def test_size_classes_are_set_from_python():
