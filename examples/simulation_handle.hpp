@@ -7,6 +7,7 @@
 // rheometer_immersed.cpp, rheometer_selectable.cpp), so that each Simulation is compiled once
 // for both.
 
+#include <bedload/analysis/rheology.hpp>
 #include <bedload/averaging/profiles.hpp>
 #include <bedload/averaging/slab_grid.hpp>
 #include <bedload/dem/bed_builder.hpp>
@@ -49,6 +50,8 @@ class SimulationHandle {
   [[nodiscard]] virtual std::vector<std::vector<double>> fluid_column() = 0;
   /// Simulation::fluid_profile(): three blocks of grid().size() values.
   [[nodiscard]] virtual std::vector<double> fluid_profile() const = 0;
+  /// Simulation::rheology_settings(): what the rheology analysis needs of the run.
+  [[nodiscard]] virtual bedload::analysis::RheologySettings rheology_settings() const = 0;
 };
 
 /// The handle of a new run of \p c, of the type its contact law, lubrication and policy
@@ -106,6 +109,9 @@ class SimulationOf final : public SimulationHandle {
     return out;
   }
   std::vector<double> fluid_profile() const override { return m_sim.fluid_profile(); }
+  bedload::analysis::RheologySettings rheology_settings() const override {
+    return m_sim.rheology_settings();
+  }
 
  private:
   const char* m_name;

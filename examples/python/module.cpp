@@ -125,6 +125,92 @@ py::dict fit_dict(const bedload::analysis::FitResult& f) {
   return d;
 }
 
+// A run's time averages: the grains' profiles and the fluid column's (Simulation::
+// fluid_profile(), three blocks per slab), over one window.
+struct RunAverage {
+  bedload::averaging::TimeAverage grains;
+  bedload::averaging::BatchMeans fluid;
+};
+
+py::dict fluid_dict(const std::vector<double>& f, std::size_t n) {
+  py::dict d;
+  const char* names[] = {"u", "viscous_stress", "reynolds_stress"};
+  for (std::size_t b = 0; b < 3; ++b) {
+    d[names[b]] =
+        array_of(std::vector<double>(f.begin() + static_cast<std::ptrdiff_t>(b * n),
+                                     f.begin() + static_cast<std::ptrdiff_t>((b + 1) * n)));
+  }
+  return d;
+}
+
+// The rheometer's analysis of \p a (rheometer_run.hpp does the same for profiles.csv).
+py::dict rheology_dict(const RunAverage& a, const SimulationHandle& s, double shear_rate_window,
+                       double min_inertial_number) {
+  const auto& grid = s.grid();
+  const std::size_t n = grid.size();
+  const auto r = a.grains.result();
+  const auto fm = a.fluid.mean();
+  const auto& m = r.mean;
+  const auto& se = r.standard_error;
+  bedload::analysis::MeanProfiles mean;
+  for (std::size_t k = 0; k < n; ++k) {
+    mean.z.push_back(grid.centre(k));
+    mean.phi.push_back(m.phi[k]);
+    mean.velocity.push_back(m.velocity[k].x());
+    mean.particle_shear_stress.push_back(m.shear_stress(k));
+    mean.particle_pressure.push_back(m.pressure(k));
+    mean.fluid_viscous_stress.push_back(fm[n + k]);
+    mean.reynolds_stress.push_back(fm[2 * n + k]);
+    mean.phi_se.push_back(se.phi[k]);
+    mean.velocity_se.push_back(se.velocity[k].x());
+    mean.shear_stress_se.push_back(se.stress(k)(0, 2));
+    mean.pressure_se.push_back(se.kinetic_stress[k](2, 2) + se.contact_stress[k](2, 2));
+  }
+  auto settings = s.rheology_settings();
+  settings.derivative_half_width = shear_rate_window * settings.diameter;
+  const auto rheo = bedload::analysis::analyse(mean, settings);
+  const auto dense = bedload::analysis::dense_points(mean, rheo, min_inertial_number);
+  py::dict d;
+  d["z"] = array_of(mean.z);
+  d["shear_rate"] = array_of(rheo.shear_rate);
+  d["shear_rate_se"] = array_of(rheo.shear_rate_se);
+  d["inertial_number"] = array_of(rheo.inertial_number);
+  d["inertial_number_se"] = array_of(rheo.inertial_number_se);
+  d["friction"] = array_of(rheo.friction);
+  d["friction_se"] = array_of(rheo.friction_se);
+  d["weight"] = array_of(rheo.weight);
+  d["residual"] = array_of(rheo.residual);
+  std::vector<double> part(rheo.part.size());
+  for (std::size_t k = 0; k < part.size(); ++k)
+    part[k] = static_cast<double>(rheo.part[k]);
+  d["part"] = array_of(part);
+  d["shields"] = rheo.shields;
+  d["bed_shear_stress"] = rheo.bed_shear_stress;
+  d["max_relative_residual"] = rheo.max_relative_residual;
+  std::vector<double> di, dmu, dphi;
+  for (const auto& p : dense) {
+    di.push_back(p.inertial_number);
+    dmu.push_back(p.friction);
+    dphi.push_back(p.phi);
+  }
+  py::dict points;
+  points["inertial_number"] = array_of(di);
+  points["friction"] = array_of(dmu);
+  points["phi"] = array_of(dphi);
+  d["dense"] = points;
+  // Three parameters need more than three points; a failed fit is None, with the reason.
+  for (const auto& [key, friction] : {std::pair{"mu_fit", true}, std::pair{"phi_fit", false}}) {
+    try {
+      d[key] = fit_dict(friction ? bedload::analysis::fit_mu_of_i(dense)
+                                 : bedload::analysis::fit_phi_of_i(dense));
+    } catch (const bedload::Error& e) {
+      d[key] = py::none();
+      d[(std::string(key) + "_error").c_str()] = e.what();
+    }
+  }
+  return d;
+}
+
 // Points of a fit from numpy arrays: x, y and optional standard errors of y.
 std::vector<bedload::analysis::RheologyPoint> points_of(
     const std::vector<double>& i, const std::vector<double>& y,
@@ -467,40 +553,56 @@ PYBIND11_MODULE(bedload, m) {
       },
       "The fluid column per cell (copies): z, u, phi, nu_t, reynolds_xz.");
 
-  // Time averages with standard errors.
-  py::class_<bedload::averaging::TimeAverage> average(
+  // Time averages with standard errors, and the rheology read off them.
+  py::class_<RunAverage> average(
       m, "ProfileAverage",
-      "Time averages of a run's recorded samples over [start, start + window), with batch-means "
-      "standard errors.");
+      "Time averages of a run's recorded samples (and of its fluid column, once per period) over "
+      "[start, start + window), with batch-means standard errors; rheology() reads mu(I) and "
+      "phi(I) off them as bedload_rheometer does.");
   average.def(
       py::init([](const SimulationHandle& s, double start, double window, std::size_t batches) {
-        return bedload::averaging::TimeAverage(s.grid().size(), start, window, batches);
+        const std::size_t n = s.grid().size();
+        return RunAverage{bedload::averaging::TimeAverage(n, start, window, batches),
+                          bedload::averaging::BatchMeans(3 * n, start, window, batches)};
       }),
       py::arg("simulation"), py::arg("start"), py::arg("window"), py::arg("batches") = 10);
   average.def(
       "add_samples",
-      [](bedload::averaging::TimeAverage& a, const SimulationHandle& s) {
-        std::size_t added = 0;
-        for (std::size_t k = 0; k < s.sample_count(); ++k) {
-          a.add(s.sample_time(k), s.sample_profile(k));
-          ++added;
-        }
-        return added;
+      [](RunAverage& a, const SimulationHandle& s) {
+        for (std::size_t k = 0; k < s.sample_count(); ++k)
+          a.grains.add(s.sample_time(k), s.sample_profile(k));
+        // The fluid column as the period left it, at the time of its last sample.
+        if (s.sample_count() > 0)
+          a.fluid.add(s.sample_time(s.sample_count() - 1), s.fluid_profile());
+        return s.sample_count();
       },
-      py::arg("simulation"), "Add the samples of the simulation's last period.");
-  average.def_property_readonly("samples", &bedload::averaging::TimeAverage::samples);
+      py::arg("simulation"),
+      "Add the samples of the simulation's last period (run it with samples >= 1) and "
+      "its fluid column.");
+  average.def_property_readonly("samples", [](const RunAverage& a) { return a.grains.samples(); });
   average.def(
       "result",
-      [](const bedload::averaging::TimeAverage& a, const SimulationHandle& s) {
-        const auto r = a.result();
+      [](const RunAverage& a, const SimulationHandle& s) {
+        const auto r = a.grains.result();
         py::dict d;
         d["mean"] = profile_dict(r.mean, s.grid());
         d["standard_error"] = profile_dict(r.standard_error, s.grid());
+        d["fluid"] = fluid_dict(a.fluid.mean(), s.grid().size());
+        d["fluid_standard_error"] = fluid_dict(a.fluid.standard_error(), s.grid().size());
         d["samples"] = r.samples;
         d["batches"] = r.batches;
         return d;
       },
-      py::arg("simulation"), "{'mean': profile, 'standard_error': profile, 'samples', 'batches'}");
+      py::arg("simulation"),
+      "{'mean', 'standard_error': profiles; 'fluid', 'fluid_standard_error': u, "
+      "viscous_stress, reynolds_stress per slab; 'samples', 'batches'}");
+  average.def("rheology", &rheology_dict, py::arg("simulation"),
+              py::arg("shear_rate_window") = 1.0 / 6.0, py::arg("min_inertial_number") = 1e-3,
+              "The rheology of the averages (analysis::analyse, as bedload_rheometer): per slab "
+              "shear_rate, inertial_number, friction (with _se), weight, residual, part (1 "
+              "grain-, 2 fluid-dominated); shields, bed_shear_stress, max_relative_residual; "
+              "the dense points and the fits of Eqs. 8-9 on them (None when too few). "
+              "shear_rate_window: the regression's half-width, in d.");
 
   // The rheology fits.
   m.def(

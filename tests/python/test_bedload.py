@@ -249,3 +249,33 @@ def test_size_classes_are_set_from_python():
         c.grain_classes = [{"size": D}]
     with pytest.raises(ValueError, match="placement"):
         c.grain_classes = [{"diameter": D, "layers": 1, "placement": "bottom"}]
+
+
+def test_the_rheology_of_the_averages_follows_its_definitions():
+    sim = bedload.Simulation(small_config())
+    sim.deposit()
+    sim.run(0.3)
+    average = bedload.ProfileAverage(sim, start=sim.time, window=0.3, batches=3)
+    sim.run(0.3, observer=lambda s: average.add_samples(s), samples=1)
+    result = average.result(sim)
+    r = average.rheology(sim)
+    mean = result["mean"]
+    p = mean["pressure"]
+    loaded = p > 0
+    assert loaded.any()
+    # mu = tau_xz / P and I = |dv/dz| d / sqrt(P / rho_p) wherever P > 0, to rounding.
+    assert np.allclose(r["friction"][loaded], mean["shear_stress"][loaded] / p[loaded],
+                       rtol=1e-12, atol=0)
+    c = sim.config
+    assert np.allclose(r["inertial_number"][loaded],
+                       np.abs(r["shear_rate"][loaded]) * c.diameter /
+                       np.sqrt(p[loaded] / c.particle_density), rtol=1e-12, atol=0)
+    # The weight term of Eq. 12 falls to 0 at the free surface and grows downwards.
+    assert r["weight"][-1] == pytest.approx(0.0, abs=1e-9 * r["weight"].max())
+    assert np.all(np.diff(r["weight"]) <= 1e-12 * r["weight"].max())
+    assert set(np.unique(r["part"])) <= {0.0, 1.0, 2.0}
+    assert r["shields"] > 0 and r["bed_shear_stress"] > 0
+    assert result["fluid"]["u"].max() > 0
+    dense = r["dense"]
+    assert (dense["inertial_number"] >= 1e-3).all()
+    assert r["mu_fit"] is None or r["mu_fit"]["points"] == len(dense["inertial_number"])
