@@ -5,6 +5,8 @@
 
 #include <bedload/analysis/rheology.hpp>
 #include <bedload/analysis/rheology_fit.hpp>
+#include <bedload/averaging/slab_grid.hpp>
+#include <bedload/averaging/time_average.hpp>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -15,6 +17,31 @@
 namespace bedload_report {
 
 namespace analysis = bedload::analysis;
+
+/// The rheology's input from a run's time averages: the grains' \p averaged profiles on
+/// \p grid and the mean \p fluid column (Simulation::fluid_profile(), three blocks per slab).
+inline analysis::MeanProfiles mean_profiles(const bedload::averaging::SlabGrid& grid,
+                                            const bedload::averaging::AveragedProfiles& averaged,
+                                            const std::vector<double>& fluid) {
+  const std::size_t n = grid.size();
+  const auto& m = averaged.mean;
+  const auto& se = averaged.standard_error;
+  analysis::MeanProfiles mean;
+  for (std::size_t k = 0; k < n; ++k) {
+    mean.z.push_back(grid.centre(k));
+    mean.phi.push_back(m.phi[k]);
+    mean.velocity.push_back(m.velocity[k].x());
+    mean.particle_shear_stress.push_back(m.shear_stress(k));
+    mean.particle_pressure.push_back(m.pressure(k));
+    mean.fluid_viscous_stress.push_back(fluid[n + k]);
+    mean.reynolds_stress.push_back(fluid[2 * n + k]);
+    mean.phi_se.push_back(se.phi[k]);
+    mean.velocity_se.push_back(se.velocity[k].x());
+    mean.shear_stress_se.push_back(se.stress(k)(0, 2));
+    mean.pressure_se.push_back(se.kinetic_stress[k](2, 2) + se.contact_stress[k](2, 2));
+  }
+  return mean;
+}
 
 /// The paper's constants (Fig. 3), printed next to ours.
 inline double paper_value(const std::string& name) {

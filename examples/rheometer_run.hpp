@@ -812,20 +812,7 @@ std::vector<std::pair<std::string, std::string>> Rheometer<Sim>::outputs(bool co
   // The rheology (analysis/rheology.hpp): γ̇ by a local linear regression over
   // ±shear-rate-window, I = γ̇ d/√(P/ρ_p), μ = τ_xz/P, the weight term and residual of
   // Eq. 12, the split at the shear-rate peak, and the fits of Eqs. 8-9 on the dense part.
-  bedload::analysis::MeanProfiles mean;
-  for (std::size_t k = 0; k < n; ++k) {
-    mean.z.push_back(grid.centre(k));
-    mean.phi.push_back(m.phi[k]);
-    mean.velocity.push_back(m.velocity[k].x());
-    mean.particle_shear_stress.push_back(m.shear_stress(k));
-    mean.particle_pressure.push_back(m.pressure(k));
-    mean.fluid_viscous_stress.push_back(fm[n + k]);
-    mean.reynolds_stress.push_back(fm[2 * n + k]);
-    mean.phi_se.push_back(se.phi[k]);
-    mean.velocity_se.push_back(se.velocity[k].x());
-    mean.shear_stress_se.push_back(se.stress(k)(0, 2));
-    mean.pressure_se.push_back(se.kinetic_stress[k](2, 2) + se.contact_stress[k](2, 2));
-  }
+  const auto mean = bedload_report::mean_profiles(grid, result, fm);
   auto settings = m_sim.rheology_settings();
   settings.derivative_half_width = p.shear_rate_window * d;
   const auto rheo = bedload::analysis::analyse(mean, settings);

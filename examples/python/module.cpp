@@ -143,29 +143,10 @@ py::dict fluid_dict(const std::vector<double>& f, std::size_t n) {
   return d;
 }
 
-// The rheometer's analysis of \p a (rheometer_run.hpp does the same for profiles.csv).
+// The rheometer's analysis of \p a (rheometer_run.hpp's for profiles.csv, on the same input).
 py::dict rheology_dict(const RunAverage& a, const SimulationHandle& s, double shear_rate_window,
                        double min_inertial_number) {
-  const auto& grid = s.grid();
-  const std::size_t n = grid.size();
-  const auto r = a.grains.result();
-  const auto fm = a.fluid.mean();
-  const auto& m = r.mean;
-  const auto& se = r.standard_error;
-  bedload::analysis::MeanProfiles mean;
-  for (std::size_t k = 0; k < n; ++k) {
-    mean.z.push_back(grid.centre(k));
-    mean.phi.push_back(m.phi[k]);
-    mean.velocity.push_back(m.velocity[k].x());
-    mean.particle_shear_stress.push_back(m.shear_stress(k));
-    mean.particle_pressure.push_back(m.pressure(k));
-    mean.fluid_viscous_stress.push_back(fm[n + k]);
-    mean.reynolds_stress.push_back(fm[2 * n + k]);
-    mean.phi_se.push_back(se.phi[k]);
-    mean.velocity_se.push_back(se.velocity[k].x());
-    mean.shear_stress_se.push_back(se.stress(k)(0, 2));
-    mean.pressure_se.push_back(se.kinetic_stress[k](2, 2) + se.contact_stress[k](2, 2));
-  }
+  const auto mean = bedload_report::mean_profiles(s.grid(), a.grains.result(), a.fluid.mean());
   auto settings = s.rheology_settings();
   settings.derivative_half_width = shear_rate_window * settings.diameter;
   const auto rheo = bedload::analysis::analyse(mean, settings);
