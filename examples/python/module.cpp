@@ -148,7 +148,7 @@ py::dict rheology_dict(const RunAverage& a, const SimulationHandle& s, double sh
                        double min_inertial_number) {
   const auto mean = bedload_report::mean_profiles(s.grid(), a.grains.result(), a.fluid.mean());
   auto settings = s.rheology_settings();
-  settings.derivative_half_width = shear_rate_window * settings.diameter;
+  settings.derivative_half_width = shear_rate_window * s.config().diameter;  // as the rheometer
   const auto rheo = bedload::analysis::analyse(mean, settings);
   const auto dense = bedload::analysis::dense_points(mean, rheo, min_inertial_number);
   py::dict d;
