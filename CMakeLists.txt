@@ -20,6 +20,7 @@ option(BEDLOAD_BUILD_BENCHMARKS "Build the Google Benchmark targets" ${BEDLOAD_I
 option(BEDLOAD_BUILD_EXAMPLES "Build the example programs" ${BEDLOAD_IS_TOP_LEVEL})
 option(BEDLOAD_NATIVE "Compile the project's own executables with -march=native (binaries then only run on this CPU kind)" OFF)
 option(BEDLOAD_INSTALL "Generate the install rules and the CMake package files" ON)
+option(BEDLOAD_MPI "Build the MPI domain decomposition (target bedload::mpi) when MPI is found" ON)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -45,6 +46,22 @@ target_include_directories(bedload INTERFACE
 target_link_libraries(bedload INTERFACE Eigen3::Eigen)
 if(BEDLOAD_USES_OPENMP)
   target_link_libraries(bedload INTERFACE OpenMP::OpenMP_CXX)
+endif()
+
+# The domain decomposition over MPI ranks (include/bedload/mpi): bedload::mpi adds MPI to the
+# library; the user's program initialises MPI and hands the library its communicator.
+set(BEDLOAD_USES_MPI OFF)
+if(BEDLOAD_MPI)
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND)
+    set(BEDLOAD_USES_MPI ON)
+    add_library(bedload_mpi INTERFACE)
+    add_library(bedload::mpi ALIAS bedload_mpi)
+    set_target_properties(bedload_mpi PROPERTIES EXPORT_NAME mpi)
+    target_link_libraries(bedload_mpi INTERFACE bedload MPI::MPI_CXX)
+  else()
+    message(STATUS "bedload: no MPI found (Debian: libopenmpi-dev openmpi-bin), bedload::mpi not built")
+  endif()
 endif()
 
 # API reference: `cmake --build <build dir> --target api_reference` (Debian: doxygen) writes
@@ -75,6 +92,9 @@ endif()
 if(BEDLOAD_INSTALL)
   install(DIRECTORY include/bedload DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   install(TARGETS bedload EXPORT bedloadTargets)
+  if(BEDLOAD_USES_MPI)
+    install(TARGETS bedload_mpi EXPORT bedloadTargets)
+  endif()
   set(BEDLOAD_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/bedload)
   install(EXPORT bedloadTargets NAMESPACE bedload:: DESTINATION ${BEDLOAD_CMAKE_DIR})
   configure_package_config_file(cmake/bedloadConfig.cmake.in

@@ -82,6 +82,9 @@ endif()
 # Every public header must compile on its own (and twice in one unit, for the include guard).
 file(GLOB_RECURSE bedload_public_headers CONFIGURE_DEPENDS
   RELATIVE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/include/bedload/*.hpp)
+if(NOT BEDLOAD_USES_MPI)  # the headers of bedload::mpi need mpi.h
+  list(FILTER bedload_public_headers EXCLUDE REGEX "^bedload/mpi/")
+endif()
 set(header_check_sources)
 foreach(header IN LISTS bedload_public_headers)
   string(MAKE_C_IDENTIFIER ${header} stem)
@@ -91,6 +94,9 @@ foreach(header IN LISTS bedload_public_headers)
 endforeach()
 add_library(bedload_header_check OBJECT ${header_check_sources})
 target_link_libraries(bedload_header_check PRIVATE bedload_project_options)
+if(BEDLOAD_USES_MPI)
+  target_link_libraries(bedload_header_check PRIVATE bedload::mpi)
+endif()
 set_target_properties(bedload_header_check PROPERTIES EXCLUDE_FROM_ALL ON)
 add_test(NAME headers_compile_alone
   COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target bedload_header_check)
@@ -221,4 +227,10 @@ if(BEDLOAD_BUILD_FUZZERS)
     COMMAND fuzz_cli -max_total_time=${BEDLOAD_FUZZ_SECONDS} -rss_limit_mb=2048
             -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz_cli_ ${cli_corpus})
   set_tests_properties(fuzz_cli PROPERTIES TIMEOUT 1200)
+endif()
+
+# The domain decomposition, under mpiexec on this machine alone: shared memory and loopback
+# (btl self,vader; the out-of-band channel on lo), so that no traffic leaves the machine.
+if(BEDLOAD_USES_MPI AND NOT BEDLOAD_THREADED_TESTS_ONLY)
+  add_subdirectory(mpi)
 endif()

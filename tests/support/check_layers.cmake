@@ -9,6 +9,7 @@
 #   4 coupling                  grains and fluid together: fluid forces, drag spreading
 #   5 analysis                  rheology and steady state from profiles
 #   6 (top)                     Simulation, its configuration and policy checks, the bundles
+#   7 mpi                       the decomposition over MPI ranks, built on all of the above
 cmake_minimum_required(VERSION 3.25)
 if(NOT DEFINED ROOT)
   message(FATAL_ERROR "check_layers.cmake: set ROOT to the include/bedload directory")
@@ -24,6 +25,7 @@ set(rank_io 3)
 set(rank_coupling 4)
 set(rank_analysis 5)
 set(rank_top 6)
+set(rank_mpi 7)
 
 file(GLOB_RECURSE headers RELATIVE "${ROOT}" "${ROOT}/*.hpp")
 set(failures "")

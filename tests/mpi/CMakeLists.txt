@@ -1,0 +1,31 @@
+# Each test executable initialises MPI in its own main() and runs its Catch2 cases on every rank
+# (collectively); a case compares the run on all ranks with runs on sub-communicators of 1 and 2
+# ranks, so one mpiexec call checks several rank counts at once.
+add_executable(test_mpi mpi_main.cpp test_communicator.cpp test_distributed_system.cpp)
+target_include_directories(test_mpi PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(test_mpi PRIVATE bedload_project_options bedload::mpi Catch2::Catch2)
+if(Catch2_VERSION VERSION_GREATER_EQUAL 3)
+  target_compile_definitions(test_mpi PRIVATE BEDLOAD_CATCH2_V3=1)
+endif()
+
+# A rank that throws stops every rank (exit status 1, the rank named), not a hang.
+add_executable(mpi_failure_probe failure_probe.cpp)
+target_link_libraries(mpi_failure_probe PRIVATE bedload_project_options bedload::mpi)
+
+# mpiexec on loopback and shared memory only; root may run it (CI does).
+set(bedload_mpiexec ${MPIEXEC_EXECUTABLE} --oversubscribe --bind-to none --mca btl self,vader
+    --mca oob_tcp_if_include lo --mca btl_tcp_if_include lo)
+set(bedload_mpi_environment OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+    OMPI_MCA_rmaps_base_oversubscribe=1 OMP_NUM_THREADS=1)
+foreach(ranks 1 2 3)
+  add_test(NAME mpi_np${ranks}
+    COMMAND ${bedload_mpiexec} ${MPIEXEC_NUMPROC_FLAG} ${ranks} $<TARGET_FILE:test_mpi>)
+  set_tests_properties(mpi_np${ranks} PROPERTIES TIMEOUT 300
+    ENVIRONMENT "${bedload_mpi_environment};BEDLOAD_TEST_DIR=${CMAKE_CURRENT_BINARY_DIR}/np${ranks}")
+endforeach()
+add_test(NAME mpi_rank_failure_stops_all
+  COMMAND ${CMAKE_COMMAND} -DEXIT=nonzero "-DMATCH=rank 1 of 2: bedload: parameter 'probe'"
+          -P ${PROJECT_SOURCE_DIR}/tests/support/check_run.cmake --
+          ${bedload_mpiexec} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:mpi_failure_probe>)
+set_tests_properties(mpi_rank_failure_stops_all PROPERTIES TIMEOUT 60
+  ENVIRONMENT "${bedload_mpi_environment}")
