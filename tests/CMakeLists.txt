@@ -61,7 +61,7 @@ function(bedload_add_test name)
 endfunction()
 
 bedload_add_test(test_core THREADED core/test_error.cpp core/test_version.cpp core/test_parallel_blocks.cpp
-  core/test_simd.cpp)
+  core/test_simd.cpp core/test_exact_sum.cpp)
 target_compile_definitions(test_core PRIVATE BEDLOAD_EXPECTED_VERSION="${PROJECT_VERSION}")
 bedload_add_test(test_dem THREADED dem/test_neighbor_list.cpp dem/test_system.cpp dem/test_bed.cpp
   dem/test_parallel.cpp dem/test_walls.cpp dem/test_lubrication_system.cpp)

@@ -1,7 +1,8 @@
 # Each test executable initialises MPI in its own main() and runs its Catch2 cases on every rank
 # (collectively); a case compares the run on all ranks with runs on sub-communicators of 1 and 2
 # ranks, so one mpiexec call checks several rank counts at once.
-add_executable(test_mpi mpi_main.cpp test_communicator.cpp test_distributed_system.cpp)
+add_executable(test_mpi mpi_main.cpp test_communicator.cpp test_distributed_system.cpp
+  test_distributed_simulation.cpp)
 target_include_directories(test_mpi PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(test_mpi PRIVATE bedload_project_options bedload::mpi Catch2::Catch2)
 if(Catch2_VERSION VERSION_GREATER_EQUAL 3)

@@ -8,6 +8,7 @@
 #include <bedload/contact/concepts.hpp>
 #include <bedload/contact/contact_geometry.hpp>
 #include <bedload/core/error.hpp>
+#include <bedload/core/exact_sum.hpp>
 #include <bedload/core/parallel.hpp>
 #include <bedload/dem/domain.hpp>
 #include <bedload/dem/integrator.hpp>
@@ -120,6 +121,8 @@ class DistributedSystem {
     check_unique_ids();
     check_time_step();
     m_reference.assign(m_owned, Vec3::Zero());
+    m_carried[0].assign(m_owned, 0.0);
+    m_carried[1].assign(m_owned, 0.0);
     // The first cut balances the grain count; the bed is then laid out as any build does.
     wrap_owned();
     const std::vector<double> histogram = column_histogram(std::vector<double>(m_owned, 1.0));
@@ -180,14 +183,7 @@ class DistributedSystem {
     m_decomposition = Decomposition(domain.length_x(), m_comm.size(), m_ghost_range);
     // Rank 0 keeps them all for now; the restore build sends each to its slab's rank with the
     // histories of its contacts.
-    m_p = dem::ParticleStore{};
-    m_p.reserve(all.size());
-    m_reference.resize(all.size());
-    for (std::size_t i = 0; i < all.size(); ++i) {
-      append_record(m_p, all[i]);
-      m_reference[i] = Vec3(all[i].reference[0], all[i].reference[1], all[i].reference[2]);
-    }
-    m_owned = all.size();
+    take_owned(all);
     m_restored_histories = std::move(histories);
     balance_by(column_histogram(std::vector<double>(m_owned, 1.0)));
     rebuild(Build::restore);
@@ -296,6 +292,93 @@ class DistributedSystem {
     m_parameters.local_damping = lambda;
   }
 
+  /// \brief Value \p k (0 or 1) of each owned grain, which travels with the grain when it
+  /// changes rank and is gathered and checkpointed with it: a caller's per-grain sum (a drag
+  /// impulse over a coupling period, say).
+  [[nodiscard]] std::vector<double>& carried(std::size_t k) noexcept { return m_carried[k]; }
+  /// \brief See carried().
+  [[nodiscard]] const std::vector<double>& carried(std::size_t k) const noexcept {
+    return m_carried[k];
+  }
+
+  /// \brief Call \p visit(a, b, branch, force) for every contact of the last force evaluation
+  /// whose grain with the smaller id, a, this rank owns (so each contact once over the ranks):
+  /// local indices a and b into grains(), the branch vector from a to the image of b, and the
+  /// force on a. The contacts are those that push (positive normal force) or, across a
+  /// lubrication film, carry a force.
+  template <class Visitor>
+  void for_each_contact(Visitor&& visit) const {
+    for (std::size_t k = 0; k < m_pairs.size(); ++k) {
+      const Pair& q = m_pairs[k];
+      if (m_touching[k] == 0 || static_cast<std::size_t>(q.a) >= m_owned) continue;
+      const PairForce& c = m_forces[k];
+      const Vec3 force(c.force[0], c.force[1], c.force[2]);
+      if (m_touching[k] != 2 && force.squaredNorm() == 0.0) continue;
+      const auto a = static_cast<std::size_t>(q.a);
+      const auto b = static_cast<std::size_t>(q.b);
+      const Vec3 branch((m_p.position.x[b] + q.shift_x * m_domain.length_x()) - m_p.position.x[a],
+                        (m_p.position.y[b] + q.shift_y * m_domain.length_y()) - m_p.position.y[a],
+                        m_p.position.z[b] - m_p.position.z[a]);
+      visit(a, b, branch, force);
+    }
+  }
+
+  /// \brief Kinetic energy of all grains, J (an exact sum: the same on every rank count).
+  /// Collective.
+  [[nodiscard]] double kinetic_energy() const {
+    ExactSums e(1);
+    const dem::ParticleStore& p = m_p;
+    for (std::size_t i = 0; i < m_owned; ++i) {
+      if (p.fixed[i]) continue;
+      const double v2 = p.velocity.x[i] * p.velocity.x[i] + p.velocity.y[i] * p.velocity.y[i] +
+                        p.velocity.z[i] * p.velocity.z[i];
+      const double w2 = p.angular_velocity.x[i] * p.angular_velocity.x[i] +
+                        p.angular_velocity.y[i] * p.angular_velocity.y[i] +
+                        p.angular_velocity.z[i] * p.angular_velocity.z[i];
+      e.add(0, 0.5 * (p.mass[i] * v2 + p.inertia[i] * w2));
+    }
+    return reduce(e).value(0);
+  }
+
+  /// \brief The exact sums \p local of every rank, added (integers: exact in any order), on
+  /// every rank. Collective.
+  [[nodiscard]] ExactSums reduce(ExactSums local) const {
+    std::vector<std::int64_t> digits = local.digits();
+    m_comm.sum_integers(digits);
+    ExactSums all;
+    all.set_digits(std::move(digits));
+    return all;
+  }
+
+  /// \brief Number of mobile grains on all ranks. Collective.
+  [[nodiscard]] std::size_t mobile_count() const {
+    std::int64_t mobile = 0;
+    for (std::size_t i = 0; i < m_owned; ++i)
+      mobile += m_p.fixed[i] ? 0 : 1;
+    return static_cast<std::size_t>(m_comm.sum(mobile));
+  }
+
+  /// \brief The numerical damping λ.
+  [[nodiscard]] double local_damping() const noexcept { return m_parameters.local_damping; }
+
+  /// \brief Throw StateError on every rank if a grain of any rank has a non-finite position,
+  /// velocity or angular velocity (naming it on its rank). Collective.
+  void check_state() const {
+    std::string what;
+    for (std::size_t i = 0; i < m_owned && what.empty(); ++i) {
+      if (!m_p.position[i].allFinite() || !m_p.velocity[i].allFinite() ||
+          !m_p.angular_velocity[i].allFinite()) {
+        what = "bedload: grain " + std::to_string(m_p.id[i]) +
+               " has a non-finite position or velocity at t = " +
+               bedload::detail::format_value(m_time) + " s";
+      }
+    }
+    if (m_comm.any(!what.empty())) {
+      throw StateError(what.empty() ? "bedload: a grain on another rank has a non-finite state"
+                                    : what);
+    }
+  }
+
   /// \brief Number of touching pairs (positive normal force) at the last force evaluation, over
   /// all ranks. Collective.
   [[nodiscard]] std::size_t contact_count() const {
@@ -307,7 +390,7 @@ class DistributedSystem {
   [[nodiscard]] std::vector<GrainRecord> gather(int root = 0) const {
     std::vector<GrainRecord> mine(m_owned);
     for (std::size_t i = 0; i < m_owned; ++i)
-      mine[i] = to_record(m_p, i, m_reference[i]);
+      mine[i] = record_of(i);
     std::vector<GrainRecord> all = m_comm.gather_v(mine, root);
     std::sort(all.begin(), all.end(),
               [](const GrainRecord& a, const GrainRecord& b) { return a.id < b.id; });
@@ -403,6 +486,31 @@ class DistributedSystem {
             static_cast<double>(valid),
             damping,
             max_radius};
+  }
+
+  // Owned grain \p i as a record, with its reference position and carried values.
+  [[nodiscard]] GrainRecord record_of(std::size_t i) const {
+    GrainRecord g = to_record(m_p, i, m_reference[i]);
+    g.carried[0] = m_carried[0][i];
+    g.carried[1] = m_carried[1][i];
+    return g;
+  }
+
+  // Append \p records as the owned grains, in order.
+  void take_owned(const std::vector<GrainRecord>& records) {
+    m_p = dem::ParticleStore{};
+    m_p.reserve(records.size());
+    m_reference.resize(records.size());
+    m_carried[0].resize(records.size());
+    m_carried[1].resize(records.size());
+    for (std::size_t i = 0; i < records.size(); ++i) {
+      append_record(m_p, records[i]);
+      m_reference[i] =
+          Vec3(records[i].reference[0], records[i].reference[1], records[i].reference[2]);
+      m_carried[0][i] = records[i].carried[0];
+      m_carried[1][i] = records[i].carried[1];
+    }
+    m_owned = records.size();
   }
 
   // ---- Checks --------------------------------------------------------------------------------
@@ -575,7 +683,7 @@ class DistributedSystem {
       if (destination[i] == me) {
         keep.push_back(i);
       } else {
-        out[static_cast<std::size_t>(destination[i])].push_back(to_record(m_p, i, m_reference[i]));
+        out[static_cast<std::size_t>(destination[i])].push_back(record_of(i));
         leaving.push_back(m_p.id[i]);
         leaving_rank.push_back(destination[i]);
       }
@@ -605,17 +713,10 @@ class DistributedSystem {
     std::vector<GrainRecord> grains;
     grains.reserve(keep.size());
     for (std::size_t i : keep)
-      grains.push_back(to_record(m_p, i, m_reference[i]));
+      grains.push_back(record_of(i));
     for (const auto& v : in)
       grains.insert(grains.end(), v.begin(), v.end());
-    m_p = dem::ParticleStore{};
-    m_p.reserve(grains.size());
-    m_reference.resize(grains.size());
-    for (std::size_t i = 0; i < grains.size(); ++i) {
-      append_record(m_p, grains[i]);
-      m_reference[i] = Vec3(grains[i].reference[0], grains[i].reference[1], grains[i].reference[2]);
-    }
-    m_owned = grains.size();
+    take_owned(grains);
     for (const auto& v : in_histories)
       carried.insert(carried.end(), v.begin(), v.end());
     std::sort(carried.begin(), carried.end());
@@ -999,6 +1100,7 @@ class DistributedSystem {
   std::size_t m_owned = 0;
   std::size_t m_total = 0;
   std::vector<Vec3> m_reference;       // owned grains' positions at the last build
+  std::vector<double> m_carried[2];    // owned grains' carried values (carried())
   std::vector<std::int8_t> m_shift_x;  // per entry: the image it is seen through
   std::vector<std::int8_t> m_shift_y;
   std::vector<std::int32_t> m_origin;   // per entry: the owned grain it is, or copies; -1: remote

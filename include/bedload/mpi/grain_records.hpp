@@ -21,6 +21,8 @@ struct GrainRecord {
   double reference[3];
   /// \brief Radius, mass, 1/mass, moment of inertia, 1/inertia.
   double properties[5];
+  /// \brief Values that travel with the grain for its user (DistributedSystem::carried()).
+  double carried[2];
   /// \brief The grain's id.
   std::int64_t id;
   /// \brief 1 for a fixed grain.

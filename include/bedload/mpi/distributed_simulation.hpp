@@ -1,0 +1,336 @@
+#pragma once
+/// \file
+/// \brief DistributedSimulation<Model>: bedload::Simulation's coupled DEM / 1D-RANS period on a
+/// bed cut into slabs over MPI ranks. The grains are decomposed (DistributedSystem); the fluid
+/// column, one-dimensional, is solved whole on every rank from the same exact sums, so every
+/// rank holds the same column and profiles, with the same bits for any number of ranks.
+
+#include <bedload/averaging/slab_grid.hpp>
+#include <bedload/core/constants.hpp>
+#include <bedload/core/error.hpp>
+#include <bedload/core/exact_sum.hpp>
+#include <bedload/coupling/fluid_forces.hpp>
+#include <bedload/dem/bed_builder.hpp>
+#include <bedload/fluid/column.hpp>
+#include <bedload/fluid/implicit_drag.hpp>
+#include <bedload/model.hpp>
+#include <bedload/mpi/communicator.hpp>
+#include <bedload/mpi/distributed_profiles.hpp>
+#include <bedload/mpi/distributed_system.hpp>
+#include <bedload/policies.hpp>
+#include <bedload/simulation_config.hpp>
+#include <bedload/simulation_setup.hpp>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace bedload::mpi {
+
+/// \brief The coupled system of bedload::Simulation on the ranks of a Communicator.
+///
+/// One period T, as bedload::Simulation's: the DEM advances T with the fluid frozen, each owned
+/// grain feeling drag and buoyancy; each grain's drag impulse is summed (it travels with the
+/// grain when it changes rank) and handed to the fluid cells every drag_spread_interval steps;
+/// then the grains are averaged (φ for the fluid) and every rank advances the same column T.
+/// The sums over grains are exact (ExactSums), so the column, the profiles, θ and q* are the
+/// same on every rank and for any number of ranks.
+///
+/// Compared with bedload::Simulation: no turbulent fluctuations, side walls or floor (a
+/// ParameterError names the field), no size-class profiles; the per-grain sums follow the
+/// partners' ids, so the bits differ from Simulation's and the statistics agree
+/// (docs/mpi.md).
+template <class ModelT>
+class DistributedSimulation {
+  using Checked = bedload::detail::CheckedModel<ModelT>;
+
+ public:
+  /// \brief The bundle.
+  using Model = ModelT;
+  /// \brief Contact law type.
+  using ContactLawType = typename Checked::contact_law;
+  /// \brief Drag closure type.
+  using DragType = typename Checked::drag;
+  /// \brief Mixing-length type.
+  using MixingLengthType = typename Checked::mixing_length;
+  /// \brief Averaging kernel type.
+  using KernelType = typename Checked::kernel;
+
+  /// \brief Build the bed of \p config (every rank builds it, from its seed, and keeps the grains
+  /// of id ≡ rank mod ranks, which the DistributedSystem then sends to their slabs) and the
+  /// column. Collective; throws ParameterError (on every rank) for a configuration the
+  /// decomposed run does not take, or too many ranks.
+  DistributedSimulation(Communicator comm, const SimulationConfig& config)
+      : DistributedSimulation(make_share(std::move(comm), validated(config)), config) {}
+
+  /// \brief The validated configuration.
+  [[nodiscard]] const SimulationConfig& config() const noexcept { return m_config; }
+  /// \brief The decomposed grains.
+  [[nodiscard]] DistributedSystem<ContactLawType>& grains() noexcept { return m_dem; }
+  /// \brief The decomposed grains.
+  [[nodiscard]] const DistributedSystem<ContactLawType>& grains() const noexcept { return m_dem; }
+  /// \brief The fluid column (the same on every rank).
+  [[nodiscard]] const fluid::Column<MixingLengthType>& column() const noexcept { return m_column; }
+  /// \brief The averaging grid.
+  [[nodiscard]] const averaging::SlabGrid& grid() const noexcept { return m_grid; }
+  /// \brief Index of the slab that is the bottom fluid cell.
+  [[nodiscard]] std::size_t first_fluid_slab() const noexcept { return m_first_fluid_slab; }
+  /// \brief Simulated time, s.
+  [[nodiscard]] double time() const noexcept { return m_dem.time(); }
+  /// \brief The profiles at the end of the last period, contact stress included (every rank).
+  [[nodiscard]] const averaging::Profile& profile() const noexcept { return m_profile; }
+  /// \brief The profiles of the steps recorded by the last advance_period(samples).
+  [[nodiscard]] const std::vector<averaging::Profile>& samples() const noexcept {
+    return m_samples;
+  }
+  /// \brief Total drag impulse the grains received, N s (an exact sum over the grains).
+  [[nodiscard]] double drag_impulse_to_grains() const noexcept { return m_drag_to_grains; }
+  /// \brief Total drag impulse the fluid lost, N s.
+  [[nodiscard]] double drag_impulse_from_fluid() const noexcept { return m_drag_from_fluid; }
+
+  /// \brief Let the bed settle in still water, as bedload::Simulation::deposit() (numerical
+  /// damping, then none, each until the kinetic energy per grain is below the threshold), with
+  /// the kinetic energy summed exactly over the ranks. Collective.
+  dem::DepositionReport deposit(const dem::DepositionParameters& p = {}) {
+    require_in_range("damping", p.damping, 0.0, 1.0, Bounds::right_open);
+    require_positive("kinetic_energy_threshold", p.kinetic_energy_threshold);
+    require_positive("max_time", p.max_time);
+    require_positive("check_interval", p.check_interval);
+    const auto still = [this](dem::ParticleStore& g, std::size_t owned) {
+      typename coupling::FluidForces<DragType>::template Blocks<coupling::UniformFluid> blocks(
+          m_forces, m_dem.domain(), m_still, nullptr);
+      blocks.prepare(g);
+      blocks.apply_block(g, 0, owned);
+    };
+    m_still = coupling::UniformFluid{.surface = m_column.height()};
+    const double n_mobile = static_cast<double>(std::max<std::size_t>(1, m_dem.mobile_count()));
+    const double mass =
+        m_config.particle_density * constants::sphere_volume(0.5 * m_config.diameter);
+    const double threshold =
+        p.kinetic_energy_threshold * mass * std::max(m_config.gravity, 1e-300) * m_config.diameter;
+    const auto per_check =
+        static_cast<std::size_t>(std::max(1.0, std::ceil(p.check_interval / m_dem.time_step())));
+    dem::DepositionReport report;
+    const auto settle = [&](double& elapsed) {
+      const double start = m_dem.time();
+      do {
+        m_dem.run(per_check, still);
+        m_dem.check_state();
+        elapsed = m_dem.time() - start;
+        if (elapsed > p.max_time) {
+          throw StateError("bedload: the bed did not settle within max_time = " +
+                           bedload::detail::format_value(p.max_time) + " s");
+        }
+      } while (m_dem.kinetic_energy() / n_mobile > threshold);
+    };
+    m_dem.set_local_damping(p.damping);
+    settle(report.damped_time);
+    m_dem.set_local_damping(0.0);
+    settle(report.undamped_time);
+    report.final_kinetic_energy = m_dem.kinetic_energy() / n_mobile;
+    sample_and_update_phi();
+    return report;
+  }
+
+  /// \brief One coupling period, as bedload::Simulation::advance_period(); with \p samples > 0,
+  /// that many evenly spaced steps are sampled into samples(). Collective.
+  void advance_period(std::size_t samples = 0) {
+    const double period = m_config.coupling_period;
+    const double end = m_dem.time() + period;
+    typename coupling::FluidForces<DragType>::template Blocks<fluid::Column<MixingLengthType>>
+        blocks(m_forces, m_dem.domain(), m_column, &m_grain_drag, nullptr);
+    const auto fluid = [&blocks](dem::ParticleStore& g, std::size_t owned) {
+      blocks.prepare(g);
+      blocks.apply_block(g, 0, owned);
+    };
+    std::vector<double>& impulse = m_dem.carried(0);
+    std::fill(impulse.begin(), impulse.end(), 0.0);
+    const auto steps = static_cast<std::size_t>(std::llround(period / m_dem.time_step()));
+    const std::size_t every = samples > 0 ? std::max<std::size_t>(1, steps / samples) : 0;
+    m_samples.clear();
+    std::vector<double> cells(m_column.cells(), 0.0);
+    const auto spread = [&] {
+      const std::vector<double> add =
+          cell_impulses(m_dem, m_dem.carried(0), cells.size(), m_column.cell_size());
+      for (std::size_t c = 0; c < cells.size(); ++c)
+        cells[c] += add[c];
+      std::vector<double>& j = m_dem.carried(0);
+      std::fill(j.begin(), j.end(), 0.0);
+    };
+    double collected = 0.0;
+    const auto in_period = [&](double t) { return t + 0.5 * m_dem.time_step() < end; };
+    for (std::size_t s = 1; in_period(m_dem.time()); ++s) {
+      m_dem.step(fluid);
+      std::vector<double>& j = m_dem.carried(0);  // the grains' order may have changed
+      const double dt = m_dem.time_step();
+      for (std::size_t i = 0; i < m_dem.owned_count(); ++i)
+        j[i] += m_grain_drag[i] * dt;
+      if (every > 0 && s % every == 0 && m_samples.size() < samples)
+        m_samples.push_back(m_sampler.sample(m_dem, owned_drag(), true));
+      collected += dt;
+      if (s % m_config.drag_spread_interval == 0) spread();
+    }
+    spread();
+    double total = 0.0;
+    for (double c : cells)
+      total += c;
+    m_drag_to_grains += total;
+    sample_and_update_phi();
+    fluid::MomentumBudget budget;
+    const double area = m_config.length_x * m_config.length_y;
+    if (m_config.drag_coupling == DragCoupling::exact) {
+      std::vector<double> sink(cells.size());
+      for (std::size_t c = 0; c < cells.size(); ++c)
+        sink[c] = cells[c] / (collected * area * m_column.cell_size());
+      budget = m_column.advance(collected, m_config.fluid_time_step, sink);
+    } else {
+      std::vector<double> grain_velocity(cells.size());
+      for (std::size_t c = 0; c < cells.size(); ++c)
+        grain_velocity[c] = m_profile.velocity[m_first_fluid_slab + c].x();
+      const auto linear = fluid::yade_drag_sink(
+          std::span<const double>(m_profile.drag).subspan(m_first_fluid_slab, cells.size()),
+          m_column.velocity(), grain_velocity, m_config.fluid.density, m_config.fluid_time_step);
+      budget = m_column.advance(collected, m_config.fluid_time_step, linear.explicit_part,
+                                linear.implicit_coefficient);
+    }
+    m_drag_from_fluid += budget.drag_impulse * area;
+    for (double u : m_column.velocity()) {
+      if (!std::isfinite(u)) throw StateError("bedload: the fluid velocity is not finite");
+    }
+  }
+
+  /// \brief Advance \p duration (s) in whole periods, calling \p observer(*this) after each.
+  template <class Observer>
+  void run(double duration, Observer&& observer) {
+    const double end = time() + duration;
+    while (time() + 0.5 * m_config.coupling_period < end) {
+      advance_period();
+      observer(*this);
+    }
+  }
+
+  /// \brief q* = Σ V_p v_x,p / (l_x l_y) / √((ρ_p/ρ_f − 1) g cos α d³), summed exactly over the
+  /// ranks (the same on every rank). Collective.
+  [[nodiscard]] double transport_rate() const {
+    const dem::ParticleStore& p = m_dem.grains();
+    ExactSums flux(1);
+    for (std::size_t i = 0; i < m_dem.owned_count(); ++i)
+      flux.add(0, constants::sphere_volume(p.radius[i]) * p.velocity.x[i]);
+    const double d = m_config.diameter;
+    const double scale = std::sqrt((m_config.particle_density / m_config.fluid.density - 1.0) *
+                                   m_config.gravity * std::cos(m_config.slope) * d * d * d);
+    return m_dem.reduce(std::move(flux)).value(0) / (m_config.length_x * m_config.length_y) / scale;
+  }
+
+  /// \brief Shields number of the fluid profile, θ = τ_b/((ρ_p − ρ_f) g cos α d).
+  [[nodiscard]] double shields_number() const {
+    return fluid::shields_number(m_column.bed_shear_stress(), m_config.particle_density,
+                                 m_config.fluid.density, m_config.gravity, m_config.slope,
+                                 m_config.diameter);
+  }
+
+  /// \brief Particle-steps done so far, over all ranks.
+  [[nodiscard]] double particle_steps() const noexcept {
+    return static_cast<double>(m_dem.steps()) * static_cast<double>(m_dem.total_count());
+  }
+
+ private:
+  static const SimulationConfig& validated(const SimulationConfig& c) {
+    c.validate();
+    if (c.fluctuations != coupling::Fluctuations::none)
+      throw_parameter_error("fluctuations", static_cast<double>(c.fluctuations),
+                            "none (0): a decomposed run has no turbulent fluctuations yet");
+    if (c.side_walls != SideWalls::none)
+      throw_parameter_error("side_walls", static_cast<double>(c.side_walls),
+                            "none (0): a decomposed run is periodic in y");
+    if (c.floor != BedFloor::none)
+      throw_parameter_error("floor", static_cast<double>(c.floor),
+                            "none (0): a decomposed run has no plane floor");
+    return c;
+  }
+
+  // This rank's share of the bed and the DEM's parameters.
+  struct Share {
+    Communicator comm;
+    dem::ParticleStore grains;
+    DistributedParameters parameters;
+  };
+  static Share make_share(Communicator comm, const SimulationConfig& config) {
+    dem::ParticleStore all = bedload::detail::make_bed(config);
+    // The time step bedload::Simulation takes: the configuration's, or the lightest pair's
+    // contact time over steps_per_contact.
+    const ContactLawType law = ContactLawType::from_config(config);
+    double light = std::numeric_limits<double>::infinity(), second = light;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      if (all.fixed[i]) continue;
+      if (all.mass[i] < light) {
+        second = light;
+        light = all.mass[i];
+      } else if (all.mass[i] < second) {
+        second = all.mass[i];
+      }
+    }
+    const double pair = std::isfinite(second) ? light * second / (light + second) : light;
+    const double contact_time = law.contact_time(pair);
+    Share s{std::move(comm), {}, {}};
+    s.parameters.time_step =
+        config.time_step > 0.0 ? config.time_step : contact_time / config.steps_per_contact;
+    s.parameters.skin = config.resolved_skin();
+    bedload::detail::check_time_step(config, contact_time, s.parameters.time_step);
+    const auto ranks = static_cast<std::int64_t>(s.comm.size());
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      if (all.id[i] % ranks == s.comm.rank())
+        append_record(s.grains, to_record(all, i, Vec3::Zero()));
+    }
+    return s;
+  }
+
+  DistributedSimulation(Share share, const SimulationConfig& config)
+      : m_config(config),
+        m_dem(std::move(share.comm), std::move(share.grains),
+              dem::Domain(config.length_x, config.length_y, config.slope, config.gravity),
+              ContactLawType::from_config(config), share.parameters),
+        m_column(bedload::detail::column_parameters(config), MixingLengthType::from_config(config)),
+        m_forces(DragType::from_config(config),
+                 {.fluid = config.fluid, .cell_velocity = config.cell_velocity != 0}),
+        m_grid(bedload::detail::make_grid(config, KernelType::from_config(config))),
+        m_sampler(m_grid, config.length_x * config.length_y, KernelType::from_config(config),
+                  true) {
+    // As bedload::Simulation: the column sees no grains (φ = 0) until deposit() or the end of
+    // the first period samples them.
+    m_first_fluid_slab = static_cast<std::size_t>(std::llround(-m_grid.bottom() / m_grid.dz()));
+  }
+
+  // The owned grains' drags of the last step (the fluid forces write one per local entry).
+  [[nodiscard]] std::span<const double> owned_drag() const noexcept {
+    if (m_grain_drag.size() < m_dem.owned_count()) return {};
+    return std::span<const double>(m_grain_drag).first(m_dem.owned_count());
+  }
+
+  void sample_and_update_phi() {
+    m_profile = m_sampler.sample(m_dem, owned_drag(), true);
+    std::vector<double> phi(m_column.cells());
+    for (std::size_t c = 0; c < phi.size(); ++c)
+      phi[c] = m_profile.phi[m_first_fluid_slab + c];
+    m_column.set_solid_fraction(phi);
+  }
+
+  SimulationConfig m_config;
+  DistributedSystem<ContactLawType> m_dem;
+  fluid::Column<MixingLengthType> m_column;
+  coupling::FluidForces<DragType> m_forces;
+  coupling::UniformFluid m_still{};
+  averaging::SlabGrid m_grid;
+  DistributedSampler<KernelType> m_sampler;
+  averaging::Profile m_profile;
+  std::vector<averaging::Profile> m_samples;
+  std::vector<double> m_grain_drag;
+  std::size_t m_first_fluid_slab = 0;
+  double m_drag_to_grains = 0.0;
+  double m_drag_from_fluid = 0.0;
+};
+
+}  // namespace bedload::mpi
