@@ -23,6 +23,11 @@ target_link_libraries(bedload_rheometer_core
 set_target_properties(bedload_rheometer_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 bedload_add_example(bedload_rheometer bedload_rheometer.cpp)
 target_link_libraries(bedload_rheometer PRIVATE bedload_rheometer_core)
+if(BEDLOAD_USES_MPI)  # started by mpirun or srun, it decomposes the bed over the ranks
+  target_sources(bedload_rheometer PRIVATE rheometer_mpi.cpp)
+  target_link_libraries(bedload_rheometer PRIVATE bedload::mpi)
+  target_compile_definitions(bedload_rheometer PRIVATE BEDLOAD_RHEOMETER_MPI=1)
+endif()
 bedload_add_example(bedload_fit bedload_fit.cpp)
 
 # The Python module: on when pybind11 and the Python headers are found.

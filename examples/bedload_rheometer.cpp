@@ -14,12 +14,20 @@
 // "running" until it is), VTK XML snapshots (vtk/*.vtp, vtk/particles.pvd) and fluid_column.csv
 // with --vtk-every, and checkpoints with --checkpoint-every. examples/plot_results.py draws the
 // figures. The exit statuses are rheometer_options.hpp's ExitStatus (docs/simulation.md).
+// Started by mpirun or srun (and built with MPI), it runs one case decomposed over the ranks.
 #include <csignal>
 #include <iostream>
 
 #include "rheometer_run.hpp"
+#if defined(BEDLOAD_RHEOMETER_MPI)
+#include "rheometer_mpi.hpp"
+#endif
 
 int main(int argc, char** argv) {
+#if defined(BEDLOAD_RHEOMETER_MPI)
+  // Under mpirun or srun: the run decomposed over the ranks (docs/mpi.md).
+  if (bedload_rheometer_mpi::launched_by_mpi()) return bedload_rheometer_mpi::run(argc, argv);
+#endif
   std::signal(SIGINT, bedload_rheometer_on_stop_signal);
   std::signal(SIGTERM, bedload_rheometer_on_stop_signal);
   return bedload_rheometer_run::run_rheometer(argc, argv, std::cout, std::cerr);

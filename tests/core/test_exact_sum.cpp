@@ -79,3 +79,20 @@ TEST_CASE("exact sums keep what double sums lose, down to subnormals") {
   c.set_digits(sum);
   REQUIRE(c.value(0) == -1.75);
 }
+
+TEST_CASE("exact sums over a window drop the bits below it alike in any order") {
+  // A window from 2^-40 with 4 digits: terms down to 2^-40 are kept exactly, smaller bits are
+  // dropped (truncated toward zero), and a sum past the window's top (2^40 here, one digit
+  // kept for carries) is NaN.
+  ExactSums a(2, -40, 4), b(2, -40, 4);
+  const double terms[] = {1.0, 0x1p-40, 0x1p-41, -0x1.8p-40, 3.0 + 0x1p-45};
+  for (double t : terms)
+    a.add(0, t);
+  for (int i = 4; i >= 0; --i)
+    b.add(0, terms[i]);
+  REQUIRE(a.value(0) == b.value(0));
+  // 1 + 2^-40 + 0 (dropped) − 2^-40 (−1.5 × 2^-40 truncated toward zero) + 3 (2^-45 dropped).
+  REQUIRE(a.value(0) == 4.0);
+  a.add(1, 0x1p50);
+  REQUIRE(std::isnan(a.value(1)));
+}

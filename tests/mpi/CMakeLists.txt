@@ -30,3 +30,24 @@ add_test(NAME mpi_rank_failure_stops_all
           ${bedload_mpiexec} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:mpi_failure_probe>)
 set_tests_properties(mpi_rank_failure_stops_all PROPERTIES TIMEOUT 60
   ENVIRONMENT "${bedload_mpi_environment}")
+
+# The program: mpiexec -n 1, 2, 3 bedload_rheometer write the same profiles, timeseries and fits;
+# a flag the decomposed run does not take exits 2 naming it.
+if(BEDLOAD_BUILD_EXAMPLES)  # the target is defined later, in examples/
+  string(REPLACE ";" " " bedload_mpiexec_line "${bedload_mpiexec}")
+  add_test(NAME mpi_rheometer_same_outputs_on_1_2_3_ranks
+    COMMAND ${CMAKE_COMMAND} "-DMPIEXEC=${bedload_mpiexec_line}"
+            -DPROGRAM=$<TARGET_FILE:bedload_rheometer> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/rheometer
+            "-DARGS=--preset quick --spinup 0.1 --duration 0.2 --max-steady-wait 0"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_rheometer_ranks.cmake)
+  set_tests_properties(mpi_rheometer_same_outputs_on_1_2_3_ranks PROPERTIES TIMEOUT 600
+    ENVIRONMENT "${bedload_mpi_environment}")
+  add_test(NAME mpi_rheometer_refuses_vtk
+    COMMAND ${CMAKE_COMMAND} -DEXIT=2 "-DMATCH=--vtk-every.*decomposed run"
+            -DCLEAN=${CMAKE_CURRENT_BINARY_DIR}/refused
+            -P ${PROJECT_SOURCE_DIR}/tests/support/check_run.cmake --
+            ${bedload_mpiexec} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:bedload_rheometer>
+            --preset quick --vtk-every 0.1 --out ${CMAKE_CURRENT_BINARY_DIR}/refused)
+  set_tests_properties(mpi_rheometer_refuses_vtk PROPERTIES TIMEOUT 120
+    ENVIRONMENT "${bedload_mpi_environment}")
+endif()

@@ -66,7 +66,8 @@ class DistributedSampler {
     }
     // 1. Centres, volume, volume × velocity and volume × drag per unit volume.
     enum { centres, volume, vx, vy, vz, drag, first_fields };
-    ExactSums first(first_fields * n);
+    ExactSums& first = m_first;
+    first.reset(first_fields * n);
     for (std::size_t i = 0; i < owned; ++i) {
       if (g.fixed[i] && !m_include_fixed) continue;
       const double z = g.position.z[i];
@@ -82,7 +83,7 @@ class DistributedSampler {
         first.add(first_fields * k + drag, w * f);
       });
     }
-    first = system.reduce(std::move(first));
+    system.reduce(first);
     averaging::Profile out(n);
     for (std::size_t k = 0; k < n; ++k) {
       out.centres[k] = first.value(first_fields * k + centres);
@@ -96,7 +97,8 @@ class DistributedSampler {
     // 2. Fluctuations about the mean velocity at each grain's height, the kinetic stress and the
     // contact stress: 9 + 9 + 9 sums per slab.
     constexpr std::size_t second_fields = 27;
-    ExactSums second(second_fields * n);
+    ExactSums& second = m_second;
+    second.reset(second_fields * n);
     for (std::size_t i = 0; i < owned; ++i) {
       if (g.fixed[i] && !m_include_fixed) continue;
       const double z = g.position.z[i];
@@ -118,7 +120,7 @@ class DistributedSampler {
             add_contact(g, a, b, branch, force, second);
           });
     }
-    second = system.reduce(std::move(second));
+    system.reduce(second);
     for (std::size_t k = 0; k < n; ++k) {
       for (int a = 0; a < 9; ++a) {
         const std::size_t at = second_fields * k + static_cast<std::size_t>(a);
@@ -191,6 +193,11 @@ class DistributedSampler {
   double m_area;
   Kernel m_kernel;
   bool m_include_fixed;
+  // The sums, kept from sample to sample (their memory with them). Their window, 2⁻²⁰⁰ to
+  // 2¹²⁰, holds every volume (m³), velocity product and stress (Pa) a bed has by far; a term's
+  // bits below 2⁻²⁰⁰ (1e-60) are dropped, alike in any order.
+  mutable ExactSums m_first{0, -200, 10};
+  mutable ExactSums m_second{0, -200, 10};
 };
 
 /// \brief The drag impulse each fluid cell of height \p dz (\p cells of them, from z = 0) hands
@@ -202,7 +209,7 @@ template <class Law>
 std::vector<double> cell_impulses(const DistributedSystem<Law>& system,
                                   std::span<const double> impulse, std::size_t cells, double dz) {
   const dem::ParticleStore& g = system.grains();
-  ExactSums sums(cells);
+  ExactSums sums(cells, -200, 10);  // impulses of N s: see DistributedSampler's window
   for (std::size_t i = 0; i < system.owned_count(); ++i) {
     if (impulse[i] == 0.0) continue;
     const double z = g.position.z[i];
@@ -220,7 +227,7 @@ std::vector<double> cell_impulses(const DistributedSystem<Law>& system,
     }
     sums.add(last, (constants::sphere_volume(r) - below) * scale);
   }
-  sums = system.reduce(std::move(sums));
+  system.reduce(sums);
   std::vector<double> out(cells);
   for (std::size_t c = 0; c < cells; ++c)
     out[c] = sums.value(c);

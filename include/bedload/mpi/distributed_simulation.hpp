@@ -74,6 +74,8 @@ class DistributedSimulation {
   [[nodiscard]] const DistributedSystem<ContactLawType>& grains() const noexcept { return m_dem; }
   /// \brief The fluid column (the same on every rank).
   [[nodiscard]] const fluid::Column<MixingLengthType>& column() const noexcept { return m_column; }
+  /// \brief The fluid column; a change must be made alike on every rank.
+  [[nodiscard]] fluid::Column<MixingLengthType>& column() noexcept { return m_column; }
   /// \brief The averaging grid.
   [[nodiscard]] const averaging::SlabGrid& grid() const noexcept { return m_grid; }
   /// \brief Index of the slab that is the bottom fluid cell.
@@ -222,7 +224,8 @@ class DistributedSimulation {
     const double d = m_config.diameter;
     const double scale = std::sqrt((m_config.particle_density / m_config.fluid.density - 1.0) *
                                    m_config.gravity * std::cos(m_config.slope) * d * d * d);
-    return m_dem.reduce(std::move(flux)).value(0) / (m_config.length_x * m_config.length_y) / scale;
+    m_dem.reduce(flux);
+    return flux.value(0) / (m_config.length_x * m_config.length_y) / scale;
   }
 
   /// \brief Shields number of the fluid profile, θ = τ_b/((ρ_p − ρ_f) g cos α d).

@@ -337,17 +337,16 @@ class DistributedSystem {
                         p.angular_velocity.z[i] * p.angular_velocity.z[i];
       e.add(0, 0.5 * (p.mass[i] * v2 + p.inertia[i] * w2));
     }
-    return reduce(e).value(0);
+    reduce(e);
+    return e.value(0);
   }
 
-  /// \brief The exact sums \p local of every rank, added (integers: exact in any order), on
-  /// every rank. Collective.
-  [[nodiscard]] ExactSums reduce(ExactSums local) const {
-    std::vector<std::int64_t> digits = local.digits();
+  /// \brief Replace the exact sums \p sums with their sum over the ranks, on every rank (added
+  /// as integers: exact in any order). Collective.
+  void reduce(ExactSums& sums) const {
+    std::vector<std::int64_t> digits = std::move(sums.digits());
     m_comm.sum_integers(digits);
-    ExactSums all;
-    all.set_digits(std::move(digits));
-    return all;
+    sums.set_digits(std::move(digits));
   }
 
   /// \brief Number of mobile grains on all ranks. Collective.
