@@ -34,3 +34,9 @@ if(TARGET bedload_python)
     PRIVATE BEDLOAD_PYTHON_MODULE_DIR="$<TARGET_FILE_DIR:bedload_python>")
   add_dependencies(bench_python bedload_python)
 endif()
+
+# The decomposed run's weak scaling and exchange cost, under mpiexec (docs/performance.md).
+if(BEDLOAD_USES_MPI)
+  add_executable(bench_mpi bench_mpi.cpp)
+  target_link_libraries(bench_mpi PRIVATE benchmark::benchmark bedload_project_options bedload::mpi)
+endif()

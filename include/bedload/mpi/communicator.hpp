@@ -69,7 +69,9 @@ class Communicator {
     detail::check(MPI_Comm_rank(m_comm, &m_rank), "MPI_Comm_rank");
     detail::check(MPI_Comm_size(m_comm, &m_size), "MPI_Comm_size");
   }
+  /// \brief Another duplicate of \p other's communicator (collective over it).
   Communicator(const Communicator& other) : Communicator(other.m_comm) {}
+  /// \brief Take another duplicate of \p other's communicator (collective over it).
   Communicator& operator=(const Communicator& other) {
     if (this != &other) {
       Communicator copy(other);
@@ -77,10 +79,12 @@ class Communicator {
     }
     return *this;
   }
+  /// \brief Take \p other's duplicate (\p other is left without one).
   Communicator(Communicator&& other) noexcept
       : m_comm(std::exchange(other.m_comm, MPI_COMM_NULL)),
         m_rank(other.m_rank),
         m_size(other.m_size) {}
+  /// \brief Exchange the duplicates of this and \p other.
   Communicator& operator=(Communicator&& other) noexcept {
     swap(other);
     return *this;

@@ -230,10 +230,14 @@ class DistributedSystem {
     dem::kick_rows(m_p, m_dt, 0, m_owned);
     dem::drift_rows(m_p, m_dt, 0, m_owned);
     m_forces_valid = false;
-    if (m_comm.any(moved_beyond_skin())) {
+    const auto start = std::chrono::steady_clock::now();
+    const bool due = m_comm.any(moved_beyond_skin());
+    if (due) {
       rebuild(Build::step);
     } else {
       exchange_ghost_state();
+      m_timings.exchange +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
     evaluate_forces(external);
     dem::kick_rows(m_p, m_dt, 0, m_owned);
@@ -284,6 +288,26 @@ class DistributedSystem {
   [[nodiscard]] double ghost_range() const noexcept { return m_ghost_range; }
   /// \brief Number of listed pairs this rank computes.
   [[nodiscard]] std::size_t pair_count() const noexcept { return m_pairs.size(); }
+  /// \brief Where this rank's time went, s: the ghosts' exchange of the steps without a list
+  /// build (with the collective skin test), the list builds (wrap, migration, ghosts, pairs)
+  /// and the force evaluations.
+  struct Timings {
+    /// \brief Ghost exchange and the skin test's collective.
+    double exchange = 0.0;
+    /// \brief List builds with their migrations.
+    double layout = 0.0;
+    /// \brief Force evaluations (pairs, sums, weight, external force).
+    double forces = 0.0;
+  };
+  /// \brief This rank's timings since construction or reset_timings().
+  [[nodiscard]] const Timings& timings() const noexcept { return m_timings; }
+  /// \brief Start the timings again.
+  void reset_timings() noexcept { m_timings = {}; }
+  /// \brief Bytes this rank sends per step to refresh its neighbours' ghosts.
+  [[nodiscard]] std::size_t ghost_bytes_per_step() const noexcept {
+    return (m_send[0].size() + m_send[1].size()) * sizeof(GhostState);
+  }
+
   /// \brief Mark the forces stale, after the caller changed the owned grains' state.
   void invalidate_forces() noexcept { m_forces_valid = false; }
   /// \brief Change the numerical damping λ ∈ [0, 1) (the same on every rank).
@@ -654,7 +678,7 @@ class DistributedSystem {
     list_pairs(kind == Build::restore ? 2.0 * m_skin : m_skin, carried);
     m_forces_valid = kind == Build::restore && m_forces_valid;
     ++m_builds;
-    m_layout_seconds +=
+    m_timings.layout +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
@@ -1086,8 +1110,10 @@ class DistributedSystem {
     }
     m_contacts = contacts;
     m_forces_valid = true;
-    m_force_seconds +=
+    const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    m_force_seconds += seconds;
+    m_timings.forces += seconds;
   }
 
   Communicator m_comm;
@@ -1126,7 +1152,7 @@ class DistributedSystem {
   std::size_t m_contacts = 0;
   bool m_forces_valid = false;
   double m_force_seconds = 0.0;
-  double m_layout_seconds = 0.0;
+  Timings m_timings;
 };
 
 }  // namespace bedload::mpi

@@ -1,0 +1,112 @@
+// The decomposed coupled run under mpiexec: weak scaling (the bed grows with the ranks, one
+// slab of 12 d per rank) and the cost of the ghost exchange against the step. Every rank runs
+// every benchmark for a fixed number of iterations (they are collective); rank 0 reports.
+//
+//   mpiexec -n 2 --bind-to core build/release/benchmarks/bench_mpi
+#include <mpi.h>
+
+#include <benchmark/benchmark.h>
+
+#include <bedload/bedload.hpp>
+#include <bedload/mpi/distributed_simulation.hpp>
+#include <memory>
+
+namespace {
+
+using Decomposed = bedload::mpi::DistributedSimulation<bedload::PaperModel>;
+
+// The quick bed's depth and grains per area, 12 d long per rank and 12 d wide.
+bedload::SimulationConfig weak_config(int ranks) {
+  bedload::SimulationConfig c;
+  const double d = c.diameter;
+  c.length_x = 12.0 * d * ranks;
+  c.length_y = 12.0 * d;
+  c.layers = 4;
+  c.water_depth = 6;
+  c.slope = 0.1;
+  return c;
+}
+
+// One coupling period per iteration on a deposited bed; counters: particle-steps per second
+// (all ranks), the share of the ranks' time spent exchanging ghosts (and in the skin test's
+// collective) and building lists, ghosts per owned grain and ghost bytes sent per step.
+void decomposed_period(benchmark::State& state) {
+  int ranks = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  Decomposed sim(bedload::mpi::Communicator(MPI_COMM_WORLD), weak_config(ranks));
+  bedload::dem::DepositionParameters settle;
+  settle.kinetic_energy_threshold = 1e-2;
+  sim.deposit(settle);
+  for (int k = 0; k < 20; ++k)  // the flow starts
+    sim.advance_period();
+  auto& g = sim.grains();
+  g.reset_timings();
+  const std::size_t steps0 = g.steps();
+  const auto start = std::chrono::steady_clock::now();
+  for (auto _ : state)
+    sim.advance_period();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double steps = static_cast<double>(g.steps() - steps0);
+  const auto& t = g.timings();
+  const double mine[4] = {t.exchange, t.layout, static_cast<double>(g.ghost_count()),
+                          static_cast<double>(g.ghost_bytes_per_step())};
+  double sums[4] = {0, 0, 0, 0};
+  MPI_Allreduce(mine, sums, 4, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  state.SetItemsProcessed(static_cast<std::int64_t>(steps * static_cast<double>(g.total_count())));
+  state.counters["ranks"] = ranks;
+  state.counters["grains"] = static_cast<double>(g.total_count());
+  state.counters["exchange_share"] = sums[0] / (ranks * wall);
+  state.counters["build_share"] = sums[1] / (ranks * wall);
+  state.counters["ghosts_per_grain"] = sums[2] / static_cast<double>(g.total_count());
+  state.counters["ghost_bytes_per_step"] = sums[3];
+  state.counters["seconds_per_step"] = wall / steps;
+}
+BENCHMARK(decomposed_period)->Iterations(40)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same bed and protocol with bedload::Simulation (the shared-memory engine), for the
+// decomposed engine's cost per grain on one rank; registered when there is one rank.
+void shared_memory_period(benchmark::State& state) {
+  bedload::Simulation<bedload::PaperModel> sim(weak_config(1));
+  bedload::dem::DepositionParameters settle;
+  settle.kinetic_energy_threshold = 1e-2;
+  sim.deposit(settle);
+  for (int k = 0; k < 20; ++k)
+    sim.advance_period();
+  const std::size_t steps0 = sim.grains().steps();
+  for (auto _ : state)
+    sim.advance_period();
+  state.SetItemsProcessed(
+      static_cast<std::int64_t>(static_cast<double>(sim.grains().steps() - steps0) *
+                                static_cast<double>(sim.grains().particles().size())));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  int ranks = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  if (ranks == 1) {
+    benchmark::RegisterBenchmark("shared_memory_period", shared_memory_period)
+        ->Iterations(40)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
+  benchmark::Initialize(&argc, argv);
+  // Every rank runs the benchmarks; rank 0 reports.
+  struct Quiet : benchmark::BenchmarkReporter {
+    bool ReportContext(const Context&) override { return true; }
+    void ReportRuns(const std::vector<Run>&) override {}
+  } quiet;
+  if (rank == 0) {
+    benchmark::RunSpecifiedBenchmarks();
+  } else {
+    benchmark::RunSpecifiedBenchmarks(&quiet);
+  }
+  benchmark::Shutdown();
+  MPI_Finalize();
+  return 0;
+}
