@@ -101,33 +101,9 @@ class Decomposed {
   [[nodiscard]] const auto& column() const noexcept { return m_sim.column(); }
   [[nodiscard]] auto& column() noexcept { return m_sim.column(); }
   [[nodiscard]] bedload::analysis::RheologySettings rheology_settings() const {
-    const auto& c = m_sim.config();
-    bedload::analysis::RheologySettings s;
-    s.diameter = c.diameter;
-    s.particle_density = c.particle_density;
-    s.fluid_density = c.fluid.density;
-    s.gravity = c.gravity;
-    s.slope = c.slope;
-    s.fluid_bottom = 0.0;
-    s.surface_height = c.surface_height();
-    return s;
+    return m_sim.rheology_settings();
   }
-  // The fluid on the averaging grid, as bedload::Simulation::fluid_profile().
-  [[nodiscard]] std::vector<double> fluid_profile() const {
-    const auto& grid = m_sim.grid();
-    const auto& column = m_sim.column();
-    const std::size_t n = grid.size();
-    std::vector<double> f(3 * n, 0.0);
-    for (std::size_t k = 0; k < n; ++k) {
-      const double z = grid.centre(k);
-      if (z < 0.0 || z > column.height()) continue;
-      const std::size_t cell = k - m_sim.first_fluid_slab();
-      f[k] = column.velocity_at(z);
-      f[n + k] = 0.5 * (column.viscous_stress(cell) + column.viscous_stress(cell + 1));
-      f[2 * n + k] = 0.5 * (column.reynolds_stress(cell) + column.reynolds_stress(cell + 1));
-    }
-    return f;
-  }
+  [[nodiscard]] std::vector<double> fluid_profile() const { return m_sim.fluid_profile(); }
 
   bedload::dem::DepositionReport deposit(const bedload::dem::DepositionParameters& how) {
     auto report = m_sim.deposit(how);

@@ -330,31 +330,13 @@ class Simulation {
   /// viscous and the Reynolds stress (each the mean of the slab's two faces), all 0 outside
   /// the fluid (below the wall, above the free surface).
   [[nodiscard]] std::vector<double> fluid_profile() const {
-    const std::size_t n = m_grid.size();
-    std::vector<double> f(3 * n, 0.0);
-    for (std::size_t k = 0; k < n; ++k) {
-      const double z = m_grid.centre(k);
-      if (z < 0.0 || z > m_column.height()) continue;
-      const std::size_t cell = k - m_first_fluid_slab;
-      f[k] = m_column.velocity_at(z);
-      f[n + k] = 0.5 * (m_column.viscous_stress(cell) + m_column.viscous_stress(cell + 1));
-      f[2 * n + k] = 0.5 * (m_column.reynolds_stress(cell) + m_column.reynolds_stress(cell + 1));
-    }
-    return f;
+    return detail::fluid_on_grid(m_column, m_grid, m_first_fluid_slab);
   }
 
   /// \brief What analysis::analyse needs to know of this run: d, the densities, g, the slope,
   /// the wall at z = 0 and the free surface; the analysis' own choices keep their defaults.
   [[nodiscard]] analysis::RheologySettings rheology_settings() const {
-    analysis::RheologySettings s;
-    s.diameter = m_mixture_diameter;
-    s.particle_density = m_config.particle_density;
-    s.fluid_density = m_config.fluid.density;
-    s.gravity = m_config.gravity;
-    s.slope = m_config.slope;
-    s.fluid_bottom = 0.0;
-    s.surface_height = m_config.surface_height();
-    return s;
+    return detail::rheology_settings(m_config, m_mixture_diameter);
   }
 
   /// \brief The grain speed limit of the watchdog: 10 √(2 g H), H the height of the averaging

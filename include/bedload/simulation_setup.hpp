@@ -3,6 +3,7 @@
 /// \brief What a Simulation builds from its configuration: the bed, the DEM's and the fluid
 /// column's parameters.
 
+#include <bedload/analysis/rheology.hpp>
 #include <bedload/averaging/slab_grid.hpp>
 #include <bedload/dem/bed_builder.hpp>
 #include <bedload/dem/particle_store.hpp>
@@ -12,6 +13,7 @@
 #include <bedload/simulation_config.hpp>
 #include <cmath>
 #include <cstddef>
+#include <vector>
 
 namespace bedload::detail {
 
@@ -100,6 +102,40 @@ inline void check_time_step(const SimulationConfig& c, double contact_time, doub
     throw_parameter_error("coupling_period", c.coupling_period,
                           ">= the DEM time step " + format_value(dt) + " s");
   }
+}
+
+/// \brief The fluid \p column on the averaging \p grid (its bottom cell is slab
+/// \p first_fluid_slab): three blocks of grid.size() values, per slab the fluid velocity at its
+/// centre, then the viscous and the Reynolds stress (each the mean of the slab's two faces), all
+/// 0 outside the fluid.
+template <class Column>
+std::vector<double> fluid_on_grid(const Column& column, const averaging::SlabGrid& grid,
+                                  std::size_t first_fluid_slab) {
+  const std::size_t n = grid.size();
+  std::vector<double> f(3 * n, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double z = grid.centre(k);
+    if (z < 0.0 || z > column.height()) continue;
+    const std::size_t cell = k - first_fluid_slab;
+    f[k] = column.velocity_at(z);
+    f[n + k] = 0.5 * (column.viscous_stress(cell) + column.viscous_stress(cell + 1));
+    f[2 * n + k] = 0.5 * (column.reynolds_stress(cell) + column.reynolds_stress(cell + 1));
+  }
+  return f;
+}
+
+/// \brief What analysis::analyse needs to know of a run of \p c whose grains have the diameter
+/// \p diameter: the densities, g, the slope, the wall at z = 0 and the free surface.
+inline analysis::RheologySettings rheology_settings(const SimulationConfig& c, double diameter) {
+  analysis::RheologySettings s;
+  s.diameter = diameter;
+  s.particle_density = c.particle_density;
+  s.fluid_density = c.fluid.density;
+  s.gravity = c.gravity;
+  s.slope = c.slope;
+  s.fluid_bottom = 0.0;
+  s.surface_height = c.surface_height();
+  return s;
 }
 
 }  // namespace bedload::detail

@@ -78,6 +78,19 @@ struct Profile {
   [[nodiscard]] double shear_stress(std::size_t k) const { return stress(k)(0, 2); }
 };
 
+/// \brief The mean grain velocity of \p p (on \p grid) at height \p z: linear between the slab
+/// centres, the end slabs' below the first centre and above the last.
+[[nodiscard]] inline Vec3 mean_velocity_at(const SlabGrid& grid, const Profile& p,
+                                           double z) noexcept {
+  const std::size_t n = grid.size();
+  const double s = (z - grid.bottom()) / grid.dz() - 0.5;
+  if (s <= 0.0 || n == 1) return p.velocity[0];
+  const auto k = static_cast<std::size_t>(s);
+  if (k + 1 >= n) return p.velocity[n - 1];
+  const double t = s - static_cast<double>(k);
+  return (1.0 - t) * p.velocity[k] + t * p.velocity[k + 1];
+}
+
 /// \brief How a contact's f b is shared among the slabs.
 enum class ContactSharing {
   /// \brief In proportion to the length of the branch vector inside each slab (the classic
@@ -328,13 +341,7 @@ class ProfileSampler {
   }
 
   [[nodiscard]] Vec3 mean_velocity_at(const Profile& p, double z) const noexcept {
-    const std::size_t n = m_grid.size();
-    const double s = (z - m_grid.bottom()) / m_grid.dz() - 0.5;
-    if (s <= 0.0 || n == 1) return p.velocity[0];
-    const auto k = static_cast<std::size_t>(s);
-    if (k + 1 >= n) return p.velocity[n - 1];
-    const double t = s - static_cast<double>(k);
-    return (1.0 - t) * p.velocity[k] + t * p.velocity[k + 1];
+    return averaging::mean_velocity_at(m_grid, p, z);
   }
 
   // Nodes and weights of the 8-point Gauss–Legendre rule on [0, 1].

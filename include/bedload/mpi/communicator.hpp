@@ -49,6 +49,18 @@ inline int byte_count(std::size_t bytes) {
   return static_cast<int>(bytes);
 }
 
+// Where each rank's part of \p counts bytes starts when they are laid one after the other;
+// \p total receives the sum.
+inline std::vector<int> offsets_of(const std::vector<int>& counts, std::size_t& total) {
+  std::vector<int> at(counts.size(), 0);
+  total = 0;
+  for (std::size_t r = 0; r < counts.size(); ++r) {
+    at[r] = byte_count(total);
+    total += static_cast<std::size_t>(counts[r]);
+  }
+  return at;
+}
+
 }  // namespace detail
 
 /// \brief A duplicate of the user's communicator, with errors returned (and thrown as
@@ -149,12 +161,8 @@ class Communicator {
   [[nodiscard]] std::vector<T> all_gather_v(const std::vector<T>& values) const {
     static_assert(std::is_trivially_copyable_v<T>);
     const std::vector<int> counts = all_gather(detail::byte_count(values.size() * sizeof(T)));
-    std::vector<int> displacements(counts.size(), 0);
     std::size_t total = 0;
-    for (std::size_t r = 0; r < counts.size(); ++r) {
-      displacements[r] = detail::byte_count(total);
-      total += static_cast<std::size_t>(counts[r]);
-    }
+    const std::vector<int> displacements = detail::offsets_of(counts, total);
     std::vector<T> out(total / sizeof(T));
     detail::check(MPI_Allgatherv(values.data(), counts[static_cast<std::size_t>(m_rank)], MPI_BYTE,
                                  out.data(), counts.data(), displacements.data(), MPI_BYTE, m_comm),
@@ -168,12 +176,8 @@ class Communicator {
   [[nodiscard]] std::vector<T> gather_v(const std::vector<T>& values, int root = 0) const {
     static_assert(std::is_trivially_copyable_v<T>);
     const std::vector<int> counts = all_gather(detail::byte_count(values.size() * sizeof(T)));
-    std::vector<int> displacements(counts.size(), 0);
     std::size_t total = 0;
-    for (std::size_t r = 0; r < counts.size(); ++r) {
-      displacements[r] = detail::byte_count(total);
-      total += static_cast<std::size_t>(counts[r]);
-    }
+    const std::vector<int> displacements = detail::offsets_of(counts, total);
     std::vector<T> out(m_rank == root ? total / sizeof(T) : 0);
     detail::check(
         MPI_Gatherv(values.data(), counts[static_cast<std::size_t>(m_rank)], MPI_BYTE, out.data(),

@@ -103,7 +103,7 @@ class DistributedSampler {
       if (g.fixed[i] && !m_include_fixed) continue;
       const double z = g.position.z[i];
       const double r = g.radius[i];
-      const Vec3 vp = g.velocity[i] - mean_velocity_at(out, z);
+      const Vec3 vp = g.velocity[i] - averaging::mean_velocity_at(m_grid, out, z);
       const averaging::Tensor vv = vp * vp.transpose();
       const double scale = g.mass[i] / (constants::sphere_volume(r) * slab_volume);
       for_slabs(z, r, [&](std::size_t k, double w) {
@@ -143,17 +143,6 @@ class DistributedSampler {
       const double w = m_kernel.volume(z, r, m_grid.lower(k), m_grid.lower(k) + m_grid.dz());
       if (w != 0.0) visit(k, w);
     }
-  }
-
-  // The mean velocity at height z, linear between slab centres (as ProfileSampler).
-  [[nodiscard]] Vec3 mean_velocity_at(const averaging::Profile& p, double z) const noexcept {
-    const std::size_t n = m_grid.size();
-    const double s = (z - m_grid.bottom()) / m_grid.dz() - 0.5;
-    if (s <= 0.0 || n == 1) return p.velocity[0];
-    const auto k = static_cast<std::size_t>(s);
-    if (k + 1 >= n) return p.velocity[n - 1];
-    const double t = s - static_cast<double>(k);
-    return (1.0 - t) * p.velocity[k] + t * p.velocity[k + 1];
   }
 
   // A contact's −f ⊗ b / V_slab, shared among the slabs by the 8-point Gauss–Legendre average

@@ -235,6 +235,16 @@ class DistributedSimulation {
                                  m_config.diameter);
   }
 
+  /// \brief The fluid column on the averaging grid, as bedload::Simulation::fluid_profile().
+  [[nodiscard]] std::vector<double> fluid_profile() const {
+    return bedload::detail::fluid_on_grid(m_column, m_grid, m_first_fluid_slab);
+  }
+
+  /// \brief What analysis::analyse needs to know of this run.
+  [[nodiscard]] analysis::RheologySettings rheology_settings() const {
+    return bedload::detail::rheology_settings(m_config, m_config.diameter);
+  }
+
   /// \brief Particle-steps done so far, over all ranks.
   [[nodiscard]] double particle_steps() const noexcept {
     return static_cast<double>(m_dem.steps()) * static_cast<double>(m_dem.total_count());

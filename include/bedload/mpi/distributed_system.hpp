@@ -86,18 +86,10 @@ class DistributedSystem {
   DistributedSystem(Communicator comm, dem::ParticleStore grains, const dem::Domain& domain,
                     const Law& law, const DistributedParameters& parameters)
       : m_comm(std::move(comm)),
-        m_domain(domain),
+        m_domain(checked(domain, parameters)),
         m_law(law),
         m_parameters(parameters),
         m_decomposition(1.0, 1, 1.0) {
-    require_positive("time_step", parameters.time_step);
-    require_non_negative("skin", parameters.skin);
-    require_in_range("local_damping", parameters.local_damping, 0.0, 1.0, Bounds::right_open);
-    if (!domain.periodic_y()) {
-      throw ParameterError("side_walls", "walls",
-                           "none: a decomposed run is periodic in y (the side walls are planes "
-                           "of dem::System alone)");
-    }
     m_dt = parameters.time_step;
     m_p = std::move(grains);
     m_owned = m_p.size();
@@ -143,14 +135,10 @@ class DistributedSystem {
   DistributedSystem(Communicator comm, const std::filesystem::path& path, const dem::Domain& domain,
                     const Law& law, const DistributedParameters& parameters)
       : m_comm(std::move(comm)),
-        m_domain(domain),
+        m_domain(checked(domain, parameters)),
         m_law(law),
         m_parameters(parameters),
         m_decomposition(1.0, 1, 1.0) {
-    require_positive("time_step", parameters.time_step);
-    if (!domain.periodic_y()) {
-      throw ParameterError("side_walls", "walls", "none: a decomposed run is periodic in y");
-    }
     m_dt = parameters.time_step;
     std::vector<GrainRecord> all;
     std::vector<HistoryRecord<History>> histories;
@@ -536,7 +524,20 @@ class DistributedSystem {
     m_owned = records.size();
   }
 
-  // ---- Checks --------------------------------------------------------------------------------
+  // ---- Checks ----
+
+  // \p domain, after the checks of it and of \p parameters that need no grains.
+  static const dem::Domain& checked(const dem::Domain& domain, const DistributedParameters& p) {
+    require_positive("time_step", p.time_step);
+    require_non_negative("skin", p.skin);
+    require_in_range("local_damping", p.local_damping, 0.0, 1.0, Bounds::right_open);
+    if (!domain.periodic_y()) {
+      throw ParameterError("side_walls", "walls",
+                           "none: a decomposed run is periodic in y (the side walls are planes "
+                           "of dem::System alone)");
+    }
+    return domain;
+  }
 
   void check_unique_ids() const {
     // Each id goes to rank id mod P, which looks for repeats among those it gets.
