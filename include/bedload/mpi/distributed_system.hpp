@@ -442,62 +442,7 @@ class DistributedSystem {
 
   void read_checkpoint(const std::filesystem::path& path, std::vector<GrainRecord>& all,
                        std::vector<HistoryRecord<History>>& histories,
-                       std::vector<double>& head) const {
-    {
-      std::ifstream probe(path, std::ios::binary);
-      char magic[8] = {};
-      std::uint32_t version = 0;
-      if (probe.read(magic, 8) && probe.read(reinterpret_cast<char*>(&version), sizeof version) &&
-          std::memcmp(magic, io::BinaryWriter::magic, 8) == 0 && version != checkpoint_version) {
-        throw Error("bedload: checkpoint '" + path.string() + "' has format version " +
-                    std::to_string(version) + ", not a decomposed run's (" +
-                    std::to_string(checkpoint_version) +
-                    "): a single-process checkpoint cannot restart a decomposed run");
-      }
-    }
-    io::BinaryReader r(path, checkpoint_version);
-    double lx = 0.0, ly = 0.0, dt = 0.0, skin = 0.0, max_radius = 0.0, time = 0.0, damping = 0.0;
-    std::uint64_t steps = 0, builds = 0, history_bytes = 0;
-    std::uint8_t valid = 0;
-    r.get(lx);
-    r.get(ly);
-    r.get(dt);
-    r.get(skin);
-    r.get(max_radius);
-    r.get(time);
-    r.get(steps);
-    r.get(builds);
-    r.get(valid);
-    r.get(damping);
-    r.get(history_bytes);
-    const auto differs = [&](const char* what, double saved, double now) {
-      if (saved != now) {
-        throw Error("bedload: checkpoint '" + path.string() + "' was written for another " + what +
-                    " (" + bedload::detail::format_value(saved) + ", this run " +
-                    bedload::detail::format_value(now) + ")");
-      }
-    };
-    differs("length_x", lx, m_domain.length_x());
-    differs("length_y", ly, m_domain.length_y());
-    differs("time_step", dt, m_dt);
-    if (m_parameters.skin > 0.0) differs("skin", skin, m_parameters.skin);
-    if (history_bytes != sizeof(History)) {
-      throw Error("bedload: checkpoint '" + path.string() +
-                  "' was written for another contact law (histories of " +
-                  std::to_string(history_bytes) + " bytes, this law's " +
-                  std::to_string(sizeof(History)) + ")");
-    }
-    r.get(all);
-    r.get_raw(histories);
-    r.finish();
-    head = {skin,
-            time,
-            static_cast<double>(steps),
-            static_cast<double>(builds),
-            static_cast<double>(valid),
-            damping,
-            max_radius};
-  }
+                       std::vector<double>& head) const;
 
   // Owned grain \p i as a record, with its reference position and carried values.
   [[nodiscard]] GrainRecord record_of(std::size_t i) const {
@@ -539,53 +484,9 @@ class DistributedSystem {
     return domain;
   }
 
-  void check_unique_ids() const {
-    // Each id goes to rank id mod P, which looks for repeats among those it gets.
-    const auto ranks = static_cast<std::size_t>(m_comm.size());
-    std::vector<std::vector<std::int64_t>> out(ranks);
-    for (std::size_t i = 0; i < m_owned; ++i) {
-      const std::int64_t id = m_p.id[i];
-      out[static_cast<std::size_t>(
-              ((id % static_cast<std::int64_t>(ranks)) + static_cast<std::int64_t>(ranks)) %
-              static_cast<std::int64_t>(ranks))]
-          .push_back(id);
-    }
-    std::vector<std::int64_t> ids;
-    for (const auto& v : m_comm.all_to_all(out))
-      ids.insert(ids.end(), v.begin(), v.end());
-    std::sort(ids.begin(), ids.end());
-    const auto repeated = std::adjacent_find(ids.begin(), ids.end());
-    const double found = repeated != ids.end() ? static_cast<double>(*repeated) : -1.0;
-    const double any = m_comm.max(found);
-    if (any >= 0.0) throw_parameter_error("id", any, "unique per grain over all ranks");
-  }
+  void check_unique_ids() const;
 
-  void check_time_step() const {
-    // The two lightest mobile grains of the whole bed: each rank's two, gathered.
-    double light[2] = {std::numeric_limits<double>::infinity(),
-                       std::numeric_limits<double>::infinity()};
-    for (std::size_t i = 0; i < m_owned; ++i) {
-      if (m_p.fixed[i]) continue;
-      const double m = m_p.mass[i];
-      if (m < light[0]) {
-        light[1] = light[0];
-        light[0] = m;
-      } else if (m < light[1]) {
-        light[1] = m;
-      }
-    }
-    std::vector<double> mine{light[0], light[1]};
-    std::vector<double> all = m_comm.all_gather_v(mine);
-    std::sort(all.begin(), all.end());
-    if (!std::isfinite(all[0])) return;  // no mobile grain
-    const double pair = std::isfinite(all[1]) ? all[0] * all[1] / (all[0] + all[1]) : all[0];
-    const double stable = m_law.max_stable_time_step(pair);
-    if (m_dt > stable) {
-      throw_parameter_error(
-          "time_step", m_dt,
-          "(0, " + bedload::detail::format_value(stable) + "] s (the contacts' stability limit)");
-    }
-  }
+  void check_time_step() const;
 
   // ---- Layout: wrap, balance, migrate, ghosts, pairs ---------------------------------------
 
@@ -648,40 +549,7 @@ class DistributedSystem {
   // Lay the grains out anew (see the class comment). \p kind: Build::first and Build::step
   // wrap the grains and take their positions as the skin test's reference; Build::restore keeps
   // both as restored and lists the pairs with two skins more.
-  void rebuild(Build kind) {
-    const auto start = std::chrono::steady_clock::now();
-    if (kind != Build::restore) {
-      int bad = 0;
-      for (std::size_t i = 0; i < m_owned; ++i)
-        bad |= m_p.position[i].allFinite() ? 0 : 1;
-      if (m_comm.any(bad != 0)) {
-        throw StateError("bedload: a grain has a non-finite position at the neighbor-list build" +
-                         std::string(bad != 0 ? " (on this rank)" : " (on another rank)"));
-      }
-    }
-    // 1. The histories to carry over, with the grains' ids.
-    std::vector<HistoryRecord<History>> carried = touching_histories();
-    if (kind == Build::restore) carried.swap(m_restored_histories);
-    // 2. Wrap, re-balance when due, and send each grain that left its slab to its new rank,
-    // with the histories of its contacts.
-    if (kind != Build::restore) wrap_owned();
-    if (kind == Build::step && m_parameters.rebalance_interval > 0 &&
-        m_builds % m_parameters.rebalance_interval == 0 && m_comm.size() > 1) {
-      rebalance();
-    }
-    migrate(carried);
-    if (kind != Build::restore) {
-      for (std::size_t i = 0; i < m_owned; ++i)
-        m_reference[i] = m_p.position[i];
-    }
-    // 3. Ghosts, pairs, and each grain's pairs in its partners' order.
-    make_ghosts();
-    list_pairs(kind == Build::restore ? 2.0 * m_skin : m_skin, carried);
-    m_forces_valid = kind == Build::restore && m_forces_valid;
-    ++m_builds;
-    m_timings.layout +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  }
+  void rebuild(Build kind);
 
   // Cuts by the measured cost: each rank's force seconds since the last re-balancing, shared
   // evenly among its grains.
@@ -693,64 +561,7 @@ class DistributedSystem {
 
   // Send every owned grain whose slab is another rank's there, with the histories of its
   // contacts; keep the rest (ghosts are dropped).
-  void migrate(std::vector<HistoryRecord<History>>& carried) {
-    const auto ranks = static_cast<std::size_t>(m_comm.size());
-    const int me = m_comm.rank();
-    std::vector<std::vector<GrainRecord>> out(ranks);
-    std::vector<std::vector<HistoryRecord<History>>> out_histories(ranks);
-    std::vector<int> destination(m_owned);
-    std::vector<std::int64_t> leaving;  // ids that leave, with their rank, for the histories
-    std::vector<int> leaving_rank;
-    std::vector<std::size_t> keep;
-    for (std::size_t i = 0; i < m_owned; ++i) {
-      destination[i] = owner_of(m_p.position.x[i]);
-      if (destination[i] == me) {
-        keep.push_back(i);
-      } else {
-        out[static_cast<std::size_t>(destination[i])].push_back(record_of(i));
-        leaving.push_back(m_p.id[i]);
-        leaving_rank.push_back(destination[i]);
-      }
-    }
-    if (!leaving.empty()) {
-      std::vector<std::size_t> order(leaving.size());
-      std::iota(order.begin(), order.end(), std::size_t{0});
-      std::sort(order.begin(), order.end(),
-                [&](std::size_t a, std::size_t b) { return leaving[a] < leaving[b]; });
-      auto rank_of = [&](std::int64_t id) -> int {
-        const auto at =
-            std::lower_bound(order.begin(), order.end(), id,
-                             [&](std::size_t k, std::int64_t v) { return leaving[k] < v; });
-        return at != order.end() && leaving[*at] == id ? leaving_rank[*at] : -1;
-      };
-      for (const auto& h : carried) {
-        const int r1 = rank_of(h.first);
-        const int r2 = rank_of(h.second);
-        if (r1 >= 0) out_histories[static_cast<std::size_t>(r1)].push_back(h);
-        if (r2 >= 0 && r2 != r1) out_histories[static_cast<std::size_t>(r2)].push_back(h);
-      }
-    }
-    const std::vector<std::vector<GrainRecord>> in = m_comm.all_to_all(out);
-    const std::vector<std::vector<HistoryRecord<History>>> in_histories =
-        m_comm.all_to_all(out_histories);
-    // The kept grains, then the arrivals in rank order.
-    std::vector<GrainRecord> grains;
-    grains.reserve(keep.size());
-    for (std::size_t i : keep)
-      grains.push_back(record_of(i));
-    for (const auto& v : in)
-      grains.insert(grains.end(), v.begin(), v.end());
-    take_owned(grains);
-    for (const auto& v : in_histories)
-      carried.insert(carried.end(), v.begin(), v.end());
-    std::sort(carried.begin(), carried.end());
-    // A pair computed on two ranks arrives with the same bits from both: keep one.
-    carried.erase(std::unique(carried.begin(), carried.end(),
-                              [](const auto& a, const auto& b) {
-                                return a.first == b.first && a.second == b.second;
-                              }),
-                  carried.end());
-  }
+  void migrate(std::vector<HistoryRecord<History>>& carried);
 
   // Append a ghost: \p g seen through the image shift (\p sx, \p sy), a copy of owned grain
   // \p origin of this rank (-1: of another rank's).
@@ -765,56 +576,7 @@ class DistributedSystem {
   // the neighbouring rank (through the periodic image across the box's ends), this rank's own
   // when it is alone; then, in y, a copy of every grain and x ghost within ghost_range() of
   // y = 0 or l_y through the image on the other side.
-  void make_ghosts() {
-    const int ranks = m_comm.size();
-    const int me = m_comm.rank();
-    const double g = m_ghost_range;
-    const double lo = m_decomposition.begin(me);
-    const double hi = m_decomposition.end(me);
-    m_shift_x.assign(m_owned, 0);
-    m_shift_y.assign(m_owned, 0);
-    m_origin.resize(m_owned);
-    std::iota(m_origin.begin(), m_origin.end(), std::int32_t{0});
-    m_neighbour[0] = (me - 1 + ranks) % ranks;
-    m_neighbour[1] = (me + 1) % ranks;
-    // Direction 0 goes left (to the rank below), 1 right.
-    m_send[0].clear();
-    m_send[1].clear();
-    for (std::size_t i = 0; i < m_owned; ++i) {
-      const double x = m_p.position.x[i];
-      if (x < lo + g) m_send[0].push_back(static_cast<std::int32_t>(i));
-      if (x >= hi - g) m_send[1].push_back(static_cast<std::int32_t>(i));
-    }
-    for (int d = 0; d < 2; ++d) {
-      std::vector<GrainRecord> out;
-      out.reserve(m_send[d].size());
-      for (std::int32_t i : m_send[d])
-        out.push_back(to_record(m_p, static_cast<std::size_t>(i), Vec3::Zero()));
-      // What goes left here comes from the right neighbour, which sends left too.
-      const int to = m_neighbour[d];
-      const int from = m_neighbour[1 - d];
-      const std::vector<GrainRecord> in = m_comm.send_receive(out, to, from, 100 + d);
-      m_ghost_begin[d] = m_p.size();
-      const bool self = ranks == 1;  // the copies are this rank's own grains
-      for (std::size_t k = 0; k < in.size(); ++k) {
-        add_ghost(in[k], shift_from(from, d), 0, self ? m_send[d][k] : -1);
-      }
-      m_ghost_end[d] = m_p.size();
-    }
-    // y: copies of this rank's grains and x ghosts near y = 0 and y = l_y.
-    const double ly = m_domain.length_y();
-    m_copy_source.clear();
-    const std::size_t before = m_p.size();
-    for (std::size_t e = 0; e < before; ++e) {
-      const double y = m_p.position.y[e];
-      for (int sy : {1, -1}) {
-        if (sy == 1 ? !(y < g) : !(y >= ly - g)) continue;
-        const GrainRecord r = to_record(m_p, e, Vec3::Zero());
-        add_ghost(r, m_shift_x[e], sy, m_origin[e]);
-        m_copy_source.push_back(static_cast<std::int32_t>(e));
-      }
-    }
-  }
+  void make_ghosts();
 
   // The x shift of a ghost that rank \p from sent in direction \p d: the image across the box's
   // ends when the message crossed them.
@@ -827,25 +589,7 @@ class DistributedSystem {
   }
 
   // The ghosts' positions and velocities of this step, from their owners, then the y copies'.
-  void exchange_ghost_state() {
-    for (int d = 0; d < 2; ++d) {
-      std::vector<GhostState> out(m_send[d].size());
-      for (std::size_t k = 0; k < out.size(); ++k)
-        out[k] = ghost_state(static_cast<std::size_t>(m_send[d][k]));
-      const std::vector<GhostState> in =
-          m_comm.send_receive(out, m_neighbour[d], m_neighbour[1 - d], 200 + d);
-      if (in.size() != m_ghost_end[d] - m_ghost_begin[d]) {
-        throw CommunicationError("bedload: a neighbour sent " + std::to_string(in.size()) +
-                                 " ghosts, " + std::to_string(m_ghost_end[d] - m_ghost_begin[d]) +
-                                 " were listed");
-      }
-      for (std::size_t k = 0; k < in.size(); ++k)
-        set_ghost_state(m_ghost_begin[d] + k, in[k]);
-    }
-    const std::size_t first_copy = m_ghost_end[1];
-    for (std::size_t k = 0; k < m_copy_source.size(); ++k)
-      set_ghost_state(first_copy + k, ghost_state(static_cast<std::size_t>(m_copy_source[k])));
-  }
+  void exchange_ghost_state();
 
   [[nodiscard]] GhostState ghost_state(std::size_t i) const noexcept {
     return GhostState{{m_p.position.x[i], m_p.position.y[i], m_p.position.z[i], m_p.velocity.x[i],
@@ -881,132 +625,11 @@ class DistributedSystem {
   // that this rank computes: those of two owned grains, of an owned grain and another rank's
   // ghost (computed there too), and of an owned grain and a copy of a larger-id grain of this
   // rank. Then each owned grain's pairs, in the order of the partners' ids.
-  void list_pairs(double margin, const std::vector<HistoryRecord<History>>& carried) {
-    const std::size_t n = m_p.size();
-    const double lx = m_domain.length_x();
-    const double ly = m_domain.length_y();
-    const double cut = 2.0 * m_max_radius + m_reach + margin;
-    std::vector<double> sx(n), sy(n);
-    double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin;
-    double ymin = xmin, ymax = -xmin, zmin = xmin, zmax = -xmin;
-    for (std::size_t e = 0; e < n; ++e) {
-      sx[e] = m_p.position.x[e] + m_shift_x[e] * lx;
-      sy[e] = m_p.position.y[e] + m_shift_y[e] * ly;
-      xmin = std::min(xmin, sx[e]);
-      xmax = std::max(xmax, sx[e]);
-      ymin = std::min(ymin, sy[e]);
-      ymax = std::max(ymax, sy[e]);
-      zmin = std::min(zmin, m_p.position.z[e]);
-      zmax = std::max(zmax, m_p.position.z[e]);
-    }
-    m_pairs.clear();
-    if (n > 0) {
-      const auto cells_along = [cut](double length) {
-        return static_cast<std::size_t>(std::max(1.0, std::floor(length / cut)));
-      };
-      const std::size_t nx = cells_along(xmax - xmin), ny = cells_along(ymax - ymin);
-      const std::size_t nz = std::min<std::size_t>(cells_along(zmax - zmin), 4 * n / (nx * ny) + 1);
-      const double cx = std::max(cut, (xmax - xmin) / static_cast<double>(nx));
-      const double cy = std::max(cut, (ymax - ymin) / static_cast<double>(ny));
-      const double cz = std::max(cut, (zmax - zmin) / static_cast<double>(nz));
-      auto cell = [&](double v, double v0, double size, std::size_t count) {
-        return std::min(count - 1, static_cast<std::size_t>(std::max(0.0, (v - v0) / size)));
-      };
-      std::vector<std::size_t> cell_of(n), start(nx * ny * nz + 1, 0), members(n);
-      for (std::size_t e = 0; e < n; ++e) {
-        cell_of[e] = (cell(m_p.position.z[e], zmin, cz, nz) * ny + cell(sy[e], ymin, cy, ny)) * nx +
-                     cell(sx[e], xmin, cx, nx);
-        ++start[cell_of[e] + 1];
-      }
-      std::partial_sum(start.begin(), start.end(), start.begin());
-      std::vector<std::size_t> fill(start.begin(), start.end() - 1);
-      for (std::size_t e = 0; e < n; ++e)
-        members[fill[cell_of[e]]++] = e;
-      for (std::size_t e = 0; e < m_owned; ++e) {  // every pair has an owned grain
-        const std::size_t c = cell_of[e];
-        const auto ix = static_cast<long>(c % nx), iy = static_cast<long>((c / nx) % ny),
-                   iz = static_cast<long>(c / (nx * ny));
-        for (long oz = -1; oz <= 1; ++oz) {
-          for (long oy = -1; oy <= 1; ++oy) {
-            for (long ox = -1; ox <= 1; ++ox) {
-              const long kx = ix + ox, ky = iy + oy, kz = iz + oz;
-              if (kx < 0 || ky < 0 || kz < 0 || kx >= static_cast<long>(nx) ||
-                  ky >= static_cast<long>(ny) || kz >= static_cast<long>(nz))
-                continue;
-              const auto k =
-                  (static_cast<std::size_t>(kz) * ny + static_cast<std::size_t>(ky)) * nx +
-                  static_cast<std::size_t>(kx);
-              for (std::size_t m = start[k]; m < start[k + 1]; ++m) {
-                const std::size_t f = members[m];
-                // Two owned grains: once, from the lower entry.
-                if (f < m_owned && f <= e) continue;
-                if (f == e) continue;
-                if ((m_p.fixed[e] & m_p.fixed[f]) != 0) continue;
-                if (!computes(e, f)) continue;
-                const double dx = sx[f] - sx[e], dy = sy[f] - sy[e];
-                const double dz = m_p.position.z[f] - m_p.position.z[e];
-                const double reach = m_p.radius[e] + m_p.radius[f] + m_reach + margin;
-                if (!(dx * dx + dy * dy + dz * dz < reach * reach)) continue;
-                const bool e_first = m_p.id[e] < m_p.id[f];
-                const std::size_t a = e_first ? e : f, b = e_first ? f : e;
-                m_pairs.push_back(Pair{static_cast<std::int32_t>(a), static_cast<std::int32_t>(b),
-                                       static_cast<std::int8_t>(m_shift_x[b] - m_shift_x[a]),
-                                       static_cast<std::int8_t>(m_shift_y[b] - m_shift_y[a])});
-              }
-            }
-          }
-        }
-      }
-    }
-    // Histories carried over by the pair's ids.
-    m_history.assign(m_pairs.size(), History{});
-    m_touching.assign(m_pairs.size(), 0);
-    m_forces.resize(m_pairs.size());
-    for (std::size_t k = 0; k < m_pairs.size(); ++k) {
-      const auto key =
-          HistoryRecord<History>::make(m_p.id[m_pairs[k].a], m_p.id[m_pairs[k].b], History{});
-      const auto at = std::lower_bound(carried.begin(), carried.end(), key);
-      if (at != carried.end() && at->first == key.first && at->second == key.second) {
-        m_history[k] = at->history();
-        m_touching[k] = 1;  // until the next evaluation says otherwise
-      }
-    }
-    index_pairs();
-  }
+  void list_pairs(double margin, const std::vector<HistoryRecord<History>>& carried);
 
   // Each owned grain's pairs (through its copies too), ordered by the partner's id (then the
   // image, for a partner seen twice, which can touch through one image only).
-  void index_pairs() {
-    struct Incidence {
-      std::int32_t grain;
-      std::int64_t partner;
-      std::int32_t shift;
-      std::int32_t code;  // pair × 2 + side (0: a, 1: b)
-    };
-    std::vector<Incidence> all;
-    all.reserve(2 * m_pairs.size());
-    for (std::size_t k = 0; k < m_pairs.size(); ++k) {
-      const Pair& q = m_pairs[k];
-      const std::int32_t ga = m_origin[static_cast<std::size_t>(q.a)];
-      const std::int32_t gb = m_origin[static_cast<std::size_t>(q.b)];
-      const std::int32_t shift = q.shift_x * 4 + q.shift_y;
-      if (ga >= 0) all.push_back({ga, m_p.id[q.b], shift, static_cast<std::int32_t>(2 * k)});
-      if (gb >= 0) all.push_back({gb, m_p.id[q.a], -shift, static_cast<std::int32_t>(2 * k + 1)});
-    }
-    std::sort(all.begin(), all.end(), [](const Incidence& u, const Incidence& v) {
-      if (u.grain != v.grain) return u.grain < v.grain;
-      if (u.partner != v.partner) return u.partner < v.partner;
-      return u.shift < v.shift;
-    });
-    m_incidence_offsets.assign(m_owned + 1, 0);
-    m_incidence.resize(all.size());
-    for (std::size_t k = 0; k < all.size(); ++k) {
-      ++m_incidence_offsets[static_cast<std::size_t>(all[k].grain) + 1];
-      m_incidence[k] = all[k].code;
-    }
-    std::partial_sum(m_incidence_offsets.begin(), m_incidence_offsets.end(),
-                     m_incidence_offsets.begin());
-  }
+  void index_pairs();
 
   // ---- Forces ----------------------------------------------------------------------------------
 
@@ -1021,46 +644,7 @@ class DistributedSystem {
 
   // Pair k's force, from its grain a to the image of b (the formula of dem::ContactPass), and
   // whether it touches; a pair that does not touch forgets its history.
-  void evaluate_pair(std::size_t k) noexcept {
-    const Pair& q = m_pairs[k];
-    const auto a = static_cast<std::size_t>(q.a);
-    const auto b = static_cast<std::size_t>(q.b);
-    const dem::ParticleStore& p = m_p;
-    const double dx = (p.position.x[b] + q.shift_x * m_domain.length_x()) - p.position.x[a];
-    const double dy = (p.position.y[b] + q.shift_y * m_domain.length_y()) - p.position.y[a];
-    const double dz = p.position.z[b] - p.position.z[a];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    const double ra = p.radius[a], rb = p.radius[b];
-    double reach = ra + rb;
-    if constexpr (acts_across_gaps_v<Law>) reach += m_law.interaction_gap(ra, rb);
-    if (!(d2 < reach * reach)) {
-      m_touching[k] = 0;
-      m_history[k] = History{};
-      return;
-    }
-    const double inverse_distance = 1.0 / std::sqrt(d2);
-    const bool apart = d2 > 0.0;
-    const Vec3 n = apart ? Vec3(dx * inverse_distance, dy * inverse_distance, dz * inverse_distance)
-                         : Vec3(0.0, 0.0, 1.0);
-    const double touch = ra + rb;
-    const double arm_x = p.angular_velocity.x[a] * ra + p.angular_velocity.x[b] * rb;
-    const double arm_y = p.angular_velocity.y[a] * ra + p.angular_velocity.y[b] * rb;
-    const double arm_z = p.angular_velocity.z[a] * ra + p.angular_velocity.z[b] * rb;
-    const Vec3 relative((p.velocity.x[a] - p.velocity.x[b]) + (arm_y * n.z() - arm_z * n.y()),
-                        (p.velocity.y[a] - p.velocity.y[b]) + (arm_z * n.x() - arm_x * n.z()),
-                        (p.velocity.z[a] - p.velocity.z[b]) + (arm_x * n.y() - arm_y * n.x()));
-    const contact::ContactGeometry g{n,        apart ? touch - d2 * inverse_distance : touch,
-                                     relative, 1.0 / (p.inverse_mass[a] + p.inverse_mass[b]),
-                                     ra,       rb};
-    const contact::ContactForce c = m_law.force(g, m_history[k], m_dt);
-    PairForce& out = m_forces[k];
-    for (int d = 0; d < 3; ++d) {
-      out.force[d] = c.force[d];
-      out.torque_a[d] = c.torque_i[d];
-      out.torque_b[d] = c.torque_j[d];
-    }
-    m_touching[k] = c.normal_force > 0.0 ? 2 : 1;
-  }
+  void evaluate_pair(std::size_t k) noexcept;
 
   // The forces of the owned grains: the pairs (each once, in parallel), each grain's sum over
   // its pairs in its partners' order, its weight, the external force and the damping.
@@ -1157,3 +741,5 @@ class DistributedSystem {
 };
 
 }  // namespace bedload::mpi
+
+#include <bedload/mpi/detail/distributed_layout.hpp>
