@@ -193,3 +193,15 @@ TEST_CASE("a decomposed run refuses what it does not model, naming the field") {
   c.fluctuations = coupling::Fluctuations::discrete_random_walk;
   REQUIRE_THROWS_WITH(Decomposed(world, c), bedload_test::contains("parameter 'fluctuations'"));
 }
+
+TEST_CASE("a timed deposition damps for the time asked and gives the damping back") {
+  Decomposed s(mpi::Communicator(MPI_COMM_WORLD), flowing_config());
+  dem::DepositionParameters p;
+  p.damped_duration = 0.02;
+  const auto report = s.deposit(p);
+  // A whole number of steps, the nearest to 0.02 s.
+  CHECK(std::abs(report.damped_time - 0.02) <= 0.5 * s.grains().time_step());
+  CHECK(report.undamped_time == 0.0);
+  CHECK(s.grains().local_damping() == 0.0);
+  CHECK(report.final_kinetic_energy > 0.0);  // the cloud is still falling
+}

@@ -94,8 +94,9 @@ class DistributedSimulation {
   [[nodiscard]] double drag_impulse_from_fluid() const noexcept { return m_drag_from_fluid; }
 
   /// \brief Let the bed settle in still water, as bedload::Simulation::deposit() (numerical
-  /// damping, then none, each until the kinetic energy per grain is below the threshold), with
-  /// the kinetic energy summed exactly over the ranks. Collective.
+  /// damping, then none, each until the kinetic energy per grain is below the threshold; or,
+  /// with a damped_duration, damped for that long), with the kinetic energy summed exactly over
+  /// the ranks. Collective.
   dem::DepositionReport deposit(const dem::DepositionParameters& p = {}) {
     require_in_range("damping", p.damping, 0.0, 1.0, Bounds::right_open);
     require_positive("kinetic_energy_threshold", p.kinetic_energy_threshold);
@@ -116,6 +117,21 @@ class DistributedSimulation {
     const auto per_check =
         static_cast<std::size_t>(std::max(1.0, std::ceil(p.check_interval / m_dem.time_step())));
     dem::DepositionReport report;
+    const double previous = m_dem.local_damping();
+    if (p.damped_duration > 0.0) {  // damped for a set time, as dem::deposit()
+      require_non_negative("damped_duration", p.damped_duration);
+      const double start = m_dem.time();
+      m_dem.set_local_damping(p.damping);
+      m_dem.run(std::max<std::size_t>(1, static_cast<std::size_t>(
+                                             std::llround(p.damped_duration / m_dem.time_step()))),
+                still);
+      m_dem.check_state();
+      m_dem.set_local_damping(previous);
+      report.damped_time = m_dem.time() - start;
+      report.final_kinetic_energy = m_dem.kinetic_energy() / n_mobile;
+      sample_and_update_phi();
+      return report;
+    }
     const auto settle = [&](double& elapsed) {
       const double start = m_dem.time();
       do {
@@ -132,6 +148,7 @@ class DistributedSimulation {
     settle(report.damped_time);
     m_dem.set_local_damping(0.0);
     settle(report.undamped_time);
+    m_dem.set_local_damping(previous);
     report.final_kinetic_energy = m_dem.kinetic_energy() / n_mobile;
     sample_and_update_phi();
     return report;
