@@ -88,12 +88,7 @@ class Decomposed {
   [[nodiscard]] Grains grains() const noexcept { return {this}; }
   [[nodiscard]] const bedload::dem::SizeClasses& size_classes() const noexcept { return m_classes; }
   [[nodiscard]] double mixture_diameter() const noexcept { return m_sim.config().diameter; }
-  [[nodiscard]] double transport_scale() const noexcept {
-    const auto& c = m_sim.config();
-    const double d = c.diameter;
-    return std::sqrt((c.particle_density / c.fluid.density - 1.0) * c.gravity * std::cos(c.slope) *
-                     d * d * d);
-  }
+  [[nodiscard]] double transport_scale() const noexcept { return m_sim.transport_scale(); }
   [[nodiscard]] std::vector<double> class_transport_rates() const { return {m_q}; }
   [[nodiscard]] std::vector<double> class_centroids() const { return {0.0}; }
   [[nodiscard]] const std::vector<Sample>& samples() const noexcept { return m_samples; }

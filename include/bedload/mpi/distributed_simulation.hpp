@@ -238,11 +238,15 @@ class DistributedSimulation {
     ExactSums flux(1);
     for (std::size_t i = 0; i < m_dem.owned_count(); ++i)
       flux.add(0, constants::sphere_volume(p.radius[i]) * p.velocity.x[i]);
-    const double d = m_config.diameter;
-    const double scale = std::sqrt((m_config.particle_density / m_config.fluid.density - 1.0) *
-                                   m_config.gravity * std::cos(m_config.slope) * d * d * d);
     m_dem.reduce(flux);
-    return flux.value(0) / (m_config.length_x * m_config.length_y) / scale;
+    return flux.value(0) / (m_config.length_x * m_config.length_y) / transport_scale();
+  }
+
+  /// \brief √((ρ_p/ρ_f − 1) g cos α d³), m²/s: the unit of q*.
+  [[nodiscard]] double transport_scale() const noexcept {
+    const double d = m_config.diameter;
+    return std::sqrt((m_config.particle_density / m_config.fluid.density - 1.0) * m_config.gravity *
+                     std::cos(m_config.slope) * d * d * d);
   }
 
   /// \brief Shields number of the fluid profile, θ = τ_b/((ρ_p − ρ_f) g cos α d).
