@@ -3,6 +3,7 @@
 // run_rheometer(), which parses a command line, picks the compiled Simulation for it and runs it;
 // and the Python module's handles of the same two Simulation types (simulation_handle.hpp).
 #include <iostream>
+#include <string>
 #include <variant>
 
 #include "rheometer_run.hpp"
@@ -29,10 +30,21 @@ int run(Options o) {
   // A restart's configuration is the checkpoint's: read it first (its head is the same for
   // every contact law), build on it.
   // A fork starts from a checkpoint's state, with its configuration.
-  const SimulationConfig c =
-      o.restart ? bedload::Simulation<bedload::PaperModel>::checkpoint_config(*o.restart)
-      : o.fork  ? bedload::Simulation<bedload::PaperModel>::checkpoint_config(*o.fork)
-                : o.c;
+  const auto saved_config = [](const std::string& path) {
+    try {
+      return bedload::Simulation<bedload::PaperModel>::checkpoint_config(path);
+    } catch (const bedload::Error& e) {
+      // A decomposed run's checkpoint (format 1002, mpi::DistributedSimulation) restarts under
+      // mpirun or srun, on any number of ranks.
+      if (std::string(e.what()).find("format version 1002,") == std::string::npos) throw;
+      throw bedload::Error(std::string(e.what()) +
+                           ": it was written by a decomposed run; restart it under mpirun or srun "
+                           "(docs/mpi.md)");
+    }
+  };
+  const SimulationConfig c = o.restart ? saved_config(*o.restart)
+                             : o.fork  ? saved_config(*o.fork)
+                                       : o.c;
   if (rh::selectable(c)) return run_selectable(o, c);
   if (c.lubrication == bedload::contact::LubricationModel::film) return run_film(o, c);
   if (c.lubrication == bedload::contact::LubricationModel::stokes_restitution) {

@@ -12,6 +12,8 @@
 #include <iostream>
 #include <optional>
 #include <sstream>
+#include <string>
+#include <utility>
 
 #include "rheometer_mpi.hpp"
 #include "rheometer_run.hpp"
@@ -137,11 +139,17 @@ class Decomposed {
   void set_flow(double, double) {
     throw bedload::ParameterError("target_shields", "> 0", "0 (in a decomposed run)");
   }
+  // Collective: the protocol's state (the same on every rank) is written by rank 0 and read by
+  // every rank.
   template <class Extra>
-  void save_checkpoint(const fs::path&, Extra&&) const {}  // none yet: a stop keeps the outputs
+  void save_checkpoint(const fs::path& path, Extra&& extra) const {
+    m_sim.save_checkpoint(path, std::forward<Extra>(extra));
+  }
   template <class Extra>
-  void load_checkpoint(const fs::path&, Extra&&) {
-    throw bedload::Error("bedload: a decomposed coupled run does not restart from checkpoints yet");
+  void load_checkpoint(const fs::path& path, Extra&& extra) {
+    m_sim.load_checkpoint(path, std::forward<Extra>(extra));
+    m_samples.clear();
+    refresh();
   }
 
  private:
@@ -162,16 +170,10 @@ void refuse_unsupported(const rh::Options& o) {
   using bedload::ParameterError;
   const auto& c = o.c;
   const auto& p = o.p;
-  if (o.restart)
-    throw ParameterError("restart", *o.restart, "none: a decomposed run does not restart yet");
   if (o.fork) throw ParameterError("fork", *o.fork, "none: a decomposed run does not fork yet");
   if (p.vtk_every > 0.0)
     throw ParameterError("vtk-every", bedload::detail::format_value(p.vtk_every),
                          "0 in a decomposed run");
-  if (p.checkpoint_every > 0.0) {
-    throw ParameterError("checkpoint-every", bedload::detail::format_value(p.checkpoint_every),
-                         "0 in a decomposed run (no coupled checkpoint yet)");
-  }
   if (p.target_shields > 0.0) {
     throw ParameterError("shields", bedload::detail::format_value(p.target_shields),
                          "0 in a decomposed run");
@@ -191,37 +193,79 @@ void refuse_unsupported(const rh::Options& o) {
 }
 
 template <class Model>
-int run_with(const rh::Options& o) {
+int run_with(const rh::Options& o, const SimulationConfig& c) {
   const bool root = world->rank() == 0;
   using Sim = Decomposed<Model>;
   std::optional<run::Rheometer<Sim>> rheometer;
-  rheometer.emplace(o, o.c);
+  try {
+    rheometer.emplace(o, c);
+    if (o.restart) rheometer->restart(*o.restart);
+  } catch (const bedload::ParameterError& e) {  // thrown alike on every rank
+    std::cerr << "bedload_rheometer: " << rh::describe(e, &o) << '\n';
+    return rh::exit_bad_input;
+  } catch (const bedload::Error& e) {  // a checkpoint refused, on every rank
+    std::cerr << "bedload_rheometer: " << e.what() << '\n';
+    return rh::exit_bad_input;
+  }
   run::Rheometer<Sim>& r = *rheometer;
-  const fs::path out = o.p.out;
+  r.set_writes_outputs(root);
+  const rh::Options& options = r.options();
+  const fs::path out = options.p.out;
   const Sim& sim = r.sim();
   std::fprintf(stderr,
                "bedload_rheometer %s: %zu grains (%zu mobile) on %d ranks x %d threads, seed %llu, "
                "dt %.3g s, %zu fluid cells\n",
                bedload::version_string, sim.grains().particles().size(),
-               sim.grains().particles().mobile_count(), world->size(), o.p.threads,
+               sim.grains().particles().mobile_count(), world->size(), options.p.threads,
                static_cast<unsigned long long>(sim.config().seed), sim.grains().time_step(),
                sim.column().cells());
+  // Every input accepted: the output directory, proven writable, and the command line (rank 0
+  // writes; every rank learns whether it could, before any rank writes a checkpoint there).
+  std::string output_failure;
   if (root) {
-    run::prepare_output(out, o.overwrite, false);
-    std::ofstream f(out / "command.txt", std::ios::trunc);
-    f << "mpirun -np " << world->size() << " bedload_rheometer " << o.command_line << "\n";
-    run::publish(out, {{"summary.json", r.status_summary("running")}});
+    try {
+      run::prepare_output(out, options.overwrite && !options.restart, false);
+      std::ofstream f(out / "command.txt", options.restart ? std::ios::app : std::ios::trunc);
+      f << (options.restart ? "restart: " : "") << "mpirun -np " << world->size()
+        << " bedload_rheometer " << options.command_line << "\n";
+      if (!f) throw run::OutputError("cannot write '" + (out / "command.txt").string() + "'");
+      run::publish(out, {{"summary.json", r.status_summary("running")}});
+    } catch (const std::exception& e) {
+      output_failure = e.what();
+    }
   }
-  r.deposit();
-  const bool finished = r.run();
-  const auto files = r.outputs(finished);
-  if (root) run::publish(out, files);
-  if (!finished) {
-    std::fprintf(stderr,
-                 "bedload_rheometer: stopped by signal %d; the outputs so far are marked "
-                 "incomplete (a decomposed run keeps no checkpoint yet)\n",
-                 run::stop_signal.load());
-    return rh::exit_interrupted;
+  if (world->any(!output_failure.empty())) {
+    std::cerr << "bedload_rheometer: " << output_failure << '\n';
+    return rh::exit_output;
+  }
+  try {
+    if (!options.restart) r.deposit();
+    const bool finished = r.run();
+    if (finished && options.p.checkpoint_every > 0.0) r.save_final_checkpoint();
+    const auto files = r.outputs(finished);
+    if (root) run::publish(out, files);
+    if (!finished) {
+      std::fprintf(stderr,
+                   "bedload_rheometer: stopped by signal %d at t = %.6g s; the outputs so far are "
+                   "marked incomplete and %s holds the run: --restart it to continue (on any "
+                   "number of ranks)\n",
+                   run::stop_signal.load(), sim.time() - r.flow_start(),
+                   (out / "checkpoint.bin").c_str());
+      return rh::exit_interrupted;
+    }
+  } catch (const run::OutputError& e) {  // rank 0's alone: the others cannot be told
+    bedload::mpi::abort_all(MPI_COMM_WORLD, e.what(), rh::exit_output);
+  } catch (const fs::filesystem_error& e) {
+    bedload::mpi::abort_all(MPI_COMM_WORLD, e.what(), rh::exit_output);
+  } catch (const bedload::Error& e) {  // collective failures: the same on every rank
+    std::cerr << "bedload_rheometer: " << e.what() << '\n';
+    if (root) {
+      try {
+        run::publish(out, {{"summary.json", r.status_summary("failed")}});
+      } catch (const std::exception&) {
+      }
+    }
+    return rh::exit_failed;
   }
   return rh::exit_done;
 }
@@ -259,15 +303,25 @@ int run(int argc, char** argv) {
           [&]() -> int {
             try {
               refuse_unsupported(o);
-              if (o.c.contact_model == bedload::contact::ContactModel::hertz_mindlin)
-                return run_with<bedload::HertzMindlinModel>(o);
-              return run_with<bedload::PaperModel>(o);
+              // A restart's configuration is the checkpoint's (its head is the same for every
+              // contact law).
+              const SimulationConfig c =
+                  o.restart
+                      ? bedload::mpi::DistributedSimulation<bedload::PaperModel>::checkpoint_config(
+                            *world, *o.restart)
+                      : o.c;
+              if (c.contact_model == bedload::contact::ContactModel::hertz_mindlin)
+                return run_with<bedload::HertzMindlinModel>(o, c);
+              return run_with<bedload::PaperModel>(o, c);
             } catch (const bedload::ParameterError& e) {  // the same on every rank
               std::cerr << "bedload_rheometer: " << rh::describe(e, &o) << '\n';
               return rh::exit_bad_input;
             } catch (const run::OutputError& e) {
               std::cerr << "bedload_rheometer: " << e.what() << '\n';
               return rh::exit_output;
+            } catch (const bedload::Error& e) {  // a checkpoint that cannot be read, say
+              std::cerr << "bedload_rheometer: " << e.what() << '\n';
+              return rh::exit_bad_input;
             }
           },
           [](const std::exception& e) {

@@ -206,6 +206,9 @@ class Rheometer {
 
   Sim& sim() noexcept { return m_sim; }
   const Options& options() const noexcept { return m_o; }
+  // Whether this process writes the outputs the run publishes as it goes (false on the MPI
+  // ranks but rank 0).
+  void set_writes_outputs(bool writes) noexcept { m_writes = writes; }
 
   // A restart: the checkpoint's run, with the flags that may change (merge_restart).
   void restart(const fs::path& checkpoint) {
@@ -371,7 +374,7 @@ class Rheometer {
       period();
       if (p.checkpoint_every > 0.0 && m_sim.time() + half >= next_checkpoint) {
         m_sim.save_checkpoint(out / "checkpoint.bin", [&](auto& w) { save(w); });
-        publish(out, {{"summary.json", status_summary("running")}});
+        if (m_writes) publish(out, {{"summary.json", status_summary("running")}});
         next_checkpoint += p.checkpoint_every;
       }
     }
@@ -638,6 +641,7 @@ class Rheometer {
 
   Options m_o;
   Sim m_sim;
+  bool m_writes = true;
   State m_state;
   bedload::analysis::SteadyStateDetector m_detector;
   std::optional<bedload::averaging::TimeAverage> m_average;

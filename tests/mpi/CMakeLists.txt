@@ -50,4 +50,21 @@ if(BEDLOAD_BUILD_EXAMPLES)  # the target is defined later, in examples/
             --preset quick --vtk-every 0.1 --out ${CMAKE_CURRENT_BINARY_DIR}/refused)
   set_tests_properties(mpi_rheometer_refuses_vtk PROPERTIES TIMEOUT 120
     ENVIRONMENT "${bedload_mpi_environment}")
+  # Stopped by SIGINT on 2 ranks, restarted on 3 from the checkpoint: the outputs of the run
+  # uninterrupted on 1 rank.
+  add_test(NAME mpi_rheometer_restart_on_other_ranks
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_rheometer_restart.sh
+            ${CMAKE_CURRENT_BINARY_DIR}/restart $<TARGET_FILE:bedload_rheometer> ${bedload_mpiexec})
+  set_tests_properties(mpi_rheometer_restart_on_other_ranks PROPERTIES TIMEOUT 600
+    ENVIRONMENT "${bedload_mpi_environment}")
+  # A file that is no decomposed run's checkpoint: exit 2, named, nothing written.
+  add_test(NAME mpi_rheometer_refuses_bad_checkpoint
+    COMMAND ${CMAKE_COMMAND} -DEXIT=2 "-DMATCH=CMakeLists.txt' is not a bedload checkpoint"
+            -DCLEAN=${CMAKE_CURRENT_BINARY_DIR}/bad_restart
+            -P ${PROJECT_SOURCE_DIR}/tests/support/check_run.cmake --
+            ${bedload_mpiexec} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:bedload_rheometer>
+            --restart ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt
+            --out ${CMAKE_CURRENT_BINARY_DIR}/bad_restart)
+  set_tests_properties(mpi_rheometer_refuses_bad_checkpoint PROPERTIES TIMEOUT 120
+    ENVIRONMENT "${bedload_mpi_environment}")
 endif()

@@ -5,7 +5,9 @@
 #include <bedload/bedload.hpp>
 #include <bedload/mpi/distributed_simulation.hpp>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <support/catch.hpp>
 #include <support/small_config.hpp>
 #include <vector>
@@ -204,4 +206,99 @@ TEST_CASE("a timed deposition damps for the time asked and gives the damping bac
   CHECK(report.undamped_time == 0.0);
   CHECK(s.grains().local_damping() == 0.0);
   CHECK(report.final_kinetic_energy > 0.0);  // the cloud is still falling
+}
+
+TEST_CASE("a coupled checkpoint written on N ranks restarts on 1 and 2 with the same bits") {
+  const std::filesystem::path dir =
+      std::getenv("BEDLOAD_TEST_DIR") ? std::getenv("BEDLOAD_TEST_DIR") : "mpi_test_output";
+  if (rank_in_world() == 0) std::filesystem::create_directories(dir);
+  MPI_Barrier(MPI_COMM_WORLD);
+  const std::filesystem::path file = dir / "coupled.bin";
+  // The rest of a run after its checkpoint: two periods, the second sampled.
+  const auto go_on = [](Decomposed& s) {
+    s.advance_period();
+    s.advance_period(2);
+    Run r;
+    r.profile = flat(s.profile());
+    r.column.assign(s.column().velocity().begin(), s.column().velocity().end());
+    for (const auto& p : s.samples()) {
+      const auto f = flat(p);
+      r.samples.insert(r.samples.end(), f.begin(), f.end());
+    }
+    r.theta = s.shields_number();
+    r.q = s.transport_rate();
+    r.to_grains = s.drag_impulse_to_grains();
+    r.from_fluid = s.drag_impulse_from_fluid();
+    return r;
+  };
+  Run straight;
+  std::vector<double> saved_profile;
+  double saved_time = 0.0;
+  on_first(world_ranks(), [&](MPI_Comm comm) {
+    Decomposed s(mpi::Communicator(comm), flowing_config());
+    s.deposit(short_deposit());
+    s.advance_period();
+    s.advance_period();
+    // The caller's own state rides along, written by rank 0 alone.
+    s.save_checkpoint(file, [](io::BinaryWriter& w) { w.put(42.5); });
+    saved_profile = flat(s.profile());
+    saved_time = s.time();
+    straight = go_on(s);
+  });
+  CHECK(mpi::DistributedSimulation<PaperModel>::checkpoint_config(mpi::Communicator(MPI_COMM_WORLD),
+                                                                  file)
+            .slope == flowing_config().slope);
+  for (int ranks : {1, 2}) {
+    if (ranks > world_ranks()) continue;
+    Run restarted;
+    on_first(ranks, [&](MPI_Comm comm) {
+      Decomposed s(mpi::Communicator(comm), flowing_config());
+      double extra = 0.0;
+      s.load_checkpoint(file, [&](io::BinaryReader& r) { r.get(extra); });
+      CHECK(extra == 42.5);  // on every rank
+      CHECK(s.time() == saved_time);
+      CHECK(same_bits(flat(s.profile()), saved_profile));
+      restarted = go_on(s);
+    });
+    if (rank_in_world() != 0) continue;
+    INFO("written on " << world_ranks() << " ranks, restarted on " << ranks);
+    CHECK(same_bits(straight.profile, restarted.profile));
+    CHECK(same_bits(straight.column, restarted.column));
+    CHECK(same_bits(straight.samples, restarted.samples));
+    CHECK(straight.theta == restarted.theta);
+    CHECK(straight.q == restarted.q);
+    CHECK(straight.to_grains == restarted.to_grains);
+    CHECK(straight.from_fluid == restarted.from_fluid);
+  }
+  // Refused on every rank, the simulation left as it was: another configuration, a checkpoint
+  // of the grains alone, one of a single-process run.
+  mpi::Communicator world(MPI_COMM_WORLD);
+  SimulationConfig other = flowing_config();
+  other.slope = 0.12;
+  Decomposed fresh(world, other);
+  REQUIRE_THROWS_WITH(fresh.load_checkpoint(file),
+                      bedload_test::contains("another configuration (its slope differs)"));
+  CHECK(fresh.time() == 0.0);
+  Decomposed same(world, flowing_config());
+  const std::filesystem::path grains = dir / "grains_only.bin";
+  same.grains().save_checkpoint(grains);
+  REQUIRE_THROWS_WITH(same.load_checkpoint(grains), bedload_test::contains("holds grains alone"));
+  const std::filesystem::path serial = dir / "serial_coupled.bin";
+  if (world.rank() == 0) {
+    io::BinaryWriter w;
+    w.put(1.0);
+    w.write_file(serial, Simulation<PaperModel>::checkpoint_version);
+  }
+  world.barrier();
+  REQUIRE_THROWS_WITH(same.load_checkpoint(serial),
+                      bedload_test::contains("a single-process run's checkpoint cannot restart"));
+  // A file cut short is refused when rank 0 opens it, before any rank changes.
+  const std::filesystem::path cut = dir / "cut.bin";
+  if (world.rank() == 0) {
+    std::filesystem::copy_file(file, cut, std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::resize_file(cut, std::filesystem::file_size(file) - 100);
+  }
+  world.barrier();
+  REQUIRE_THROWS_WITH(same.load_checkpoint(cut), bedload_test::contains("truncated"));
+  CHECK(same.time() == 0.0);
 }

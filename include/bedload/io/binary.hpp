@@ -11,6 +11,7 @@
 #include <string>
 #include <system_error>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace bedload::io {
@@ -135,6 +136,12 @@ class BinaryReader {
                    file.begin() + static_cast<std::ptrdiff_t>(head + size));
   }
 
+  /// \brief Read a payload already in memory (what BinaryWriter::bytes() held), with \p name (the
+  /// file's path) in the messages: a part of a checkpoint handed on by the process that read
+  /// the file, which checked it whole.
+  BinaryReader(std::string name, std::vector<unsigned char> payload)
+      : m_name(std::move(name)), m_bytes(std::move(payload)) {}
+
   /// \brief Read one value.
   template <class T>
   void get(T& value) {
@@ -173,6 +180,9 @@ class BinaryReader {
   /// \brief Leave what is left unread (the file was checked whole when it was opened): for a
   /// reader that takes the library's part of a checkpoint and not its writer's own state.
   void skip_rest() noexcept { m_pos = m_bytes.size(); }
+
+  /// \brief How the messages name what is read: "checkpoint 'PATH'".
+  [[nodiscard]] std::string name() const { return "checkpoint '" + m_name + "'"; }
 
   /// \brief Throw unless everything was read.
   void finish() const {

@@ -13,6 +13,7 @@
 #include <bedload/dem/bed_builder.hpp>
 #include <bedload/fluid/column.hpp>
 #include <bedload/fluid/implicit_drag.hpp>
+#include <bedload/io/binary.hpp>
 #include <bedload/model.hpp>
 #include <bedload/mpi/communicator.hpp>
 #include <bedload/mpi/distributed_profiles.hpp>
@@ -22,9 +23,14 @@
 #include <bedload/simulation_setup.hpp>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <limits>
+#include <optional>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -266,6 +272,131 @@ class DistributedSimulation {
     return bedload::detail::rheology_settings(m_config, m_config.diameter);
   }
 
+  /// \brief Format version of checkpoints of a decomposed coupled run (bedload::Simulation's and
+  /// DistributedSystem's have their own; each refuses the others').
+  static constexpr std::uint32_t checkpoint_version = 1002;
+
+  /// \brief Write the whole state at a period boundary to \p path: the configuration, the
+  /// column, the drag sums, the last profile and \p extra's state (called with the writer on
+  /// rank 0 alone: a caller's state that is the same on every rank), then the grains gathered by
+  /// id with their contacts' histories (DistributedSystem::save()). Rank 0 writes, atomically and
+  /// checksummed. The file restarts on any number of ranks. Collective; a failure to write
+  /// throws Error on every rank, and the file on disk stays the last one written.
+  template <class Extra = std::nullptr_t>
+  void save_checkpoint(const std::filesystem::path& path, Extra&& extra = nullptr) const {
+    io::BinaryWriter shared;
+    std::vector<char> failure;
+    if (m_dem.communicator().rank() == 0) {
+      shared.put(m_config);
+      m_column.save(shared);
+      shared.put(m_drag_to_grains);
+      shared.put(m_drag_from_fluid);
+      save_profile(shared, m_profile);
+      if constexpr (!std::is_same_v<std::decay_t<Extra>, std::nullptr_t>) extra(shared);
+    }
+    io::BinaryWriter w;
+    w.put(shared.bytes());
+    m_dem.save(w);
+    if (m_dem.communicator().rank() == 0) {
+      try {
+        w.write_file(path, checkpoint_version);
+      } catch (const std::exception& e) {
+        const std::string what = e.what();
+        failure.assign(what.begin(), what.end());
+      }
+    }
+    m_dem.communicator().broadcast(failure);
+    if (!failure.empty()) throw Error(std::string(failure.begin(), failure.end()));
+  }
+
+  /// \brief The configuration a checkpoint of save_checkpoint() was written for (rank 0 reads
+  /// the file, checked whole, and hands it to every rank). Collective; throws Error on every
+  /// rank for a file that is not such a checkpoint (a single-process one, say), or is damaged.
+  [[nodiscard]] static SimulationConfig checkpoint_config(const Communicator& comm,
+                                                          const std::filesystem::path& path) {
+    std::vector<SimulationConfig> config(1);
+    std::vector<char> failure;
+    if (comm.rank() == 0) {
+      try {
+        io::BinaryReader r = open_checkpoint(path);
+        std::vector<unsigned char> shared;
+        r.get(shared);
+        io::BinaryReader head(path.string(), std::move(shared));
+        head.get(config[0]);
+      } catch (const std::exception& e) {
+        const std::string what = e.what();
+        failure.assign(what.begin(), what.end());
+      }
+    }
+    comm.broadcast(failure);
+    if (!failure.empty()) throw Error(std::string(failure.begin(), failure.end()));
+    comm.broadcast(config);
+    return config[0];
+  }
+
+  /// \brief Restore a state save_checkpoint() wrote for the same configuration, on this run's
+  /// ranks (any number: the grains go to their slabs); \p extra, if given, reads the caller's
+  /// state on every rank. The run then goes on with the bits the saved run would have had.
+  /// Collective; throws (on every rank) Error for a file that is not such a checkpoint, is
+  /// damaged or was written for another configuration, and ParameterError naming `ranks` for
+  /// more ranks than the bed has slabs; this simulation is then as it was.
+  template <class Extra = std::nullptr_t>
+  void load_checkpoint(const std::filesystem::path& path, Extra&& extra = nullptr) {
+    const Communicator& comm = m_dem.communicator();
+    std::optional<io::BinaryReader> file;
+    std::vector<unsigned char> shared;
+    std::vector<char> failure;
+    if (comm.rank() == 0) {
+      try {
+        file.emplace(open_checkpoint(path));
+        file->get(shared);
+      } catch (const std::exception& e) {
+        const std::string what = e.what();
+        failure.assign(what.begin(), what.end());
+      }
+    }
+    comm.broadcast(failure);
+    if (!failure.empty()) throw Error(std::string(failure.begin(), failure.end()));
+    // The shared part, read alike on every rank: the same checks throw on every rank.
+    comm.broadcast(shared);
+    io::BinaryReader r(path.string(), std::move(shared));
+    SimulationConfig saved;
+    r.get(saved);
+    if (const std::string field = m_config.first_difference(saved); !field.empty()) {
+      throw Error("bedload: checkpoint '" + path.string() +
+                  "' was written for another configuration (its " + field + " differs)");
+    }
+    fluid::Column<MixingLengthType> column = m_column;
+    double to_grains = 0.0, from_fluid = 0.0;
+    column.load(r);
+    r.get(to_grains);
+    r.get(from_fluid);
+    averaging::Profile profile = load_profile(r, m_grid.size());
+    if constexpr (!std::is_same_v<std::decay_t<Extra>, std::nullptr_t>) extra(r);
+    r.finish();
+    // The grains: rank 0 reads them on and sends each to its slab.
+    DistributedSystem<ContactLawType> dem(comm, file ? &*file : nullptr, m_dem.domain(),
+                                          m_dem.law(), m_dem.parameters());
+    std::vector<char> rest;
+    if (file) {
+      try {
+        file->finish();
+      } catch (const std::exception& e) {
+        const std::string what = e.what();
+        rest.assign(what.begin(), what.end());
+      }
+    }
+    comm.broadcast(rest);
+    if (!rest.empty()) throw Error(std::string(rest.begin(), rest.end()));
+    m_dem = std::move(dem);
+    m_column = std::move(column);
+    m_drag_to_grains = to_grains;
+    m_drag_from_fluid = from_fluid;
+    m_profile = std::move(profile);
+    m_samples.clear();
+    m_grain_drag.clear();
+  }
+
   /// \brief Particle-steps done so far, over all ranks.
   [[nodiscard]] double particle_steps() const noexcept {
     return static_cast<double>(m_dem.steps()) * static_cast<double>(m_dem.total_count());
@@ -336,6 +467,51 @@ class DistributedSimulation {
     // As bedload::Simulation: the column sees no grains (φ = 0) until deposit() or the end of
     // the first period samples them.
     m_first_fluid_slab = static_cast<std::size_t>(std::llround(-m_grid.bottom() / m_grid.dz()));
+  }
+
+  // Open \p path as a checkpoint of this class, naming the other kinds of checkpoint.
+  static io::BinaryReader open_checkpoint(const std::filesystem::path& path) {
+    std::ifstream probe(path, std::ios::binary);
+    char magic[8] = {};
+    std::uint32_t version = 0;
+    if (probe.read(magic, 8) && probe.read(reinterpret_cast<char*>(&version), sizeof version) &&
+        std::memcmp(magic, io::BinaryWriter::magic, 8) == 0 && version != checkpoint_version) {
+      throw Error("bedload: checkpoint '" + path.string() + "' has format version " +
+                  std::to_string(version) + ", not a decomposed coupled run's (" +
+                  std::to_string(checkpoint_version) + ")" +
+                  (version == DistributedSystem<ContactLawType>::checkpoint_version
+                       ? ": it holds grains alone (DistributedSystem::save_checkpoint)"
+                       : ": a single-process run's checkpoint cannot restart a decomposed run"));
+    }
+    return io::BinaryReader(path, checkpoint_version);
+  }
+
+  static void save_profile(io::BinaryWriter& w, const averaging::Profile& p) {
+    w.put(p.volume);
+    w.put(p.phi);
+    w.put_raw(p.velocity);
+    w.put(p.drag);
+    w.put_raw(p.fluctuation);
+    w.put(p.centres);
+    w.put_raw(p.kinetic_stress);
+    w.put_raw(p.contact_stress);
+  }
+  static averaging::Profile load_profile(io::BinaryReader& r, std::size_t slabs) {
+    averaging::Profile p;
+    r.get(p.volume);
+    r.get(p.phi);
+    r.get_raw(p.velocity);
+    r.get(p.drag);
+    r.get_raw(p.fluctuation);
+    r.get(p.centres);
+    r.get_raw(p.kinetic_stress);
+    r.get_raw(p.contact_stress);
+    for (std::size_t n : {p.volume.size(), p.velocity.size(), p.drag.size(), p.fluctuation.size(),
+                          p.centres.size(), p.kinetic_stress.size(), p.contact_stress.size()}) {
+      if (n != p.phi.size() || n != slabs)
+        throw Error("bedload: " + r.name() + " is malformed (the profile's slabs)");
+    }
+    return p;
   }
 
   // The owned grains' drags of the last step (the fluid forces write one per local entry).

@@ -140,66 +140,73 @@ class DistributedSystem {
         m_parameters(parameters),
         m_decomposition(1.0, 1, 1.0) {
     m_dt = parameters.time_step;
-    std::vector<GrainRecord> all;
-    std::vector<HistoryRecord<History>> histories;
-    // Scalars: skin, time, steps, builds, forces valid, damping, r_max.
-    std::vector<double> head(7, 0.0);
-    std::vector<char> failure;
+    Saved saved;
     if (m_comm.rank() == 0) {
       try {
-        read_checkpoint(path, all, histories, head);
+        check_format(path);
+        io::BinaryReader r(path, checkpoint_version);
+        saved = read_part(r);
+        r.finish();
       } catch (const std::exception& e) {
-        const std::string what = e.what();
-        failure.assign(what.begin(), what.end());
+        saved.failure = e.what();
       }
     }
-    m_comm.broadcast(failure);
-    if (!failure.empty()) throw Error(std::string(failure.begin(), failure.end()));
-    m_comm.broadcast(head);
-    m_skin = head[0];
-    m_time = head[1];
-    m_steps = static_cast<std::size_t>(head[2]);
-    m_builds = static_cast<std::size_t>(head[3]);
-    m_forces_valid = head[4] != 0.0;
-    m_parameters.local_damping = head[5];
-    m_max_radius = head[6];
-    m_total = static_cast<std::size_t>(m_comm.sum(static_cast<std::int64_t>(all.size())));
-    if constexpr (acts_across_gaps_v<Law>) {
-      m_reach = m_law.interaction_gap(m_max_radius, m_max_radius);
-    }
-    m_ghost_range = 2.0 * m_max_radius + m_reach + 3.0 * m_skin;
-    m_decomposition = Decomposition(domain.length_x(), m_comm.size(), m_ghost_range);
-    // Rank 0 keeps them all for now; the restore build sends each to its slab's rank with the
-    // histories of its contacts.
-    take_owned(all);
-    m_restored_histories = std::move(histories);
-    balance_by(column_histogram(std::vector<double>(m_owned, 1.0)));
-    rebuild(Build::restore);
+    restore(std::move(saved));
   }
 
-  /// \brief Write the whole state to \p path (rank 0 writes; atomically, checksummed): grains by
-  /// id with their forces and reference positions, the touching contacts' histories, the clock.
-  /// Collective.
-  void save_checkpoint(const std::filesystem::path& path) const {
+  /// \brief Restore what save() wrote into a larger checkpoint, read by \p reader on rank 0 (the
+  /// other ranks may pass nullptr), as the constructor from a file does. Collective; throws as
+  /// it does, with \p reader's name in the messages.
+  DistributedSystem(Communicator comm, io::BinaryReader* reader, const dem::Domain& domain,
+                    const Law& law, const DistributedParameters& parameters)
+      : m_comm(std::move(comm)),
+        m_domain(checked(domain, parameters)),
+        m_law(law),
+        m_parameters(parameters),
+        m_decomposition(1.0, 1, 1.0) {
+    m_dt = parameters.time_step;
+    Saved saved;
+    if (m_comm.rank() == 0) {
+      try {
+        if (reader == nullptr) throw Error("bedload: no checkpoint reader on rank 0");
+        saved = read_part(*reader);
+      } catch (const std::exception& e) {
+        saved.failure = e.what();
+      }
+    }
+    restore(std::move(saved));
+  }
+
+  /// \brief Append the whole state to \p w on rank 0 (the other ranks' writers are left as they
+  /// are): grains by id with their forces, reference positions and carried values, the touching
+  /// contacts' histories, the clock. Collective.
+  void save(io::BinaryWriter& w) const {
     const std::vector<GrainRecord> all = gather(0);
     const std::vector<HistoryRecord<History>> histories = gather_histories(0);
+    if (m_comm.rank() != 0) return;
+    w.put(m_domain.length_x());
+    w.put(m_domain.length_y());
+    w.put(m_dt);
+    w.put(m_skin);
+    w.put(m_max_radius);
+    w.put(m_time);
+    w.put(static_cast<std::uint64_t>(m_steps));
+    w.put(static_cast<std::uint64_t>(m_builds));
+    w.put(static_cast<std::uint8_t>(m_forces_valid));
+    w.put(m_parameters.local_damping);
+    w.put(static_cast<std::uint64_t>(sizeof(History)));
+    w.put(all);
+    w.put_raw(histories);
+  }
+
+  /// \brief Write the whole state (save()) to \p path: rank 0 writes, atomically and checksummed.
+  /// Collective; a failure to write throws Error on every rank.
+  void save_checkpoint(const std::filesystem::path& path) const {
+    io::BinaryWriter w;
+    save(w);
     std::vector<char> failure;
     if (m_comm.rank() == 0) {
       try {
-        io::BinaryWriter w;
-        w.put(m_domain.length_x());
-        w.put(m_domain.length_y());
-        w.put(m_dt);
-        w.put(m_skin);
-        w.put(m_max_radius);
-        w.put(m_time);
-        w.put(static_cast<std::uint64_t>(m_steps));
-        w.put(static_cast<std::uint64_t>(m_builds));
-        w.put(static_cast<std::uint8_t>(m_forces_valid));
-        w.put(m_parameters.local_damping);
-        w.put(static_cast<std::uint64_t>(sizeof(History)));
-        w.put(all);
-        w.put_raw(histories);
         w.write_file(path, checkpoint_version);
       } catch (const std::exception& e) {
         const std::string what = e.what();
@@ -259,6 +266,8 @@ class DistributedSystem {
   [[nodiscard]] const dem::Domain& domain() const noexcept { return m_domain; }
   /// \brief The contact law.
   [[nodiscard]] const Law& law() const noexcept { return m_law; }
+  /// \brief The numerical parameters (local_damping as set_local_damping() left it).
+  [[nodiscard]] const DistributedParameters& parameters() const noexcept { return m_parameters; }
   /// \brief Time step, s.
   [[nodiscard]] double time_step() const noexcept { return m_dt; }
   /// \brief Simulated time, s.
@@ -440,9 +449,23 @@ class DistributedSystem {
   };
   enum class Build { first, step, restore };
 
-  void read_checkpoint(const std::filesystem::path& path, std::vector<GrainRecord>& all,
-                       std::vector<HistoryRecord<History>>& histories,
-                       std::vector<double>& head) const;
+  // What save() wrote, as rank 0 read it (empty on the other ranks), or why it could not.
+  struct Saved {
+    std::vector<GrainRecord> grains;
+    std::vector<HistoryRecord<History>> histories;
+    std::vector<double> head;  // skin, time, steps, builds, forces valid, damping, r_max
+    std::string failure;
+  };
+
+  // Refuse a file of another format with a message that names the two kinds of checkpoint.
+  static void check_format(const std::filesystem::path& path);
+
+  // Read save()'s part from \p r, checked against this run's box, time step, skin and law.
+  [[nodiscard]] Saved read_part(io::BinaryReader& r) const;
+
+  // Take over \p saved (collective): the failure, if any, thrown on every rank; else the clock
+  // broadcast, the grains sent to their slabs with their contacts' histories.
+  void restore(Saved saved);
 
   // Owned grain \p i as a record, with its reference position and carried values.
   [[nodiscard]] GrainRecord record_of(std::size_t i) const {

@@ -12,23 +12,22 @@
 namespace bedload::mpi {
 
 template <ContactLaw Law>
-void DistributedSystem<Law>::read_checkpoint(const std::filesystem::path& path,
-                                             std::vector<GrainRecord>& all,
-                                             std::vector<HistoryRecord<History>>& histories,
-                                             std::vector<double>& head) const {
-  {
-    std::ifstream probe(path, std::ios::binary);
-    char magic[8] = {};
-    std::uint32_t version = 0;
-    if (probe.read(magic, 8) && probe.read(reinterpret_cast<char*>(&version), sizeof version) &&
-        std::memcmp(magic, io::BinaryWriter::magic, 8) == 0 && version != checkpoint_version) {
-      throw Error("bedload: checkpoint '" + path.string() + "' has format version " +
-                  std::to_string(version) + ", not a decomposed run's (" +
-                  std::to_string(checkpoint_version) +
-                  "): a single-process checkpoint cannot restart a decomposed run");
-    }
+void DistributedSystem<Law>::check_format(const std::filesystem::path& path) {
+  std::ifstream probe(path, std::ios::binary);
+  char magic[8] = {};
+  std::uint32_t version = 0;
+  if (probe.read(magic, 8) && probe.read(reinterpret_cast<char*>(&version), sizeof version) &&
+      std::memcmp(magic, io::BinaryWriter::magic, 8) == 0 && version != checkpoint_version) {
+    throw Error("bedload: checkpoint '" + path.string() + "' has format version " +
+                std::to_string(version) + ", not a decomposed run's (" +
+                std::to_string(checkpoint_version) +
+                "): a single-process checkpoint cannot restart a decomposed run");
   }
-  io::BinaryReader r(path, checkpoint_version);
+}
+
+template <ContactLaw Law>
+typename DistributedSystem<Law>::Saved DistributedSystem<Law>::read_part(
+    io::BinaryReader& r) const {
   double lx = 0.0, ly = 0.0, dt = 0.0, skin = 0.0, max_radius = 0.0, time = 0.0, damping = 0.0;
   std::uint64_t steps = 0, builds = 0, history_bytes = 0;
   std::uint8_t valid = 0;
@@ -45,8 +44,8 @@ void DistributedSystem<Law>::read_checkpoint(const std::filesystem::path& path,
   r.get(history_bytes);
   const auto differs = [&](const char* what, double saved, double now) {
     if (saved != now) {
-      throw Error("bedload: checkpoint '" + path.string() + "' was written for another " + what +
-                  " (" + bedload::detail::format_value(saved) + ", this run " +
+      throw Error("bedload: " + r.name() + " was written for another " + what + " (" +
+                  bedload::detail::format_value(saved) + ", this run " +
                   bedload::detail::format_value(now) + ")");
     }
   };
@@ -55,21 +54,50 @@ void DistributedSystem<Law>::read_checkpoint(const std::filesystem::path& path,
   differs("time_step", dt, m_dt);
   if (m_parameters.skin > 0.0) differs("skin", skin, m_parameters.skin);
   if (history_bytes != sizeof(History)) {
-    throw Error("bedload: checkpoint '" + path.string() +
-                "' was written for another contact law (histories of " +
+    throw Error("bedload: " + r.name() + " was written for another contact law (histories of " +
                 std::to_string(history_bytes) + " bytes, this law's " +
                 std::to_string(sizeof(History)) + ")");
   }
-  r.get(all);
-  r.get_raw(histories);
-  r.finish();
-  head = {skin,
-          time,
-          static_cast<double>(steps),
-          static_cast<double>(builds),
-          static_cast<double>(valid),
-          damping,
-          max_radius};
+  Saved saved;
+  r.get(saved.grains);
+  r.get_raw(saved.histories);
+  saved.head = {skin,
+                time,
+                static_cast<double>(steps),
+                static_cast<double>(builds),
+                static_cast<double>(valid),
+                damping,
+                max_radius};
+  return saved;
+}
+
+template <ContactLaw Law>
+void DistributedSystem<Law>::restore(Saved saved) {
+  std::vector<char> failure(saved.failure.begin(), saved.failure.end());
+  m_comm.broadcast(failure);
+  if (!failure.empty()) throw Error(std::string(failure.begin(), failure.end()));
+  std::vector<double>& head = saved.head;
+  head.resize(7, 0.0);
+  m_comm.broadcast(head);
+  m_skin = head[0];
+  m_time = head[1];
+  m_steps = static_cast<std::size_t>(head[2]);
+  m_builds = static_cast<std::size_t>(head[3]);
+  m_forces_valid = head[4] != 0.0;
+  m_parameters.local_damping = head[5];
+  m_max_radius = head[6];
+  m_total = static_cast<std::size_t>(m_comm.sum(static_cast<std::int64_t>(saved.grains.size())));
+  if constexpr (acts_across_gaps_v<Law>) {
+    m_reach = m_law.interaction_gap(m_max_radius, m_max_radius);
+  }
+  m_ghost_range = 2.0 * m_max_radius + m_reach + 3.0 * m_skin;
+  m_decomposition = Decomposition(m_domain.length_x(), m_comm.size(), m_ghost_range);
+  // Rank 0 keeps them all for now; the restore build sends each to its slab's rank with the
+  // histories of its contacts.
+  take_owned(saved.grains);
+  m_restored_histories = std::move(saved.histories);
+  balance_by(column_histogram(std::vector<double>(m_owned, 1.0)));
+  rebuild(Build::restore);
 }
 
 template <ContactLaw Law>
