@@ -26,6 +26,10 @@ int run_hertz(const Options& o, const SimulationConfig& c) {
 namespace {
 
 int run(Options o) {
+  if (o.p.ranks_y != 1) {
+    throw bedload::ParameterError("ranks-y", std::to_string(o.p.ranks_y),
+                                  "1: the cut in y is for a run under mpirun or srun");
+  }
   bedload::parallel::set_thread_count(o.p.threads);
   // A restart's configuration is the checkpoint's: read it first (its head is the same for
   // every contact law), build on it.
@@ -61,6 +65,9 @@ int run_rheometer(int argc, char** argv, std::ostream& out, std::ostream& err) {
   if (const int* status = std::get_if<int>(&parsed)) return *status;
   try {
     return run(std::get<Options>(std::move(parsed)));
+  } catch (const bedload::ParameterError& e) {
+    err << "bedload_rheometer: " << rh::describe(e, nullptr) << '\n';
+    return rh::exit_bad_input;
   } catch (const fs::filesystem_error& e) {
     err << "bedload_rheometer: " << e.what() << '\n';
     return rh::exit_output;

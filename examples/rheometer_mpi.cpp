@@ -32,8 +32,9 @@ extern "C" void on_signal(int s) {
   raw_signal.store(s);
 }
 
-// The world communicator the adapters share (set by run()).
+// The world communicator the adapters share (set by run()), and the ranks along y (--ranks-y).
 std::optional<bedload::mpi::Communicator> world;
+int ranks_y = 1;
 
 // The grain counts of the whole bed, as the protocol's summary reads them (size(),
 // mobile_count()); the arrays stay empty (the flags that would read them are refused).
@@ -70,7 +71,7 @@ class Decomposed {
   };
 
   explicit Decomposed(const SimulationConfig& c)
-      : m_sim(*world, c), m_classes(c.size_classes()), m_contacts(m_empty) {
+      : m_sim(*world, c, ranks_y), m_classes(c.size_classes()), m_contacts(m_empty) {
     m_bed.total = m_sim.grains().total_count();
     m_bed.mobile = m_sim.grains().mobile_count();
     refresh();
@@ -195,6 +196,7 @@ void refuse_unsupported(const rh::Options& o) {
 template <class Model>
 int run_with(const rh::Options& o, const SimulationConfig& c) {
   const bool root = world->rank() == 0;
+  ranks_y = o.p.ranks_y;
   using Sim = Decomposed<Model>;
   std::optional<run::Rheometer<Sim>> rheometer;
   try {
@@ -213,12 +215,12 @@ int run_with(const rh::Options& o, const SimulationConfig& c) {
   const fs::path out = options.p.out;
   const Sim& sim = r.sim();
   std::fprintf(stderr,
-               "bedload_rheometer %s: %zu grains (%zu mobile) on %d ranks x %d threads, seed %llu, "
-               "dt %.3g s, %zu fluid cells\n",
+               "bedload_rheometer %s: %zu grains (%zu mobile) on %d ranks (%d x %d in x and y) x "
+               "%d threads, seed %llu, dt %.3g s, %zu fluid cells\n",
                bedload::version_string, sim.grains().particles().size(),
-               sim.grains().particles().mobile_count(), world->size(), options.p.threads,
-               static_cast<unsigned long long>(sim.config().seed), sim.grains().time_step(),
-               sim.column().cells());
+               sim.grains().particles().mobile_count(), world->size(), world->size() / ranks_y,
+               ranks_y, options.p.threads, static_cast<unsigned long long>(sim.config().seed),
+               sim.grains().time_step(), sim.column().cells());
   // Every input accepted: the output directory, proven writable, and the command line (rank 0
   // writes; every rank learns whether it could, before any rank writes a checkpoint there).
   std::string output_failure;

@@ -64,6 +64,7 @@ struct Protocol {
   double max_steady_wait = 20.0;  // s after the spin-up before averaging starts anyway
   int batches = 10;
   int threads = bedload::parallel::thread_count();  // OMP_NUM_THREADS, else every core
+  int ranks_y = 1;  // under mpirun or srun: ranks along y (a divisor of the rank count)
   double vtk_every = 0.0;
   bool vtk_contacts = false;   // --vtk-fields contacts: the force network and grain stresses
   int samples_per_period = 1;  // per preset below; see docs/simulation.md
@@ -704,9 +705,9 @@ inline std::string describe(const bedload::ParameterError& e, const Options* o =
     return text + " (diameters in d): " + e.what();
   }
   if (e.parameter() == "seed" || e.parameter() == "mobile-grains" || e.parameter() == "threads" ||
-      e.parameter() == "batches" || e.parameter() == "samples-per-period" ||
-      e.parameter() == "out" || e.parameter() == "restart" || e.parameter() == "fork" ||
-      e.parameter() == "preset") {
+      e.parameter() == "ranks-y" || e.parameter() == "batches" ||
+      e.parameter() == "samples-per-period" || e.parameter() == "out" ||
+      e.parameter() == "restart" || e.parameter() == "fork" || e.parameter() == "preset") {
     return "--" + e.parameter() + ": " + e.what();
   }
   return e.what();
@@ -878,6 +879,7 @@ inline Options merge_restart(const Options& o, const SimulationConfig& saved_c,
   m.preset = saved_preset;
   m.conventions = saved_conventions;
   m.p.threads = o.p.threads;
+  m.p.ranks_y = o.p.ranks_y;
   m.p.out = o.p.out;
   m.p.checkpoint_every = o.p.checkpoint_every;
   m.p.vtk_every = o.p.vtk_every;
@@ -1006,13 +1008,18 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
   bool overwrite = false;
   app.add_flag("--overwrite", overwrite,
                "replace this program's files in a non-empty --out (and nothing else there)");
+  std::optional<std::string> ranks_y;
+  app.add_option("--ranks-y", ranks_y,
+                 "under mpirun or srun: ranks along y, a divisor of the rank count; the ranks form "
+                 "a grid of ranks/N slabs in x by N in y (docs/mpi.md)")
+      ->default_str("1");
   std::optional<std::string> restart;
-  app.add_option(
-      "--restart", restart,
-      "continue the run saved in this checkpoint: its configuration is the "
-      "checkpoint's; only --threads, --checkpoint-every, --vtk-every, --vtk-fields, --out, "
-      "--inject-nan-at and a longer --duration with --batches in proportion may "
-      "differ");
+  app.add_option("--restart", restart,
+                 "continue the run saved in this checkpoint: its configuration is the "
+                 "checkpoint's; only --threads, --ranks-y, --checkpoint-every, --vtk-every, "
+                 "--vtk-fields, --out, "
+                 "--inject-nan-at and a longer --duration with --batches in proportion may "
+                 "differ");
   std::optional<std::string> fork;
   app.add_option("--fork", fork,
                  "start a new run from the state saved in this checkpoint (another run's, at any "
@@ -1039,6 +1046,7 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
        std::map<std::string, const std::optional<std::string>*>{{"seed", &seed},
                                                                 {"mobile-grains", &mobile},
                                                                 {"threads", &threads},
+                                                                {"ranks-y", &ranks_y},
                                                                 {"batches", &batches},
                                                                 {"samples-per-period", &samples},
                                                                 {"out", &out_dir},
@@ -1090,6 +1098,7 @@ inline std::variant<Options, int> parse_options(int argc, const char* const* arg
       c.mobile_grains = flume_grains(c);  // from the layers and length given
     }
     if (threads) p.threads = static_cast<int>(detail::integer("threads", *threads, 1, 1024));
+    if (ranks_y) p.ranks_y = static_cast<int>(detail::integer("ranks-y", *ranks_y, 1, 1 << 20));
     if (batches) p.batches = static_cast<int>(detail::integer("batches", *batches, 2, 100000));
     if (samples) {
       p.samples_per_period =

@@ -24,6 +24,11 @@ foreach(ranks 1 2 3)
   set_tests_properties(mpi_np${ranks} PROPERTIES TIMEOUT 300
     ENVIRONMENT "${bedload_mpi_environment};BEDLOAD_TEST_DIR=${CMAKE_CURRENT_BINARY_DIR}/np${ranks}")
 endforeach()
+# A grid of 2 x 2 ranks (cuts in x and y with corners): the case of the grid alone.
+add_test(NAME mpi_np4_grid
+  COMMAND ${bedload_mpiexec} ${MPIEXEC_NUMPROC_FLAG} 4 $<TARGET_FILE:test_mpi> "[y]")
+set_tests_properties(mpi_np4_grid PROPERTIES TIMEOUT 300
+  ENVIRONMENT "${bedload_mpi_environment};BEDLOAD_TEST_DIR=${CMAKE_CURRENT_BINARY_DIR}/np4")
 add_test(NAME mpi_rank_failure_stops_all
   COMMAND ${CMAKE_COMMAND} -DEXIT=nonzero "-DMATCH=rank 1 of 2: bedload: parameter 'probe'"
           -P ${PROJECT_SOURCE_DIR}/tests/support/check_run.cmake --

@@ -1,13 +1,19 @@
-# Runs bedload_rheometer under mpiexec on 1, 2 and 3 ranks with the same flags and requires the
-# same profiles.csv, timeseries.csv and fit.csv from each (the decomposed run has the same bits
-# for any number of ranks), and the rank count in summary.json's command line.
+# Runs bedload_rheometer under mpiexec on 1, 2 and 3 ranks, and on 2 cut in y (--ranks-y 2), with
+# the same flags and requires the same profiles.csv, timeseries.csv and fit.csv from each (the
+# decomposed run has the same bits for any number of ranks), and the rank count in the progress.
 # Usage: cmake -DMPIEXEC="mpiexec flags" -DPROGRAM=bedload_rheometer -DWORK=dir -DARGS="a b" -P ...
 cmake_minimum_required(VERSION 3.25)
 separate_arguments(MPIEXEC UNIX_COMMAND "${MPIEXEC}")
 separate_arguments(ARGS UNIX_COMMAND "${ARGS}")
 file(REMOVE_RECURSE "${WORK}")
-foreach(ranks 1 2 3)
-  execute_process(COMMAND ${MPIEXEC} -n ${ranks} ${PROGRAM} ${ARGS} --out ${WORK}/np${ranks}
+# "2y": 2 ranks cut in y (--ranks-y 2) instead of x.
+foreach(run 1 2 3 2y)
+  string(REPLACE "y" "" ranks "${run}")
+  set(extra)
+  if(run MATCHES "y")
+    set(extra --ranks-y ${ranks})
+  endif()
+  execute_process(COMMAND ${MPIEXEC} -n ${ranks} ${PROGRAM} ${ARGS} ${extra} --out ${WORK}/np${run}
                   RESULT_VARIABLE status OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT status EQUAL 0)
     message(FATAL_ERROR "${ranks} ranks: exit status ${status}\n${out}\n${err}")
@@ -24,10 +30,10 @@ foreach(ranks 1 2 3)
 endforeach()
 foreach(file profiles.csv timeseries.csv fit.csv)
   file(READ ${WORK}/np1/${file} one)
-  foreach(ranks 2 3)
-    file(READ ${WORK}/np${ranks}/${file} many)
+  foreach(run 2 3 2y)
+    file(READ ${WORK}/np${run}/${file} many)
     if(NOT one STREQUAL many)
-      message(FATAL_ERROR "${file} differs between 1 and ${ranks} ranks")
+      message(FATAL_ERROR "${file} differs between 1 and ${run} ranks")
     endif()
   endforeach()
 endforeach()
@@ -37,4 +43,4 @@ list(LENGTH rows count)
 if(count LESS 20)
   message(FATAL_ERROR "profiles.csv has ${count} rows")
 endif()
-message(STATUS "1, 2 and 3 ranks: the same profiles.csv (${count} rows), timeseries.csv, fit.csv")
+message(STATUS "1, 2 and 3 ranks, and 2 cut in y: the same profiles.csv (${count} rows), timeseries.csv, fit.csv")

@@ -161,6 +161,89 @@ TEST_CASE("a decomposed bed gives the same bits on 1, 2 and 3 ranks and any thre
   }
 }
 
+TEST_CASE("a bed cut in x and y gives the same bits as one rank, and restarts on any grid", "[y]") {
+  // A square bed thrown diagonally: grains cross the cuts of both axes, their seams, and the
+  // corners where four slabs meet (whose grains come through the forwarded x ghosts).
+  dem::BedParameters bp = bed_parameters();
+  bp.length_x = 8 * d;
+  bp.length_y = 8 * d;
+  const dem::Domain box(8 * d, 8 * d, 0.3, 9.81);
+  const auto thrown = [&](bool here) {
+    if (!here) return dem::ParticleStore{};
+    dem::ParticleStore g = dem::build_bed(bp);
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      if (!g.fixed[i]) g.velocity.set(i, Vec3(0.3, 0.3, -0.3));
+    }
+    return g;
+  };
+  const std::size_t steps = 3000;
+  const mpi::DistributedParameters x_only{.time_step = bed_time_step()};
+  std::vector<mpi::GrainRecord> reference;
+  on_ranks(1, [&](MPI_Comm c) {
+    Distributed s(mpi::Communicator(c), thrown(true), box, bed_law(), x_only);
+    s.run(steps);
+    reference = s.gather();
+  });
+  const std::filesystem::path dir =
+      std::getenv("BEDLOAD_TEST_DIR") ? std::getenv("BEDLOAD_TEST_DIR") : "mpi_test_output";
+  if (world_rank() == 0) std::filesystem::create_directories(dir);
+  const std::filesystem::path file = dir / "grid.bin";
+  for (int ranks = 2; ranks <= world_size(); ++ranks) {
+    for (int py = 2; py <= ranks; ++py) {
+      if (ranks % py != 0) continue;
+      std::vector<mpi::GrainRecord> got;
+      std::vector<int> first_owner, last_owner;
+      std::size_t ghosts = 0;
+      on_ranks(ranks, [&](MPI_Comm c) {
+        mpi::DistributedParameters grid = x_only;
+        grid.ranks_y = py;
+        grid.rebalance_interval = 5;
+        Distributed s(mpi::Communicator(c), thrown(world_rank() == 0), box, bed_law(), grid);
+        first_owner = owners(s);
+        s.run(steps / 2);
+        s.save_checkpoint(file);
+        s.run(steps / 2);
+        last_owner = owners(s);
+        ghosts = static_cast<std::size_t>(
+            s.communicator().sum(static_cast<std::int64_t>(s.ghost_count())));
+        got = s.gather();
+      });
+      // The grid's checkpoint, restarted on one rank (slabs in x alone).
+      std::vector<mpi::GrainRecord> restarted;
+      on_ranks(1, [&](MPI_Comm c) {
+        Distributed s(mpi::Communicator(c), file, box, bed_law(), x_only);
+        s.run(steps / 2);
+        restarted = s.gather();
+      });
+      if (world_rank() != 0) continue;
+      INFO(ranks / py << " x " << py << " ranks, " << ghosts << " ghosts");
+      std::size_t moved = 0;
+      for (std::size_t i = 0; i < first_owner.size(); ++i)
+        moved += first_owner[i] % py != last_owner[i] % py ? 1 : 0;
+      CHECK(moved > 20);  // grains changed slab in y
+      CHECK(same_bits(reference, got));
+      CHECK(same_bits(reference, restarted));
+    }
+  }
+  // A ranks_y that does not divide the ranks, and more slabs in y than the bed's width holds.
+  mpi::Communicator world(MPI_COMM_WORLD);
+  mpi::DistributedParameters bad = x_only;
+  bad.ranks_y = world.size() + 1;
+  REQUIRE_THROWS_WITH(
+      Distributed(world, thrown(world.rank() == 0), box, bed_law(), bad),
+      bedload_test::contains("parameter 'ranks_y' = " + std::to_string(world.size() + 1)) &&
+          bedload_test::contains("a divisor of the"));
+  if (world.size() >= 3) {
+    bad.ranks_y = world.size();
+    bp.length_y = 2.6 * d;  // ghost range 1.3 d: two slabs in y
+    const dem::Domain narrow(8 * d, 2.6 * d, 0.3, 9.81);
+    REQUIRE_THROWS_WITH(Distributed(world, thrown(world.rank() == 0), narrow, bed_law(), bad),
+                        bedload_test::contains("parameter 'ranks_y'") &&
+                            bedload_test::contains("1 ... 2") &&
+                            bedload_test::contains("length_y"));
+  }
+}
+
 TEST_CASE("a grain migrates across a cut with its contact's history, bit for bit as dem::System") {
   // Two grains collide along z while sliding past each other in y, with no gravity, and drift at
   // 1 m/s in x: a soft spring makes the contact last 40 steps (26 ms), during which the pair

@@ -14,18 +14,20 @@
 
 namespace bedload::mpi {
 
-/// \brief Slabs [cuts[r], cuts[r + 1]) of the periodic length l_x, one per rank, each at least
-/// `min_width` wide so that a grain's partners lie in its own slab or a neighbouring one.
+/// \brief Slabs [cuts[r], cuts[r + 1]) of a periodic length (l_x, or l_y for a cut in y), one per
+/// rank along it, each at least `min_width` wide so that a grain's partners lie in its own slab
+/// or a neighbouring one.
 class Decomposition {
  public:
-  /// \brief \p ranks equal slabs of \p length_x. Throws ParameterError naming `ranks` when the
-  /// bed holds fewer than \p ranks slabs of \p min_width (the interaction range the ghosts must
-  /// cover).
-  Decomposition(double length_x, int ranks, double min_width)
+  /// \brief \p ranks equal slabs of \p length_x. Throws ParameterError naming \p parameter
+  /// (`ranks`, or `ranks_y` for the cut in y) when the bed holds fewer than \p ranks slabs of
+  /// \p min_width (the interaction range the ghosts must cover) along \p axis.
+  Decomposition(double length_x, int ranks, double min_width, const char* parameter = "ranks",
+                const char* axis = "length_x")
       : m_length(length_x), m_min_width(min_width) {
-    require_positive("length_x", length_x);
+    require_positive(axis, length_x);
     require_positive("min_width", min_width);
-    require_ranks(length_x, ranks, min_width);
+    require_ranks(length_x, ranks, min_width, parameter, axis);
     m_cuts.resize(static_cast<std::size_t>(ranks) + 1);
     for (int r = 0; r <= ranks; ++r)
       m_cuts[static_cast<std::size_t>(r)] = length_x * r / ranks;
@@ -38,17 +40,18 @@ class Decomposition {
     return static_cast<int>(std::max(1.0, std::floor(length_x / min_width)));
   }
 
-  /// \brief Throw ParameterError naming `ranks` if \p ranks slabs of \p min_width do not fit.
-  static void require_ranks(double length_x, int ranks, double min_width) {
+  /// \brief Throw ParameterError naming \p parameter if \p ranks slabs of \p min_width do not
+  /// fit in \p length_x (named \p axis).
+  static void require_ranks(double length_x, int ranks, double min_width,
+                            const char* parameter = "ranks", const char* axis = "length_x") {
     const int most = max_ranks(length_x, min_width);
     if (ranks < 1 || ranks > most) {
       throw ParameterError(
-          "ranks", std::to_string(ranks),
+          parameter, std::to_string(ranks),
           "1 ... " + std::to_string(most) + ": each rank's slab of the bed must be at least " +
               bedload::detail::format_value(min_width) +
-              " m wide (2 r_max + reach + 3 skin, the range its " +
-              "ghost grains cover), and length_x = " + bedload::detail::format_value(length_x) +
-              " m");
+              " m wide (2 r_max + reach + 3 skin, the range its " + "ghost grains cover), and " +
+              axis + " = " + bedload::detail::format_value(length_x) + " m");
     }
   }
 

@@ -67,10 +67,12 @@ class DistributedSimulation {
 
   /// \brief Build the bed of \p config (every rank builds it, from its seed, and keeps the grains
   /// of id ≡ rank mod ranks, which the DistributedSystem then sends to their slabs) and the
-  /// column. Collective; throws ParameterError (on every rank) for a configuration the
-  /// decomposed run does not take, or too many ranks.
-  DistributedSimulation(Communicator comm, const SimulationConfig& config)
-      : DistributedSimulation(make_share(std::move(comm), validated(config)), config) {}
+  /// column, on a grid of ranks / \p ranks_y slabs in x by \p ranks_y in y
+  /// (DistributedParameters::ranks_y). Collective; throws ParameterError (on every rank) for a
+  /// configuration the decomposed run does not take, too many ranks (`ranks`, `ranks_y`) or a
+  /// ranks_y that does not divide them.
+  DistributedSimulation(Communicator comm, const SimulationConfig& config, int ranks_y = 1)
+      : DistributedSimulation(make_share(std::move(comm), validated(config), ranks_y), config) {}
 
   /// \brief The validated configuration.
   [[nodiscard]] const SimulationConfig& config() const noexcept { return m_config; }
@@ -423,7 +425,7 @@ class DistributedSimulation {
     dem::ParticleStore grains;
     DistributedParameters parameters;
   };
-  static Share make_share(Communicator comm, const SimulationConfig& config) {
+  static Share make_share(Communicator comm, const SimulationConfig& config, int ranks_y) {
     dem::ParticleStore all = bedload::detail::make_bed(config);
     // The time step bedload::Simulation takes: the configuration's, or the lightest pair's
     // contact time over steps_per_contact.
@@ -444,6 +446,7 @@ class DistributedSimulation {
     s.parameters.time_step =
         config.time_step > 0.0 ? config.time_step : contact_time / config.steps_per_contact;
     s.parameters.skin = config.resolved_skin();
+    s.parameters.ranks_y = ranks_y;
     bedload::detail::check_time_step(config, contact_time, s.parameters.time_step);
     const auto ranks = static_cast<std::int64_t>(s.comm.size());
     for (std::size_t i = 0; i < all.size(); ++i) {

@@ -46,6 +46,11 @@ struct DistributedParameters {
   /// \brief Whether the first cut gives each rank an equal share of the grains (else equal
   /// slabs).
   bool balance_grains = true;
+  /// \brief Ranks along y: the ranks form a grid of ranks / ranks_y slabs in x by ranks_y in y
+  /// (rank = i_x ranks_y + i_y), for a bed wide enough that slabs in x alone would be too thin
+  /// or too many. A divisor of the rank count; 1: slabs in x alone. The cut in y is even; the
+  /// cut in x is balanced as above.
+  int ranks_y = 1;
 };
 
 /// \brief No force beyond the contacts and gravity.
@@ -55,12 +60,16 @@ struct NoExternalForce {
 };
 
 /// \brief Spheres with contacts and gravity in a box periodic in x and y, cut into one slab along
-/// x per rank of a Communicator, advanced by velocity Verlet as dem::System.
+/// x per rank of a Communicator (or a grid of slabs in x and y, DistributedParameters::ranks_y),
+/// advanced by velocity Verlet as dem::System.
 ///
 /// Each rank holds the grains of its slab (grains()[0 … owned_count())) followed by ghosts: the
 /// grains of the neighbouring slabs within ghost_range() of its edges, and copies through the
 /// periodic images in x and y, each a raw position plus the image shift it is seen through.
-/// The ghosts' positions and velocities are exchanged at every step; at each neighbor-list
+/// The ghosts come in two passes: in x from the neighbours of the same row, then in y from the
+/// neighbours of the same column, which forward the x ghosts near their y edges too, so that the
+/// diagonal neighbours' grains arrive. The ghosts' positions and velocities are exchanged at every
+/// step, in the same two passes; at each neighbor-list
 /// build (when some grain moved more than half the skin, decided by all ranks together) the
 /// grains are wrapped into the box, the grains that left a slab move to their new rank with the
 /// histories of their contacts, the ghosts are chosen anew and the pairs listed.
@@ -109,7 +118,7 @@ class DistributedSystem {
     if (domain.length_y() < 2.0 * range)
       throw_parameter_error("length_y", domain.length_y(), periodic_range);
     m_ghost_range = 2.0 * m_max_radius + m_reach + 3.0 * m_skin;
-    m_decomposition = Decomposition(domain.length_x(), m_comm.size(), m_ghost_range);
+    make_cuts();
     check_unique_ids();
     check_time_step();
     m_reference.assign(m_owned, Vec3::Zero());
@@ -260,8 +269,10 @@ class DistributedSystem {
   [[nodiscard]] std::size_t total_count() const noexcept { return m_total; }
   /// \brief The communicator (a duplicate of the user's).
   [[nodiscard]] const Communicator& communicator() const noexcept { return m_comm; }
-  /// \brief The current cut.
+  /// \brief The current cut in x (ranks / ranks_y slabs).
   [[nodiscard]] const Decomposition& decomposition() const noexcept { return m_decomposition; }
+  /// \brief The cut in y (ranks_y slabs, even).
+  [[nodiscard]] const Decomposition& cut_y() const noexcept { return m_cut_y; }
   /// \brief The box.
   [[nodiscard]] const dem::Domain& domain() const noexcept { return m_domain; }
   /// \brief The contact law.
@@ -302,7 +313,8 @@ class DistributedSystem {
   void reset_timings() noexcept { m_timings = {}; }
   /// \brief Bytes this rank sends per step to refresh its neighbours' ghosts.
   [[nodiscard]] std::size_t ghost_bytes_per_step() const noexcept {
-    return (m_send[0].size() + m_send[1].size()) * sizeof(GhostState);
+    return (m_send[0].size() + m_send[1].size() + m_send_y[0].size() + m_send_y[1].size()) *
+           sizeof(GhostState);
   }
 
   /// \brief Mark the forces stale, after the caller changed the owned grains' state.
@@ -550,12 +562,33 @@ class DistributedSystem {
 
   void balance_by(const std::vector<double>& histogram) { m_decomposition.balance(histogram); }
 
-  // The owner of an owned grain at \p x: its slab, x clamped to the box rather than wrapped (a
-  // restored grain may lie half a skin outside the box; its ghosts' shifts assume its own side).
-  [[nodiscard]] int owner_of(double x) const noexcept {
-    const std::vector<double>& cuts = m_decomposition.cuts();
-    const auto at = std::upper_bound(cuts.begin() + 1, cuts.end() - 1, x);
+  // The grid of ranks: ranks / ranks_y slabs in x by ranks_y in y. Throws ParameterError naming
+  // `ranks_y` for one that does not divide the ranks, `ranks` or `ranks_y` for too many slabs.
+  void make_cuts() {
+    const int py = m_parameters.ranks_y;
+    if (py < 1 || m_comm.size() % py != 0) {
+      throw ParameterError("ranks_y", std::to_string(py),
+                           "a divisor of the " + std::to_string(m_comm.size()) + " ranks");
+    }
+    m_decomposition = Decomposition(m_domain.length_x(), m_comm.size() / py, m_ghost_range);
+    m_cut_y = Decomposition(m_domain.length_y(), py, m_ghost_range, "ranks_y", "length_y");
+  }
+
+  // The rank of slab \p ix in x and \p iy in y.
+  [[nodiscard]] int rank_at(int ix, int iy) const noexcept {
+    return ix * m_parameters.ranks_y + iy;
+  }
+
+  // The slab of \p v among \p cuts, v clamped to the box rather than wrapped (a restored grain
+  // may lie half a skin outside the box; its ghosts' shifts assume its own side).
+  [[nodiscard]] static int slab_of(const std::vector<double>& cuts, double v) noexcept {
+    const auto at = std::upper_bound(cuts.begin() + 1, cuts.end() - 1, v);
     return static_cast<int>(at - (cuts.begin() + 1));
+  }
+
+  // The owner of an owned grain at (\p x, \p y).
+  [[nodiscard]] int owner_of(double x, double y) const noexcept {
+    return rank_at(slab_of(m_decomposition.cuts(), x), slab_of(m_cut_y.cuts(), y));
   }
 
   // The histories of the touching pairs this rank holds.
@@ -596,22 +629,23 @@ class DistributedSystem {
   }
 
   // The ghosts: in x, the owned grains within ghost_range() of each edge of every slab, sent to
-  // the neighbouring rank (through the periodic image across the box's ends), this rank's own
-  // when it is alone; then, in y, a copy of every grain and x ghost within ghost_range() of
-  // y = 0 or l_y through the image on the other side.
+  // the neighbouring rank of the same row (through the periodic image across the box's ends),
+  // this rank's own when the row has one slab; then, in y, every grain and x ghost within
+  // ghost_range() of the slab's y edges, sent to the neighbouring rank of the same column, or,
+  // with one slab in y, copied through the image on the other side.
   void make_ghosts();
 
-  // The x shift of a ghost that rank \p from sent in direction \p d: the image across the box's
-  // ends when the message crossed them.
-  [[nodiscard]] int shift_from(int from, int d) const noexcept {
-    const int ranks = m_comm.size();
-    // Going left (d 0), the message crossed x = 0 when it came from rank 0 (to rank P − 1):
-    // the grain is seen at x + l_x. Going right, from rank P − 1: seen at x − l_x.
+  // The shift of a ghost that the rank at \p from (of \p count slabs along an axis) sent in
+  // direction \p d along it: the image across the box's ends when the message crossed them.
+  [[nodiscard]] static int shift_from(int from, int count, int d) noexcept {
+    // Going down (d 0), the message crossed 0 when it came from the first slab (to the last):
+    // the grain is seen at x + l. Going up, from the last slab: seen at x − l.
     if (d == 0) return from == 0 ? 1 : 0;
-    return from == ranks - 1 ? -1 : 0;
+    return from == count - 1 ? -1 : 0;
   }
 
-  // The ghosts' positions and velocities of this step, from their owners, then the y copies'.
+  // The ghosts' positions and velocities of this step, from their owners: the x pass, then the
+  // y pass (which forwards the x ghosts' fresh states) or the y copies.
   void exchange_ghost_state();
 
   [[nodiscard]] GhostState ghost_state(std::size_t i) const noexcept {
@@ -728,8 +762,9 @@ class DistributedSystem {
   dem::Domain m_domain;
   Law m_law;
   DistributedParameters m_parameters;
-  Decomposition m_decomposition;
-  dem::ParticleStore m_p;  // owned grains, then ghosts
+  Decomposition m_decomposition;       // the cut in x
+  Decomposition m_cut_y{1.0, 1, 1.0};  // the cut in y
+  dem::ParticleStore m_p;              // owned grains, then ghosts
   std::size_t m_owned = 0;
   std::size_t m_total = 0;
   std::vector<Vec3> m_reference;       // owned grains' positions at the last build
@@ -741,7 +776,11 @@ class DistributedSystem {
   int m_neighbour[2] = {0, 0};
   std::size_t m_ghost_begin[2] = {0, 0};  // the ghosts that came with each direction
   std::size_t m_ghost_end[2] = {0, 0};
-  std::vector<std::int32_t> m_copy_source;  // the entries the y copies copy
+  std::vector<std::int32_t> m_send_y[2];  // entries sent down (0) and up (1) in y
+  int m_neighbour_y[2] = {0, 0};
+  std::size_t m_ghost_y_begin[2] = {0, 0};  // the ghosts of the y pass, by direction
+  std::size_t m_ghost_y_end[2] = {0, 0};
+  std::vector<std::int32_t> m_copy_source;  // with one slab in y: the entries the y copies copy
   std::vector<Pair> m_pairs;
   std::vector<History> m_history;
   std::vector<std::uint8_t> m_touching;  // 0 apart, 1 within reach, 2 pushing

@@ -91,7 +91,7 @@ void DistributedSystem<Law>::restore(Saved saved) {
     m_reach = m_law.interaction_gap(m_max_radius, m_max_radius);
   }
   m_ghost_range = 2.0 * m_max_radius + m_reach + 3.0 * m_skin;
-  m_decomposition = Decomposition(m_domain.length_x(), m_comm.size(), m_ghost_range);
+  make_cuts();
   // Rank 0 keeps them all for now; the restore build sends each to its slab's rank with the
   // histories of its contacts.
   take_owned(saved.grains);
@@ -197,7 +197,7 @@ void DistributedSystem<Law>::migrate(std::vector<HistoryRecord<History>>& carrie
   std::vector<int> leaving_rank;
   std::vector<std::size_t> keep;
   for (std::size_t i = 0; i < m_owned; ++i) {
-    destination[i] = owner_of(m_p.position.x[i]);
+    destination[i] = owner_of(m_p.position.x[i], m_p.position.y[i]);
     if (destination[i] == me) {
       keep.push_back(i);
     } else {
@@ -248,18 +248,20 @@ void DistributedSystem<Law>::migrate(std::vector<HistoryRecord<History>>& carrie
 
 template <ContactLaw Law>
 void DistributedSystem<Law>::make_ghosts() {
-  const int ranks = m_comm.size();
-  const int me = m_comm.rank();
+  const int py = m_parameters.ranks_y;
+  const int px = m_comm.size() / py;
+  const int ix = m_comm.rank() / py;
+  const int iy = m_comm.rank() % py;
   const double g = m_ghost_range;
-  const double lo = m_decomposition.begin(me);
-  const double hi = m_decomposition.end(me);
   m_shift_x.assign(m_owned, 0);
   m_shift_y.assign(m_owned, 0);
   m_origin.resize(m_owned);
   std::iota(m_origin.begin(), m_origin.end(), std::int32_t{0});
-  m_neighbour[0] = (me - 1 + ranks) % ranks;
-  m_neighbour[1] = (me + 1) % ranks;
-  // Direction 0 goes left (to the rank below), 1 right.
+  // x: direction 0 goes left (to the slab below), 1 right, within the row of y.
+  m_neighbour[0] = rank_at((ix - 1 + px) % px, iy);
+  m_neighbour[1] = rank_at((ix + 1) % px, iy);
+  const double lo = m_decomposition.begin(ix);
+  const double hi = m_decomposition.end(ix);
   m_send[0].clear();
   m_send[1].clear();
   for (std::size_t i = 0; i < m_owned; ++i) {
@@ -277,42 +279,80 @@ void DistributedSystem<Law>::make_ghosts() {
     const int from = m_neighbour[1 - d];
     const std::vector<GrainRecord> in = m_comm.send_receive(out, to, from, 100 + d);
     m_ghost_begin[d] = m_p.size();
-    const bool self = ranks == 1;  // the copies are this rank's own grains
+    const bool self = px == 1;  // the copies are this rank's own grains
     for (std::size_t k = 0; k < in.size(); ++k) {
-      add_ghost(in[k], shift_from(from, d), 0, self ? m_send[d][k] : -1);
+      add_ghost(in[k], shift_from(from / py, px, d), 0, self ? m_send[d][k] : -1);
     }
     m_ghost_end[d] = m_p.size();
   }
-  // y: copies of this rank's grains and x ghosts near y = 0 and y = l_y.
-  const double ly = m_domain.length_y();
-  m_copy_source.clear();
+  // y: the grains and x ghosts near the slab's y edges.
   const std::size_t before = m_p.size();
+  m_copy_source.clear();
+  m_send_y[0].clear();
+  m_send_y[1].clear();
+  if (py == 1) {  // copies through the image on the other side
+    const double ly = m_domain.length_y();
+    for (std::size_t e = 0; e < before; ++e) {
+      const double y = m_p.position.y[e];
+      for (int sy : {1, -1}) {
+        if (sy == 1 ? !(y < g) : !(y >= ly - g)) continue;
+        const GrainRecord r = to_record(m_p, e, Vec3::Zero());
+        add_ghost(r, m_shift_x[e], sy, m_origin[e]);
+        m_copy_source.push_back(static_cast<std::int32_t>(e));
+      }
+    }
+    return;
+  }
+  // Sent down (0) and up (1) the column, with the x image each entry is seen through.
+  m_neighbour_y[0] = rank_at(ix, (iy - 1 + py) % py);
+  m_neighbour_y[1] = rank_at(ix, (iy + 1) % py);
+  const double lo_y = m_cut_y.begin(iy);
+  const double hi_y = m_cut_y.end(iy);
   for (std::size_t e = 0; e < before; ++e) {
     const double y = m_p.position.y[e];
-    for (int sy : {1, -1}) {
-      if (sy == 1 ? !(y < g) : !(y >= ly - g)) continue;
-      const GrainRecord r = to_record(m_p, e, Vec3::Zero());
-      add_ghost(r, m_shift_x[e], sy, m_origin[e]);
-      m_copy_source.push_back(static_cast<std::int32_t>(e));
+    if (y < lo_y + g) m_send_y[0].push_back(static_cast<std::int32_t>(e));
+    if (y >= hi_y - g) m_send_y[1].push_back(static_cast<std::int32_t>(e));
+  }
+  for (int d = 0; d < 2; ++d) {
+    std::vector<GrainRecord> out;
+    out.reserve(m_send_y[d].size());
+    for (std::int32_t e : m_send_y[d]) {
+      GrainRecord r = to_record(m_p, static_cast<std::size_t>(e), Vec3::Zero());
+      r.shift[0] = m_shift_x[static_cast<std::size_t>(e)];
+      out.push_back(r);
     }
+    const int from = m_neighbour_y[1 - d];
+    const std::vector<GrainRecord> in = m_comm.send_receive(out, m_neighbour_y[d], from, 110 + d);
+    m_ghost_y_begin[d] = m_p.size();
+    // Another rank's grains: with two slabs or more in y, never this rank's own.
+    for (const GrainRecord& r : in)
+      add_ghost(r, r.shift[0], shift_from(from % py, py, d), -1);
+    m_ghost_y_end[d] = m_p.size();
   }
 }
 
 template <ContactLaw Law>
 void DistributedSystem<Law>::exchange_ghost_state() {
-  for (int d = 0; d < 2; ++d) {
-    std::vector<GhostState> out(m_send[d].size());
-    for (std::size_t k = 0; k < out.size(); ++k)
-      out[k] = ghost_state(static_cast<std::size_t>(m_send[d][k]));
-    const std::vector<GhostState> in =
-        m_comm.send_receive(out, m_neighbour[d], m_neighbour[1 - d], 200 + d);
-    if (in.size() != m_ghost_end[d] - m_ghost_begin[d]) {
-      throw CommunicationError("bedload: a neighbour sent " + std::to_string(in.size()) +
-                               " ghosts, " + std::to_string(m_ghost_end[d] - m_ghost_begin[d]) +
-                               " were listed");
+  const auto pass = [this](const std::vector<std::int32_t>* send, const int* neighbour,
+                           const std::size_t* begin, const std::size_t* end, int tag) {
+    for (int d = 0; d < 2; ++d) {
+      std::vector<GhostState> out(send[d].size());
+      for (std::size_t k = 0; k < out.size(); ++k)
+        out[k] = ghost_state(static_cast<std::size_t>(send[d][k]));
+      const std::vector<GhostState> in =
+          m_comm.send_receive(out, neighbour[d], neighbour[1 - d], tag + d);
+      if (in.size() != end[d] - begin[d]) {
+        throw CommunicationError("bedload: a neighbour sent " + std::to_string(in.size()) +
+                                 " ghosts, " + std::to_string(end[d] - begin[d]) + " were listed");
+      }
+      for (std::size_t k = 0; k < in.size(); ++k)
+        set_ghost_state(begin[d] + k, in[k]);
     }
-    for (std::size_t k = 0; k < in.size(); ++k)
-      set_ghost_state(m_ghost_begin[d] + k, in[k]);
+  };
+  pass(m_send, m_neighbour, m_ghost_begin, m_ghost_end, 200);
+  if (m_parameters.ranks_y > 1) {
+    pass(m_send_y, m_neighbour_y, m_ghost_y_begin, m_ghost_y_end, 210);
+    return;
   }
   const std::size_t first_copy = m_ghost_end[1];
   for (std::size_t k = 0; k < m_copy_source.size(); ++k)
