@@ -1,6 +1,8 @@
-// The decomposed coupled run under mpiexec: weak scaling (the bed grows with the ranks, one
-// slab of 12 d per rank) and the cost of the ghost exchange against the step. Every rank runs
-// every benchmark for a fixed number of iterations (they are collective); rank 0 reports.
+// The decomposed run under mpiexec: weak scaling of the coupled run (the bed grows with the
+// ranks, one slab of 12 d per rank) with the cost of the ghost exchange against the step, and
+// strong scaling of the DEM step on the settled bed of bench_dem_step tiled 10 x 10 (1.1e6
+// grains) cut over the ranks. Every rank runs every benchmark for a fixed number of iterations
+// (they are collective); rank 0 reports.
 //
 //   mpiexec -n 2 --bind-to core build/release/benchmarks/bench_mpi
 #include <mpi.h>
@@ -10,6 +12,8 @@
 #include <bedload/bedload.hpp>
 #include <bedload/mpi/distributed_simulation.hpp>
 #include <memory>
+
+#include "settled_bed.hpp"
 
 namespace {
 
@@ -81,6 +85,80 @@ void shared_memory_period(benchmark::State& state) {
                                 static_cast<double>(sim.grains().particles().size())));
 }
 
+// The settled 10-layer bed of 30 d x 30 d tiled \p tiles x \p tiles times, on rank 0 alone (the
+// decomposed system sends each rank its grains), and its box.
+bedload::dem::ParticleStore tiled_bed(std::size_t tiles, bool here) {
+  if (!here) return {};
+  return bedload_bench::tiled(bedload_bench::settled_bed(30, 10.0), 30 * bedload_bench::diameter,
+                              tiles);
+}
+bedload::dem::Domain tiled_box(std::size_t tiles) {
+  const double side = static_cast<double>(tiles) * 30 * bedload_bench::diameter;
+  return bedload::dem::Domain(side, side, 0.1);
+}
+// dem::System's time step for the bed: the lightest pair's contact time over its default steps
+// per contact.
+double tiled_time_step() {
+  bedload::dem::System<bedload_bench::Law> one(tiled_bed(1, true), tiled_box(1),
+                                               bedload_bench::paper_law(10.0));
+  return one.time_step();
+}
+
+// Strong scaling: the DEM step (contacts, gravity, the exchange) of the tiled bed, tiles =
+// range(0) (10: 1.1e6 grains), the same bed on any number of ranks. Counters as
+// decomposed_period's.
+void decomposed_dem_step(benchmark::State& state) {
+  int ranks = 1, rank = 0;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  const auto tiles = static_cast<std::size_t>(state.range(0));
+  bedload::mpi::DistributedSystem<bedload_bench::Law> g(
+      bedload::mpi::Communicator(MPI_COMM_WORLD), tiled_bed(tiles, rank == 0), tiled_box(tiles),
+      bedload_bench::paper_law(10.0), {.time_step = tiled_time_step()});
+  for (int s = 0; s < 20; ++s)  // the list built, the caches warm
+    g.step();
+  g.reset_timings();
+  const std::size_t steps0 = g.steps();
+  const auto start = std::chrono::steady_clock::now();
+  for (auto _ : state)
+    g.step();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double steps = static_cast<double>(g.steps() - steps0);
+  const auto& t = g.timings();
+  const double mine[3] = {t.exchange, t.layout, static_cast<double>(g.ghost_count())};
+  double sums[3] = {0, 0, 0};
+  MPI_Allreduce(mine, sums, 3, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  state.SetItemsProcessed(static_cast<std::int64_t>(steps * static_cast<double>(g.total_count())));
+  state.counters["ranks"] = ranks;
+  state.counters["grains"] = static_cast<double>(g.total_count());
+  state.counters["exchange_share"] = sums[0] / (ranks * wall);
+  state.counters["build_share"] = sums[1] / (ranks * wall);
+  state.counters["ghosts_per_grain"] = sums[2] / static_cast<double>(g.total_count());
+  state.counters["seconds_per_step"] = wall / steps;
+}
+BENCHMARK(decomposed_dem_step)
+    ->Arg(10)
+    ->Iterations(30)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The same bed and steps with dem::System, on one rank, for the cost per grain of each engine.
+void shared_memory_dem_step(benchmark::State& state) {
+  const auto tiles = static_cast<std::size_t>(state.range(0));
+  bedload::dem::SystemParameters sp;
+  sp.sort_interval = 20;
+  sp.time_step = tiled_time_step();
+  bedload::dem::System<bedload_bench::Law> g(tiled_bed(tiles, true), tiled_box(tiles),
+                                             bedload_bench::paper_law(10.0), sp);
+  for (int s = 0; s < 20; ++s)
+    g.step();
+  for (auto _ : state)
+    g.step();
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(g.particles().size()));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -92,6 +170,11 @@ int main(int argc, char** argv) {
   if (ranks == 1) {
     benchmark::RegisterBenchmark("shared_memory_period", shared_memory_period)
         ->Iterations(40)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark("shared_memory_dem_step", shared_memory_dem_step)
+        ->Arg(10)
+        ->Iterations(30)
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
   }
