@@ -13,20 +13,40 @@
 #include <bedload/simulation_config.hpp>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <type_traits>
 #include <vector>
 
 namespace bedload::detail {
 
+/// \brief A bed filter that passes \p keep's choice on and sums the fixed grains' heights, in the
+/// bed's order, over the whole bed.
+template <class Keep>
+struct FixedHeights {
+  /// \brief The filter whose choice is passed on.
+  Keep& keep;
+  /// \brief Σ z of the fixed grains seen so far, m.
+  double sum = 0.0;
+  /// \brief Their number.
+  std::size_t count = 0;
+  /// \brief Whether every grain is kept.
+  static constexpr bool every_grain = std::is_same_v<std::decay_t<Keep>, dem::KeepEveryGrain>;
+  /// \brief Sum grain \p index's height if fixed, and keep it if \p keep does.
+  bool operator()(std::int64_t index, const Vec3& centre, bool fixed) {
+    if (fixed) sum += centre.z(), ++count;
+    return keep(index, centre, fixed);
+  }
+};
+
 /// \brief The bed of \p c, shifted so that z = 0 is exactly the mean height of the fixed grains'
 /// centres.
-inline dem::ParticleStore make_bed(const SimulationConfig& c) {
-  dem::ParticleStore p = dem::build_bed(c.bed_parameters());
-  double mean = 0.0;
-  std::size_t fixed = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.fixed[i]) mean += p.position.z[i], ++fixed;
-  }
-  mean /= static_cast<double>(fixed);
+/// \p keep(index, centre, fixed) chooses the grains kept (dem::build_bed()'s filter): every
+/// grain is seen, so the mean height of the fixed grains is the whole bed's.
+template <class Keep = dem::KeepEveryGrain>
+dem::ParticleStore make_bed(const SimulationConfig& c, Keep&& keep = {}) {
+  FixedHeights<Keep> heights{keep};
+  dem::ParticleStore p = dem::build_bed(c.bed_parameters(), heights);
+  const double mean = heights.sum / static_cast<double>(heights.count);
   for (double& z : p.position.z)
     z -= mean;
   return p;

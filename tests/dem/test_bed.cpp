@@ -4,6 +4,8 @@
 #include <bedload/dem/bed_builder.hpp>
 #include <bedload/dem/system.hpp>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include "support/catch.hpp"
 
@@ -102,6 +104,41 @@ TEST_CASE("the same seed builds the same bed, another seed another one") {
   REQUIRE(a.position.x == b.position.x);
   REQUIRE(a.position.z != c.position.z);
   REQUIRE(a.size() == 36 + dem::mobile_grain_count(bp));
+}
+
+TEST_CASE("a bed built in shares holds the whole bed's grains, ids and bits") {
+  // Three shares by id, as the ranks of a decomposed run build them, and a share by place: each
+  // grain is the whole bed's, with its index there as its id, and together they are the bed.
+  dem::BedParameters bp;
+  bp.length_x = 10 * d;
+  bp.length_y = 6 * d;
+  bp.layers = 3;
+  bp.diameter_spread = 0.1;
+  bp.seed = 11;
+  const dem::ParticleStore whole = dem::build_bed(bp);
+  std::vector<int> seen(whole.size(), 0);
+  const auto same = [&](const dem::ParticleStore& share) {
+    for (std::size_t i = 0; i < share.size(); ++i) {
+      const auto k = static_cast<std::size_t>(share.id[i]);
+      REQUIRE(k < whole.size());
+      ++seen[k];
+      if (share.position[i] != whole.position[k] || share.radius[i] != whole.radius[k] ||
+          share.mass[i] != whole.mass[k] || share.fixed[i] != whole.fixed[k])
+        return false;
+    }
+    return true;
+  };
+  for (std::int64_t rank = 0; rank < 3; ++rank) {
+    const dem::ParticleStore share =
+        dem::build_bed(bp, [rank](std::int64_t id, const Vec3&, bool) { return id % 3 == rank; });
+    CHECK(same(share));
+  }
+  CHECK(std::all_of(seen.begin(), seen.end(), [](int n) { return n == 1; }));
+  const dem::ParticleStore left =
+      dem::build_bed(bp, [](std::int64_t, const Vec3& c, bool) { return c.x() < 5 * d; });
+  CHECK(same(left));
+  CHECK(left.size() > whole.size() / 3);
+  CHECK(left.size() < 2 * whole.size() / 3);
 }
 
 TEST_CASE("a polydisperse cloud deposits without initial overlaps") {

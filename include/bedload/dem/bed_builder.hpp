@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 namespace bedload::dem {
@@ -178,7 +179,28 @@ inline double largest_diameter(const BedParameters& p) {
 /// in a random order of lattice sites and with a random jitter that leaves every pair apart.
 /// Each group of mobile_diameter_groups() (a `top` class) starts a lattice layer of its own, so
 /// that it falls onto the grains below it.
-inline ParticleStore build_bed(const BedParameters& p) {
+///
+/// \p keep(index, centre, fixed) is asked of every grain in turn, in the order of the whole
+/// bed: the store holds only those it keeps, each with its index in the whole bed as its id, so
+/// that each rank of a decomposed run builds its share of a bed too large for one memory, with
+/// the bits of the whole one.
+template <class Keep>
+ParticleStore build_bed(const BedParameters& p, Keep&& keep);
+
+/// \brief The filter of the whole bed (a filter with a true `every_grain` keeps every grain, and
+/// build_bed() reserves the whole bed's memory for it).
+struct KeepEveryGrain {
+  /// \brief Every grain is kept.
+  static constexpr bool every_grain = true;
+  /// \brief Every grain.
+  constexpr bool operator()(std::int64_t /*index*/, const Vec3& /*centre*/,
+                            bool /*fixed*/) const noexcept {
+    return true;
+  }
+};
+
+template <class Keep>
+ParticleStore build_bed(const BedParameters& p, Keep&& keep) {
   validate(p);
   Random rng(p.seed);
   const double d = p.diameter;
@@ -190,7 +212,17 @@ inline ParticleStore build_bed(const BedParameters& p) {
   const std::size_t nx_fixed = std::max<std::size_t>(1, std::llround(p.length_x / d));
   const std::size_t ny_fixed = std::max<std::size_t>(1, std::llround(p.length_y / d));
   ParticleStore store;
-  store.reserve(nx_fixed * ny_fixed + n_mobile);
+  if constexpr (requires { std::decay_t<Keep>::every_grain; }) {
+    if (std::decay_t<Keep>::every_grain) store.reserve(nx_fixed * ny_fixed + n_mobile);
+  }
+  std::int64_t index = 0;  // in the whole bed
+  const auto add = [&](const Vec3& centre, double radius, bool is_fixed) {
+    if (keep(index, centre, is_fixed)) {
+      store.add(centre, radius, p.density, is_fixed);
+      store.id.back() = index;
+    }
+    ++index;
+  };
 
   const double sx = p.length_x / nx_fixed;
   const double sy = p.length_y / ny_fixed;
@@ -198,7 +230,7 @@ inline ParticleStore build_bed(const BedParameters& p) {
   for (std::size_t j = 0; j < ny_fixed; ++j) {
     for (std::size_t i = 0; i < nx_fixed; ++i) {
       const double z = rng.uniform(-p.roughness, p.roughness) * d;
-      store.add(Vec3((i + 0.5) * sx, (j + 0.5) * sy, z), 0.5 * d, p.density, true);
+      add(Vec3((i + 0.5) * sx, (j + 0.5) * sy, z), 0.5 * d, true);
       top = std::max(top, z);
     }
   }
@@ -232,7 +264,7 @@ inline ParticleStore build_bed(const BedParameters& p) {
         const double z = z0 + layer * spacing + rng.uniform(-jitter_z, jitter_z);
         const double diameter =
             diameters ? diameters[placed] : d * (1.0 + p.diameter_spread * rng.uniform(-1.0, 1.0));
-        store.add(Vec3(x, y, z), 0.5 * diameter, p.density, false);
+        add(Vec3(x, y, z), 0.5 * diameter, false);
       }
     }
   };
@@ -243,6 +275,11 @@ inline ParticleStore build_bed(const BedParameters& p) {
     fill(n_mobile, nullptr);
   }
   return store;
+}
+
+/// \brief The whole bed of \p p (see the filtered build_bed()).
+inline ParticleStore build_bed(const BedParameters& p) {
+  return build_bed(p, KeepEveryGrain{});
 }
 
 /// \brief Static granular pressure at the bottom of \p layers mobile layers of packing

@@ -10,6 +10,7 @@
 
 #include <mpi.h>
 
+#include <algorithm>
 #include <bedload/core/error.hpp>
 #include <cstddef>
 #include <cstdint>
@@ -40,26 +41,45 @@ inline void check(int code, const char* call) {
                            " failed: " + std::string(text, static_cast<std::size_t>(length)));
 }
 
-// Byte counts as MPI's int, refusing a message past 2 GiB rather than truncating it.
-inline int byte_count(std::size_t bytes) {
-  if (bytes > static_cast<std::size_t>(INT32_MAX)) {
-    throw CommunicationError("bedload: a message of " + std::to_string(bytes) +
-                             " bytes, more than MPI's 2 GiB count allows");
+// Counts as MPI's int, refusing a message past 2^31 − 1 elements rather than truncating it.
+inline int element_count(std::size_t elements) {
+  if (elements > static_cast<std::size_t>(INT32_MAX)) {
+    throw CommunicationError("bedload: a message of " + std::to_string(elements) +
+                             " elements, more than MPI's int count allows");
   }
-  return static_cast<int>(bytes);
+  return static_cast<int>(elements);
 }
 
-// Where each rank's part of \p counts bytes starts when they are laid one after the other;
+// Where each rank's part of \p counts elements starts when they are laid one after the other;
 // \p total receives the sum.
 inline std::vector<int> offsets_of(const std::vector<int>& counts, std::size_t& total) {
   std::vector<int> at(counts.size(), 0);
   total = 0;
   for (std::size_t r = 0; r < counts.size(); ++r) {
-    at[r] = byte_count(total);
+    at[r] = element_count(total);
     total += static_cast<std::size_t>(counts[r]);
   }
   return at;
 }
+
+// An MPI datatype of sizeof(T) contiguous bytes, so that the counts are in elements of T and
+// a message of records may pass 2 GiB (a gathered checkpoint of 10^8 grains, say).
+template <class T>
+class ElementType {
+ public:
+  ElementType() {
+    check(MPI_Type_contiguous(static_cast<int>(sizeof(T)), MPI_BYTE, &m_type),
+          "MPI_Type_contiguous");
+    check(MPI_Type_commit(&m_type), "MPI_Type_commit");
+  }
+  ~ElementType() { MPI_Type_free(&m_type); }
+  ElementType(const ElementType&) = delete;
+  ElementType& operator=(const ElementType&) = delete;
+  [[nodiscard]] MPI_Datatype get() const noexcept { return m_type; }
+
+ private:
+  MPI_Datatype m_type = MPI_DATATYPE_NULL;
+};
 
 }  // namespace detail
 
@@ -133,7 +153,7 @@ class Communicator {
   /// exact, so the order MPI takes does not change the result).
   void sum_integers(std::vector<std::int64_t>& values) const {
     std::vector<std::int64_t> out(values.size());
-    detail::check(MPI_Allreduce(values.data(), out.data(), detail::byte_count(values.size()),
+    detail::check(MPI_Allreduce(values.data(), out.data(), detail::element_count(values.size()),
                                 MPI_INT64_T, MPI_SUM, m_comm),
                   "MPI_Allreduce");
     values.swap(out);
@@ -150,8 +170,8 @@ class Communicator {
   [[nodiscard]] std::vector<T> all_gather(const T& value) const {
     static_assert(std::is_trivially_copyable_v<T>);
     std::vector<T> out(static_cast<std::size_t>(m_size));
-    detail::check(MPI_Allgather(&value, detail::byte_count(sizeof(T)), MPI_BYTE, out.data(),
-                                detail::byte_count(sizeof(T)), MPI_BYTE, m_comm),
+    const detail::ElementType<T> type;
+    detail::check(MPI_Allgather(&value, 1, type.get(), out.data(), 1, type.get(), m_comm),
                   "MPI_Allgather");
     return out;
   }
@@ -160,13 +180,15 @@ class Communicator {
   template <class T>
   [[nodiscard]] std::vector<T> all_gather_v(const std::vector<T>& values) const {
     static_assert(std::is_trivially_copyable_v<T>);
-    const std::vector<int> counts = all_gather(detail::byte_count(values.size() * sizeof(T)));
+    const std::vector<int> counts = all_gather(detail::element_count(values.size()));
     std::size_t total = 0;
     const std::vector<int> displacements = detail::offsets_of(counts, total);
-    std::vector<T> out(total / sizeof(T));
-    detail::check(MPI_Allgatherv(values.data(), counts[static_cast<std::size_t>(m_rank)], MPI_BYTE,
-                                 out.data(), counts.data(), displacements.data(), MPI_BYTE, m_comm),
-                  "MPI_Allgatherv");
+    std::vector<T> out(total);
+    const detail::ElementType<T> type;
+    detail::check(
+        MPI_Allgatherv(values.data(), counts[static_cast<std::size_t>(m_rank)], type.get(),
+                       out.data(), counts.data(), displacements.data(), type.get(), m_comm),
+        "MPI_Allgatherv");
     return out;
   }
 
@@ -175,13 +197,14 @@ class Communicator {
   template <class T>
   [[nodiscard]] std::vector<T> gather_v(const std::vector<T>& values, int root = 0) const {
     static_assert(std::is_trivially_copyable_v<T>);
-    const std::vector<int> counts = all_gather(detail::byte_count(values.size() * sizeof(T)));
+    const std::vector<int> counts = all_gather(detail::element_count(values.size()));
     std::size_t total = 0;
     const std::vector<int> displacements = detail::offsets_of(counts, total);
-    std::vector<T> out(m_rank == root ? total / sizeof(T) : 0);
+    std::vector<T> out(m_rank == root ? total : 0);
+    const detail::ElementType<T> type;
     detail::check(
-        MPI_Gatherv(values.data(), counts[static_cast<std::size_t>(m_rank)], MPI_BYTE, out.data(),
-                    counts.data(), displacements.data(), MPI_BYTE, root, m_comm),
+        MPI_Gatherv(values.data(), counts[static_cast<std::size_t>(m_rank)], type.get(), out.data(),
+                    counts.data(), displacements.data(), type.get(), root, m_comm),
         "MPI_Gatherv");
     return out;
   }
@@ -193,9 +216,10 @@ class Communicator {
     std::uint64_t count = values.size();
     detail::check(MPI_Bcast(&count, 1, MPI_UINT64_T, root, m_comm), "MPI_Bcast");
     values.resize(static_cast<std::size_t>(count));
-    detail::check(MPI_Bcast(values.data(), detail::byte_count(values.size() * sizeof(T)), MPI_BYTE,
-                            root, m_comm),
-                  "MPI_Bcast");
+    const detail::ElementType<T> type;
+    detail::check(
+        MPI_Bcast(values.data(), detail::element_count(values.size()), type.get(), root, m_comm),
+        "MPI_Bcast");
   }
 
   /// \brief Send \p out[r] to rank r, for every r, and return what each rank sent here, by rank.
@@ -206,32 +230,25 @@ class Communicator {
     const auto ranks = static_cast<std::size_t>(m_size);
     std::vector<int> send_counts(ranks), receive_counts(ranks);
     for (std::size_t r = 0; r < ranks; ++r)
-      send_counts[r] = detail::byte_count(out[r].size() * sizeof(T));
+      send_counts[r] = detail::element_count(out[r].size());
     detail::check(
         MPI_Alltoall(send_counts.data(), 1, MPI_INT, receive_counts.data(), 1, MPI_INT, m_comm),
         "MPI_Alltoall");
-    std::vector<int> send_at(ranks), receive_at(ranks);
     std::size_t sent = 0, received = 0;
-    for (std::size_t r = 0; r < ranks; ++r) {
-      send_at[r] = detail::byte_count(sent);
-      receive_at[r] = detail::byte_count(received);
-      sent += static_cast<std::size_t>(send_counts[r]);
-      received += static_cast<std::size_t>(receive_counts[r]);
-    }
-    std::vector<std::byte> send(sent), receive(received);
-    for (std::size_t r = 0; r < ranks; ++r) {
-      if (!out[r].empty())
-        std::memcpy(send.data() + send_at[r], out[r].data(), out[r].size() * sizeof(T));
-    }
+    const std::vector<int> send_at = detail::offsets_of(send_counts, sent);
+    const std::vector<int> receive_at = detail::offsets_of(receive_counts, received);
+    std::vector<T> send(sent), receive(received);
+    for (std::size_t r = 0; r < ranks; ++r)
+      std::copy(out[r].begin(), out[r].end(), send.begin() + send_at[r]);
+    const detail::ElementType<T> type;
     detail::check(
-        MPI_Alltoallv(send.data(), send_counts.data(), send_at.data(), MPI_BYTE, receive.data(),
-                      receive_counts.data(), receive_at.data(), MPI_BYTE, m_comm),
+        MPI_Alltoallv(send.data(), send_counts.data(), send_at.data(), type.get(), receive.data(),
+                      receive_counts.data(), receive_at.data(), type.get(), m_comm),
         "MPI_Alltoallv");
     std::vector<std::vector<T>> in(ranks);
     for (std::size_t r = 0; r < ranks; ++r) {
-      in[r].resize(static_cast<std::size_t>(receive_counts[r]) / sizeof(T));
-      if (!in[r].empty())
-        std::memcpy(in[r].data(), receive.data() + receive_at[r], in[r].size() * sizeof(T));
+      const auto from = receive.begin() + receive_at[r];
+      in[r].assign(from, from + receive_counts[r]);
     }
     return in;
   }
@@ -248,9 +265,10 @@ class Communicator {
                                tag, m_comm, MPI_STATUS_IGNORE),
                   "MPI_Sendrecv");
     std::vector<T> in(static_cast<std::size_t>(incoming));
-    detail::check(MPI_Sendrecv(out.data(), detail::byte_count(out.size() * sizeof(T)), MPI_BYTE, to,
-                               tag, in.data(), detail::byte_count(in.size() * sizeof(T)), MPI_BYTE,
-                               from, tag, m_comm, MPI_STATUS_IGNORE),
+    const detail::ElementType<T> type;
+    detail::check(MPI_Sendrecv(out.data(), detail::element_count(out.size()), type.get(), to, tag,
+                               in.data(), detail::element_count(in.size()), type.get(), from, tag,
+                               m_comm, MPI_STATUS_IGNORE),
                   "MPI_Sendrecv");
     return in;
   }

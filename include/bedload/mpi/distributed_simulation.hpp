@@ -5,6 +5,7 @@
 /// column, one-dimensional, is solved whole on every rank from the same exact sums, so every
 /// rank holds the same column and profiles, with the same bits for any number of ranks.
 
+#include <algorithm>
 #include <bedload/averaging/slab_grid.hpp>
 #include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
@@ -65,8 +66,9 @@ class DistributedSimulation {
   /// \brief Averaging kernel type.
   using KernelType = typename Checked::kernel;
 
-  /// \brief Build the bed of \p config (every rank builds it, from its seed, and keeps the grains
-  /// of id ≡ rank mod ranks, which the DistributedSystem then sends to their slabs) and the
+  /// \brief Build the bed of \p config (every rank draws the whole bed from its seed and keeps
+  /// the grains of id ≡ rank mod ranks, so that its memory holds its share alone; the
+  /// DistributedSystem then sends them to their slabs) and the
   /// column, on a grid of ranks / \p ranks_y slabs in x by \p ranks_y in y
   /// (DistributedParameters::ranks_y). Collective; throws ParameterError (on every rank) for a
   /// configuration the decomposed run does not take, too many ranks (`ranks`, `ranks_y`) or a
@@ -426,33 +428,33 @@ class DistributedSimulation {
     DistributedParameters parameters;
   };
   static Share make_share(Communicator comm, const SimulationConfig& config, int ranks_y) {
-    dem::ParticleStore all = bedload::detail::make_bed(config);
+    const auto ranks = static_cast<std::int64_t>(comm.size());
+    const std::int64_t me = comm.rank();
+    Share s{std::move(comm), {}, {}};
+    s.grains = bedload::detail::make_bed(
+        config, [&](std::int64_t id, const Vec3&, bool) { return id % ranks == me; });
     // The time step bedload::Simulation takes: the configuration's, or the lightest pair's
-    // contact time over steps_per_contact.
+    // contact time over steps_per_contact (the two lightest mobile grains of all ranks).
     const ContactLawType law = ContactLawType::from_config(config);
-    double light = std::numeric_limits<double>::infinity(), second = light;
-    for (std::size_t i = 0; i < all.size(); ++i) {
-      if (all.fixed[i]) continue;
-      if (all.mass[i] < light) {
-        second = light;
-        light = all.mass[i];
-      } else if (all.mass[i] < second) {
-        second = all.mass[i];
+    std::vector<double> light(2, std::numeric_limits<double>::infinity());
+    for (std::size_t i = 0; i < s.grains.size(); ++i) {
+      if (s.grains.fixed[i]) continue;
+      if (s.grains.mass[i] < light[0]) {
+        light[1] = light[0];
+        light[0] = s.grains.mass[i];
+      } else if (s.grains.mass[i] < light[1]) {
+        light[1] = s.grains.mass[i];
       }
     }
-    const double pair = std::isfinite(second) ? light * second / (light + second) : light;
+    std::vector<double> all = s.comm.all_gather_v(light);
+    std::sort(all.begin(), all.end());
+    const double pair = std::isfinite(all[1]) ? all[0] * all[1] / (all[0] + all[1]) : all[0];
     const double contact_time = law.contact_time(pair);
-    Share s{std::move(comm), {}, {}};
     s.parameters.time_step =
         config.time_step > 0.0 ? config.time_step : contact_time / config.steps_per_contact;
     s.parameters.skin = config.resolved_skin();
     s.parameters.ranks_y = ranks_y;
     bedload::detail::check_time_step(config, contact_time, s.parameters.time_step);
-    const auto ranks = static_cast<std::int64_t>(s.comm.size());
-    for (std::size_t i = 0; i < all.size(); ++i) {
-      if (all.id[i] % ranks == s.comm.rank())
-        append_record(s.grains, to_record(all, i, Vec3::Zero()));
-    }
     return s;
   }
 
