@@ -31,24 +31,18 @@ bedload::SimulationConfig weak_config(int ranks) {
   return c;
 }
 
-// One coupling period per iteration on a deposited bed; counters: particle-steps per second
+// Time \p run() over the benchmark's iterations on \p g and report: particle-steps per second
 // (all ranks), the share of the ranks' time spent exchanging ghosts (and in the skin test's
 // collective) and building lists, ghosts per owned grain and ghost bytes sent per step.
-void decomposed_period(benchmark::State& state) {
+template <class System, class Run>
+void measure(benchmark::State& state, System& g, Run&& run) {
   int ranks = 1;
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
-  Decomposed sim(bedload::mpi::Communicator(MPI_COMM_WORLD), weak_config(ranks));
-  bedload::dem::DepositionParameters settle;
-  settle.kinetic_energy_threshold = 1e-2;
-  sim.deposit(settle);
-  for (int k = 0; k < 20; ++k)  // the flow starts
-    sim.advance_period();
-  auto& g = sim.grains();
   g.reset_timings();
   const std::size_t steps0 = g.steps();
   const auto start = std::chrono::steady_clock::now();
   for (auto _ : state)
-    sim.advance_period();
+    run();
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double steps = static_cast<double>(g.steps() - steps0);
@@ -65,6 +59,19 @@ void decomposed_period(benchmark::State& state) {
   state.counters["ghosts_per_grain"] = sums[2] / static_cast<double>(g.total_count());
   state.counters["ghost_bytes_per_step"] = sums[3];
   state.counters["seconds_per_step"] = wall / steps;
+}
+
+// One coupling period per iteration on a deposited bed (measure()'s counters).
+void decomposed_period(benchmark::State& state) {
+  int ranks = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  Decomposed sim(bedload::mpi::Communicator(MPI_COMM_WORLD), weak_config(ranks));
+  bedload::dem::DepositionParameters settle;
+  settle.kinetic_energy_threshold = 1e-2;
+  sim.deposit(settle);
+  for (int k = 0; k < 20; ++k)  // the flow starts
+    sim.advance_period();
+  measure(state, sim.grains(), [&] { sim.advance_period(); });
 }
 BENCHMARK(decomposed_period)->Iterations(40)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -105,11 +112,9 @@ double tiled_time_step() {
 }
 
 // Strong scaling: the DEM step (contacts, gravity, the exchange) of the tiled bed, tiles =
-// range(0) (10: 1.1e6 grains), the same bed on any number of ranks. Counters as
-// decomposed_period's.
+// range(0) (10: 1.1e6 grains), the same bed on any number of ranks (measure()'s counters).
 void decomposed_dem_step(benchmark::State& state) {
-  int ranks = 1, rank = 0;
-  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   const auto tiles = static_cast<std::size_t>(state.range(0));
   bedload::mpi::DistributedSystem<bedload_bench::Law> g(
@@ -117,25 +122,7 @@ void decomposed_dem_step(benchmark::State& state) {
       bedload_bench::paper_law(10.0), {.time_step = tiled_time_step()});
   for (int s = 0; s < 20; ++s)  // the list built, the caches warm
     g.step();
-  g.reset_timings();
-  const std::size_t steps0 = g.steps();
-  const auto start = std::chrono::steady_clock::now();
-  for (auto _ : state)
-    g.step();
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const double steps = static_cast<double>(g.steps() - steps0);
-  const auto& t = g.timings();
-  const double mine[3] = {t.exchange, t.layout, static_cast<double>(g.ghost_count())};
-  double sums[3] = {0, 0, 0};
-  MPI_Allreduce(mine, sums, 3, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
-  state.SetItemsProcessed(static_cast<std::int64_t>(steps * static_cast<double>(g.total_count())));
-  state.counters["ranks"] = ranks;
-  state.counters["grains"] = static_cast<double>(g.total_count());
-  state.counters["exchange_share"] = sums[0] / (ranks * wall);
-  state.counters["build_share"] = sums[1] / (ranks * wall);
-  state.counters["ghosts_per_grain"] = sums[2] / static_cast<double>(g.total_count());
-  state.counters["seconds_per_step"] = wall / steps;
+  measure(state, g, [&] { g.step(); });
 }
 BENCHMARK(decomposed_dem_step)
     ->Arg(10)

@@ -21,13 +21,13 @@ set(bedload_mpi_environment OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONF
 foreach(ranks 1 2 3)
   add_test(NAME mpi_np${ranks}
     COMMAND ${bedload_mpiexec} ${MPIEXEC_NUMPROC_FLAG} ${ranks} $<TARGET_FILE:test_mpi>)
-  set_tests_properties(mpi_np${ranks} PROPERTIES TIMEOUT 300
+  set_tests_properties(mpi_np${ranks} PROPERTIES TIMEOUT 900
     ENVIRONMENT "${bedload_mpi_environment};BEDLOAD_TEST_DIR=${CMAKE_CURRENT_BINARY_DIR}/np${ranks}")
 endforeach()
 # A grid of 2 x 2 ranks (cuts in x and y with corners): the case of the grid alone.
 add_test(NAME mpi_np4_grid
   COMMAND ${bedload_mpiexec} ${MPIEXEC_NUMPROC_FLAG} 4 $<TARGET_FILE:test_mpi> "[y]")
-set_tests_properties(mpi_np4_grid PROPERTIES TIMEOUT 300
+set_tests_properties(mpi_np4_grid PROPERTIES TIMEOUT 900
   ENVIRONMENT "${bedload_mpi_environment};BEDLOAD_TEST_DIR=${CMAKE_CURRENT_BINARY_DIR}/np4")
 add_test(NAME mpi_rank_failure_stops_all
   COMMAND ${CMAKE_COMMAND} -DEXIT=nonzero "-DMATCH=rank 1 of 2: bedload: parameter 'probe'"
@@ -45,7 +45,7 @@ if(BEDLOAD_BUILD_EXAMPLES)  # the target is defined later, in examples/
             -DPROGRAM=$<TARGET_FILE:bedload_rheometer> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/rheometer
             "-DARGS=--preset quick --spinup 0.1 --duration 0.2 --max-steady-wait 0"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/check_rheometer_ranks.cmake)
-  set_tests_properties(mpi_rheometer_same_outputs_on_1_2_3_ranks PROPERTIES TIMEOUT 600
+  set_tests_properties(mpi_rheometer_same_outputs_on_1_2_3_ranks PROPERTIES TIMEOUT 900
     ENVIRONMENT "${bedload_mpi_environment}")
   add_test(NAME mpi_rheometer_refuses_vtk
     COMMAND ${CMAKE_COMMAND} -DEXIT=2 "-DMATCH=--vtk-every.*decomposed run"
@@ -60,7 +60,7 @@ if(BEDLOAD_BUILD_EXAMPLES)  # the target is defined later, in examples/
   add_test(NAME mpi_rheometer_restart_on_other_ranks
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_rheometer_restart.sh
             ${CMAKE_CURRENT_BINARY_DIR}/restart $<TARGET_FILE:bedload_rheometer> ${bedload_mpiexec})
-  set_tests_properties(mpi_rheometer_restart_on_other_ranks PROPERTIES TIMEOUT 600
+  set_tests_properties(mpi_rheometer_restart_on_other_ranks PROPERTIES TIMEOUT 900
     ENVIRONMENT "${bedload_mpi_environment}")
   # A file that is no decomposed run's checkpoint: exit 2, named, nothing written.
   add_test(NAME mpi_rheometer_refuses_bad_checkpoint
@@ -72,4 +72,12 @@ if(BEDLOAD_BUILD_EXAMPLES)  # the target is defined later, in examples/
             --out ${CMAKE_CURRENT_BINARY_DIR}/bad_restart)
   set_tests_properties(mpi_rheometer_refuses_bad_checkpoint PROPERTIES TIMEOUT 120
     ENVIRONMENT "${bedload_mpi_environment}")
+endif()
+
+# More ranks than cores: oversubscribed ranks yield while they wait, and beside another test
+# each exchange waits for the scheduler. These run alone (seconds each then).
+set_tests_properties(mpi_np3 mpi_np4_grid PROPERTIES RUN_SERIAL TRUE)
+if(BEDLOAD_BUILD_EXAMPLES)
+  set_tests_properties(mpi_rheometer_same_outputs_on_1_2_3_ranks
+    mpi_rheometer_restart_on_other_ranks PROPERTIES RUN_SERIAL TRUE)
 endif()

@@ -79,6 +79,20 @@ struct Run {
   double pressure = 0.0, weight = 0.0;  // of the settled bed, 1.5 d above z = 0
 };
 
+// What a run ends with: its last profiles, column, samples, θ, q* and drag sums (collective).
+void record_outcome(const Decomposed& s, Run& r) {
+  r.profile = flat(s.profile());
+  r.column.assign(s.column().velocity().begin(), s.column().velocity().end());
+  for (const auto& p : s.samples()) {
+    const auto f = flat(p);
+    r.samples.insert(r.samples.end(), f.begin(), f.end());
+  }
+  r.theta = s.shields_number();
+  r.q = s.transport_rate();
+  r.to_grains = s.drag_impulse_to_grains();
+  r.from_fluid = s.drag_impulse_from_fluid();
+}
+
 Run decomposed_run(MPI_Comm comm) {
   Decomposed s(mpi::Communicator(comm), flowing_config());
   s.deposit(short_deposit());
@@ -97,16 +111,7 @@ Run decomposed_run(MPI_Comm comm) {
               std::cos(c.slope) * s.grid().dz();
   for (int k = 0; k < 4; ++k)
     s.advance_period(k == 3 ? 2 : 0);
-  r.profile = flat(s.profile());
-  r.column.assign(s.column().velocity().begin(), s.column().velocity().end());
-  for (const auto& p : s.samples()) {
-    const auto f = flat(p);
-    r.samples.insert(r.samples.end(), f.begin(), f.end());
-  }
-  r.theta = s.shields_number();
-  r.q = s.transport_rate();
-  r.to_grains = s.drag_impulse_to_grains();
-  r.from_fluid = s.drag_impulse_from_fluid();
+  record_outcome(s, r);
   return r;
 }
 
@@ -219,16 +224,7 @@ TEST_CASE("a coupled checkpoint written on N ranks restarts on 1 and 2 with the 
     s.advance_period();
     s.advance_period(2);
     Run r;
-    r.profile = flat(s.profile());
-    r.column.assign(s.column().velocity().begin(), s.column().velocity().end());
-    for (const auto& p : s.samples()) {
-      const auto f = flat(p);
-      r.samples.insert(r.samples.end(), f.begin(), f.end());
-    }
-    r.theta = s.shields_number();
-    r.q = s.transport_rate();
-    r.to_grains = s.drag_impulse_to_grains();
-    r.from_fluid = s.drag_impulse_from_fluid();
+    record_outcome(s, r);
     return r;
   };
   Run straight;

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <type_traits>
@@ -97,6 +98,19 @@ class BinaryWriter {
  private:
   std::vector<unsigned char> m_bytes;
 };
+
+/// \brief The format version in the head of \p path, if it is a bedload checkpoint at all
+/// (nothing for a file that is missing, unreadable or of another kind): a reader that takes one
+/// format names the others in its refusal.
+inline std::optional<std::uint32_t> checkpoint_format(const std::filesystem::path& path) {
+  std::ifstream probe(path, std::ios::binary);
+  char magic[8] = {};
+  std::uint32_t version = 0;
+  if (probe.read(magic, 8) && probe.read(reinterpret_cast<char*>(&version), sizeof version) &&
+      std::memcmp(magic, BinaryWriter::magic, 8) == 0)
+    return version;
+  return std::nullopt;
+}
 
 /// \brief Reads what a BinaryWriter wrote, refusing any file that is not one, of another format
 /// version, truncated or corrupt.

@@ -288,6 +288,24 @@ class Communicator {
   int m_size = 1;
 };
 
+/// \brief Run \p body() on rank \p root of \p comm alone (reading or writing a file, say); an
+/// exception it throws is thrown again on every rank, as an Error with its message, so that
+/// every rank leaves the collective path alike. Collective.
+template <class Body>
+void on_root(const Communicator& comm, Body&& body, int root = 0) {
+  std::vector<char> failure;
+  if (comm.rank() == root) {
+    try {
+      body();
+    } catch (const std::exception& e) {
+      const std::string what = e.what();
+      failure.assign(what.begin(), what.end());
+    }
+  }
+  comm.broadcast(failure, root);
+  if (!failure.empty()) throw Error(std::string(failure.begin(), failure.end()));
+}
+
 /// \brief Print "bedload: rank R of N: MESSAGE" on standard error and stop every rank of
 /// \p comm with exit status \p status (MPI_Abort): a rank that failed must not leave the others
 /// waiting in a collective for it.

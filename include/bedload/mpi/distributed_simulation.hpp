@@ -24,9 +24,7 @@
 #include <bedload/simulation_setup.hpp>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <optional>
 #include <span>
@@ -289,28 +287,18 @@ class DistributedSimulation {
   template <class Extra = std::nullptr_t>
   void save_checkpoint(const std::filesystem::path& path, Extra&& extra = nullptr) const {
     io::BinaryWriter shared;
-    std::vector<char> failure;
-    if (m_dem.communicator().rank() == 0) {
+    on_root(m_dem.communicator(), [&] {
       shared.put(m_config);
       m_column.save(shared);
       shared.put(m_drag_to_grains);
       shared.put(m_drag_from_fluid);
       save_profile(shared, m_profile);
       if constexpr (!std::is_same_v<std::decay_t<Extra>, std::nullptr_t>) extra(shared);
-    }
+    });
     io::BinaryWriter w;
     w.put(shared.bytes());
     m_dem.save(w);
-    if (m_dem.communicator().rank() == 0) {
-      try {
-        w.write_file(path, checkpoint_version);
-      } catch (const std::exception& e) {
-        const std::string what = e.what();
-        failure.assign(what.begin(), what.end());
-      }
-    }
-    m_dem.communicator().broadcast(failure);
-    if (!failure.empty()) throw Error(std::string(failure.begin(), failure.end()));
+    on_root(m_dem.communicator(), [&] { w.write_file(path, checkpoint_version); });
   }
 
   /// \brief The configuration a checkpoint of save_checkpoint() was written for (rank 0 reads
@@ -319,21 +307,13 @@ class DistributedSimulation {
   [[nodiscard]] static SimulationConfig checkpoint_config(const Communicator& comm,
                                                           const std::filesystem::path& path) {
     std::vector<SimulationConfig> config(1);
-    std::vector<char> failure;
-    if (comm.rank() == 0) {
-      try {
-        io::BinaryReader r = open_checkpoint(path);
-        std::vector<unsigned char> shared;
-        r.get(shared);
-        io::BinaryReader head(path.string(), std::move(shared));
-        head.get(config[0]);
-      } catch (const std::exception& e) {
-        const std::string what = e.what();
-        failure.assign(what.begin(), what.end());
-      }
-    }
-    comm.broadcast(failure);
-    if (!failure.empty()) throw Error(std::string(failure.begin(), failure.end()));
+    on_root(comm, [&] {
+      io::BinaryReader r = open_checkpoint(path);
+      std::vector<unsigned char> shared;
+      r.get(shared);
+      io::BinaryReader head(path.string(), std::move(shared));
+      head.get(config[0]);
+    });
     comm.broadcast(config);
     return config[0];
   }
@@ -349,18 +329,10 @@ class DistributedSimulation {
     const Communicator& comm = m_dem.communicator();
     std::optional<io::BinaryReader> file;
     std::vector<unsigned char> shared;
-    std::vector<char> failure;
-    if (comm.rank() == 0) {
-      try {
-        file.emplace(open_checkpoint(path));
-        file->get(shared);
-      } catch (const std::exception& e) {
-        const std::string what = e.what();
-        failure.assign(what.begin(), what.end());
-      }
-    }
-    comm.broadcast(failure);
-    if (!failure.empty()) throw Error(std::string(failure.begin(), failure.end()));
+    on_root(comm, [&] {
+      file.emplace(open_checkpoint(path));
+      file->get(shared);
+    });
     // The shared part, read alike on every rank: the same checks throw on every rank.
     comm.broadcast(shared);
     io::BinaryReader r(path.string(), std::move(shared));
@@ -381,17 +353,7 @@ class DistributedSimulation {
     // The grains: rank 0 reads them on and sends each to its slab.
     DistributedSystem<ContactLawType> dem(comm, file ? &*file : nullptr, m_dem.domain(),
                                           m_dem.law(), m_dem.parameters());
-    std::vector<char> rest;
-    if (file) {
-      try {
-        file->finish();
-      } catch (const std::exception& e) {
-        const std::string what = e.what();
-        rest.assign(what.begin(), what.end());
-      }
-    }
-    comm.broadcast(rest);
-    if (!rest.empty()) throw Error(std::string(rest.begin(), rest.end()));
+    on_root(comm, [&] { file->finish(); });
     m_dem = std::move(dem);
     m_column = std::move(column);
     m_drag_to_grains = to_grains;
@@ -476,11 +438,9 @@ class DistributedSimulation {
 
   // Open \p path as a checkpoint of this class, naming the other kinds of checkpoint.
   static io::BinaryReader open_checkpoint(const std::filesystem::path& path) {
-    std::ifstream probe(path, std::ios::binary);
-    char magic[8] = {};
-    std::uint32_t version = 0;
-    if (probe.read(magic, 8) && probe.read(reinterpret_cast<char*>(&version), sizeof version) &&
-        std::memcmp(magic, io::BinaryWriter::magic, 8) == 0 && version != checkpoint_version) {
+    const std::optional<std::uint32_t> format = io::checkpoint_format(path);
+    if (format && *format != checkpoint_version) {
+      const std::uint32_t version = *format;
       throw Error("bedload: checkpoint '" + path.string() + "' has format version " +
                   std::to_string(version) + ", not a decomposed coupled run's (" +
                   std::to_string(checkpoint_version) + ")" +

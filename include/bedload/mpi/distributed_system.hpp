@@ -21,11 +21,10 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -150,16 +149,12 @@ class DistributedSystem {
         m_decomposition(1.0, 1, 1.0) {
     m_dt = parameters.time_step;
     Saved saved;
-    if (m_comm.rank() == 0) {
-      try {
-        check_format(path);
-        io::BinaryReader r(path, checkpoint_version);
-        saved = read_part(r);
-        r.finish();
-      } catch (const std::exception& e) {
-        saved.failure = e.what();
-      }
-    }
+    on_root(m_comm, [&] {
+      check_format(path);
+      io::BinaryReader r(path, checkpoint_version);
+      saved = read_part(r);
+      r.finish();
+    });
     restore(std::move(saved));
   }
 
@@ -175,14 +170,10 @@ class DistributedSystem {
         m_decomposition(1.0, 1, 1.0) {
     m_dt = parameters.time_step;
     Saved saved;
-    if (m_comm.rank() == 0) {
-      try {
-        if (reader == nullptr) throw Error("bedload: no checkpoint reader on rank 0");
-        saved = read_part(*reader);
-      } catch (const std::exception& e) {
-        saved.failure = e.what();
-      }
-    }
+    on_root(m_comm, [&] {
+      if (reader == nullptr) throw Error("bedload: no checkpoint reader on rank 0");
+      saved = read_part(*reader);
+    });
     restore(std::move(saved));
   }
 
@@ -213,17 +204,7 @@ class DistributedSystem {
   void save_checkpoint(const std::filesystem::path& path) const {
     io::BinaryWriter w;
     save(w);
-    std::vector<char> failure;
-    if (m_comm.rank() == 0) {
-      try {
-        w.write_file(path, checkpoint_version);
-      } catch (const std::exception& e) {
-        const std::string what = e.what();
-        failure.assign(what.begin(), what.end());
-      }
-    }
-    m_comm.broadcast(failure);
-    if (!failure.empty()) throw Error(std::string(failure.begin(), failure.end()));
+    on_root(m_comm, [&] { w.write_file(path, checkpoint_version); });
   }
 
   /// \brief Advance one time step. \p external(grains(), owned_count()) may add forces to the
@@ -461,12 +442,11 @@ class DistributedSystem {
   };
   enum class Build { first, step, restore };
 
-  // What save() wrote, as rank 0 read it (empty on the other ranks), or why it could not.
+  // What save() wrote, as rank 0 read it (empty on the other ranks).
   struct Saved {
     std::vector<GrainRecord> grains;
     std::vector<HistoryRecord<History>> histories;
     std::vector<double> head;  // skin, time, steps, builds, forces valid, damping, r_max
-    std::string failure;
   };
 
   // Refuse a file of another format with a message that names the two kinds of checkpoint.
@@ -475,8 +455,8 @@ class DistributedSystem {
   // Read save()'s part from \p r, checked against this run's box, time step, skin and law.
   [[nodiscard]] Saved read_part(io::BinaryReader& r) const;
 
-  // Take over \p saved (collective): the failure, if any, thrown on every rank; else the clock
-  // broadcast, the grains sent to their slabs with their contacts' histories.
+  // Take over \p saved (collective): the clock broadcast, the grains sent to their slabs with
+  // their contacts' histories.
   void restore(Saved saved);
 
   // Owned grain \p i as a record, with its reference position and carried values.

@@ -13,13 +13,10 @@ namespace bedload::mpi {
 
 template <ContactLaw Law>
 void DistributedSystem<Law>::check_format(const std::filesystem::path& path) {
-  std::ifstream probe(path, std::ios::binary);
-  char magic[8] = {};
-  std::uint32_t version = 0;
-  if (probe.read(magic, 8) && probe.read(reinterpret_cast<char*>(&version), sizeof version) &&
-      std::memcmp(magic, io::BinaryWriter::magic, 8) == 0 && version != checkpoint_version) {
+  const std::optional<std::uint32_t> version = io::checkpoint_format(path);
+  if (version && *version != checkpoint_version) {
     throw Error("bedload: checkpoint '" + path.string() + "' has format version " +
-                std::to_string(version) + ", not a decomposed run's (" +
+                std::to_string(*version) + ", not a decomposed run's (" +
                 std::to_string(checkpoint_version) +
                 "): a single-process checkpoint cannot restart a decomposed run");
   }
@@ -73,9 +70,6 @@ typename DistributedSystem<Law>::Saved DistributedSystem<Law>::read_part(
 
 template <ContactLaw Law>
 void DistributedSystem<Law>::restore(Saved saved) {
-  std::vector<char> failure(saved.failure.begin(), saved.failure.end());
-  m_comm.broadcast(failure);
-  if (!failure.empty()) throw Error(std::string(failure.begin(), failure.end()));
   std::vector<double>& head = saved.head;
   head.resize(7, 0.0);
   m_comm.broadcast(head);
