@@ -93,12 +93,7 @@ class DistributedSystem {
   /// ids, or more ranks than the bed has slabs of ghost_range().
   DistributedSystem(Communicator comm, dem::ParticleStore grains, const dem::Domain& domain,
                     const Law& law, const DistributedParameters& parameters)
-      : m_comm(std::move(comm)),
-        m_domain(checked(domain, parameters)),
-        m_law(law),
-        m_parameters(parameters),
-        m_decomposition(1.0, 1, 1.0) {
-    m_dt = parameters.time_step;
+      : DistributedSystem(Members{}, std::move(comm), domain, law, parameters) {
     m_p = std::move(grains);
     m_owned = m_p.size();
     m_total = static_cast<std::size_t>(m_comm.sum(static_cast<std::int64_t>(m_owned)));
@@ -142,12 +137,7 @@ class DistributedSystem {
   /// ghost_range() than ranks.
   DistributedSystem(Communicator comm, const std::filesystem::path& path, const dem::Domain& domain,
                     const Law& law, const DistributedParameters& parameters)
-      : m_comm(std::move(comm)),
-        m_domain(checked(domain, parameters)),
-        m_law(law),
-        m_parameters(parameters),
-        m_decomposition(1.0, 1, 1.0) {
-    m_dt = parameters.time_step;
+      : DistributedSystem(Members{}, std::move(comm), domain, law, parameters) {
     Saved saved;
     on_root(m_comm, [&] {
       check_format(path);
@@ -163,12 +153,7 @@ class DistributedSystem {
   /// it does, with \p reader's name in the messages.
   DistributedSystem(Communicator comm, io::BinaryReader* reader, const dem::Domain& domain,
                     const Law& law, const DistributedParameters& parameters)
-      : m_comm(std::move(comm)),
-        m_domain(checked(domain, parameters)),
-        m_law(law),
-        m_parameters(parameters),
-        m_decomposition(1.0, 1, 1.0) {
-    m_dt = parameters.time_step;
+      : DistributedSystem(Members{}, std::move(comm), domain, law, parameters) {
     Saved saved;
     on_root(m_comm, [&] {
       if (reader == nullptr) throw Error("bedload: no checkpoint reader on rank 0");
@@ -441,6 +426,17 @@ class DistributedSystem {
     double torque_b[3];  // on b
   };
   enum class Build { first, step, restore };
+
+  // The members every constructor sets from its arguments, after the checks that need no grains.
+  struct Members {};
+  DistributedSystem(Members, Communicator comm, const dem::Domain& domain, const Law& law,
+                    const DistributedParameters& parameters)
+      : m_comm(std::move(comm)),
+        m_domain(checked(domain, parameters)),
+        m_law(law),
+        m_parameters(parameters),
+        m_decomposition(1.0, 1, 1.0),
+        m_dt(parameters.time_step) {}
 
   // What save() wrote, as rank 0 read it (empty on the other ranks).
   struct Saved {
