@@ -2,7 +2,9 @@
 // bedload.rheometer.run(): the runs of the paper's and Hertz-Mindlin's contact laws, and
 // run_rheometer(), which parses a command line, picks the compiled Simulation for it and runs it;
 // and the Python module's handles of the same two Simulation types (simulation_handle.hpp).
+#include <cstdint>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <variant>
 
@@ -35,16 +37,14 @@ int run(Options o) {
   // every contact law), build on it.
   // A fork starts from a checkpoint's state, with its configuration.
   const auto saved_config = [](const std::string& path) {
-    try {
-      return bedload::Simulation<bedload::PaperModel>::checkpoint_config(path);
-    } catch (const bedload::Error& e) {
-      // A decomposed run's checkpoint (format 1002, mpi::DistributedSimulation) restarts under
-      // mpirun or srun, on any number of ranks.
-      if (std::string(e.what()).find("format version 1002,") == std::string::npos) throw;
-      throw bedload::Error(std::string(e.what()) +
-                           ": it was written by a decomposed run; restart it under mpirun or srun "
-                           "(docs/mpi.md)");
+    // A decomposed run's checkpoint (format 1002, mpi::DistributedSimulation's) restarts under
+    // mpirun or srun, on any number of ranks.
+    if (bedload::io::checkpoint_format(path) == std::optional<std::uint32_t>(1002)) {
+      throw bedload::Error("bedload: checkpoint '" + path +
+                           "' was written by a decomposed run (format 1002): restart it under "
+                           "mpirun or srun (docs/mpi.md)");
     }
+    return bedload::Simulation<bedload::PaperModel>::checkpoint_config(path);
   };
   const SimulationConfig c = o.restart ? saved_config(*o.restart)
                              : o.fork  ? saved_config(*o.fork)

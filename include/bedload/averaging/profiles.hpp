@@ -76,6 +76,36 @@ struct Profile {
   [[nodiscard]] double pressure(std::size_t k) const { return 0.0 - stress(k)(2, 2); }
   /// \brief Shear stress τ_xz = σ_xz of slab \p k, Pa.
   [[nodiscard]] double shear_stress(std::size_t k) const { return stress(k)(0, 2); }
+
+  /// \brief Write every field to a checkpoint.
+  template <class Writer>
+  void save(Writer& w) const {
+    w.put(volume);
+    w.put(phi);
+    w.put_raw(velocity);
+    w.put(drag);
+    w.put_raw(fluctuation);
+    w.put(centres);
+    w.put_raw(kinetic_stress);
+    w.put_raw(contact_stress);
+  }
+  /// \brief Restore what save() wrote; throws Error unless every field has \p slabs slabs.
+  template <class Reader>
+  void load(Reader& r, std::size_t slabs) {
+    r.get(volume);
+    r.get(phi);
+    r.get_raw(velocity);
+    r.get(drag);
+    r.get_raw(fluctuation);
+    r.get(centres);
+    r.get_raw(kinetic_stress);
+    r.get_raw(contact_stress);
+    for (std::size_t n :
+         {volume.size(), phi.size(), velocity.size(), drag.size(), fluctuation.size(),
+          centres.size(), kinetic_stress.size(), contact_stress.size()}) {
+      if (n != slabs) throw Error("bedload: checkpoint's profile does not match this run's grid");
+    }
+  }
 };
 
 /// \brief The mean grain velocity of \p p (on \p grid) at height \p z: linear between the slab

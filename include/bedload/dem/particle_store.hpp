@@ -3,11 +3,13 @@
 /// \brief Grains stored as a structure of arrays.
 
 #include <algorithm>
+#include <array>
 #include <bedload/core/constants.hpp>
 #include <bedload/core/error.hpp>
 #include <bedload/core/types.hpp>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -218,5 +220,23 @@ class ParticleStore {
     return b + fixed.capacity() + id.capacity() * sizeof(std::int64_t);
   }
 };
+
+/// \brief The masses of the two lightest mobile grains among the first \p count of \p p, lightest
+/// first (infinity for each that is missing): the pair whose contact time sets the time step.
+[[nodiscard]] inline std::array<double, 2> two_lightest_mobile(const ParticleStore& p,
+                                                               std::size_t count) {
+  std::array<double, 2> light{std::numeric_limits<double>::infinity(),
+                              std::numeric_limits<double>::infinity()};
+  for (std::size_t i = 0; i < count; ++i) {
+    if (p.fixed[i]) continue;
+    if (p.mass[i] < light[0]) {
+      light[1] = light[0];
+      light[0] = p.mass[i];
+    } else if (p.mass[i] < light[1]) {
+      light[1] = p.mass[i];
+    }
+  }
+  return light;
+}
 
 }  // namespace bedload::dem

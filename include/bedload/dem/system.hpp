@@ -375,17 +375,8 @@ class System {
   }
 
   static double lightest_pair_mass(const ParticleStore& p) {
-    double lightest = std::numeric_limits<double>::infinity();
-    double second = lightest;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      if (p.fixed[i]) continue;
-      if (p.mass[i] < lightest) {
-        second = lightest;
-        lightest = p.mass[i];
-      } else if (p.mass[i] < second) {
-        second = p.mass[i];
-      }
-    }
+    const auto [first, second] = two_lightest_mobile(p, p.size());
+    double lightest = first;
     if (!std::isfinite(lightest)) {  // no mobile grain: any value will do
       for (double m : p.mass)
         lightest = std::min(lightest, m);

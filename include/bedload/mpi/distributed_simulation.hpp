@@ -292,7 +292,7 @@ class DistributedSimulation {
       m_column.save(shared);
       shared.put(m_drag_to_grains);
       shared.put(m_drag_from_fluid);
-      save_profile(shared, m_profile);
+      m_profile.save(shared);
       if constexpr (!std::is_same_v<std::decay_t<Extra>, std::nullptr_t>) extra(shared);
     });
     io::BinaryWriter w;
@@ -347,7 +347,8 @@ class DistributedSimulation {
     column.load(r);
     r.get(to_grains);
     r.get(from_fluid);
-    averaging::Profile profile = load_profile(r, m_grid.size());
+    averaging::Profile profile;
+    profile.load(r, m_grid.size());
     if constexpr (!std::is_same_v<std::decay_t<Extra>, std::nullptr_t>) extra(r);
     r.finish();
     // The grains: rank 0 reads them on and sends each to its slab.
@@ -398,19 +399,7 @@ class DistributedSimulation {
     // The time step bedload::Simulation takes: the configuration's, or the lightest pair's
     // contact time over steps_per_contact (the two lightest mobile grains of all ranks).
     const ContactLawType law = ContactLawType::from_config(config);
-    std::vector<double> light(2, std::numeric_limits<double>::infinity());
-    for (std::size_t i = 0; i < s.grains.size(); ++i) {
-      if (s.grains.fixed[i]) continue;
-      if (s.grains.mass[i] < light[0]) {
-        light[1] = light[0];
-        light[0] = s.grains.mass[i];
-      } else if (s.grains.mass[i] < light[1]) {
-        light[1] = s.grains.mass[i];
-      }
-    }
-    std::vector<double> all = s.comm.all_gather_v(light);
-    std::sort(all.begin(), all.end());
-    const double pair = std::isfinite(all[1]) ? all[0] * all[1] / (all[0] + all[1]) : all[0];
+    const double pair = lightest_pair_mass(s.comm, s.grains, s.grains.size());
     const double contact_time = law.contact_time(pair);
     s.parameters.time_step =
         config.time_step > 0.0 ? config.time_step : contact_time / config.steps_per_contact;
@@ -449,34 +438,6 @@ class DistributedSimulation {
                        : ": a single-process run's checkpoint cannot restart a decomposed run"));
     }
     return io::BinaryReader(path, checkpoint_version);
-  }
-
-  static void save_profile(io::BinaryWriter& w, const averaging::Profile& p) {
-    w.put(p.volume);
-    w.put(p.phi);
-    w.put_raw(p.velocity);
-    w.put(p.drag);
-    w.put_raw(p.fluctuation);
-    w.put(p.centres);
-    w.put_raw(p.kinetic_stress);
-    w.put_raw(p.contact_stress);
-  }
-  static averaging::Profile load_profile(io::BinaryReader& r, std::size_t slabs) {
-    averaging::Profile p;
-    r.get(p.volume);
-    r.get(p.phi);
-    r.get_raw(p.velocity);
-    r.get(p.drag);
-    r.get_raw(p.fluctuation);
-    r.get(p.centres);
-    r.get_raw(p.kinetic_stress);
-    r.get_raw(p.contact_stress);
-    for (std::size_t n : {p.volume.size(), p.velocity.size(), p.drag.size(), p.fluctuation.size(),
-                          p.centres.size(), p.kinetic_stress.size(), p.contact_stress.size()}) {
-      if (n != p.phi.size() || n != slabs)
-        throw Error("bedload: " + r.name() + " is malformed (the profile's slabs)");
-    }
-    return p;
   }
 
   // The owned grains' drags of the last step (the fluid forces write one per local entry).

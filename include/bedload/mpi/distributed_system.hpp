@@ -5,6 +5,7 @@
 /// depend on the decomposition, so that any number of ranks and threads gives the same bits.
 
 #include <algorithm>
+#include <array>
 #include <bedload/contact/concepts.hpp>
 #include <bedload/contact/contact_geometry.hpp>
 #include <bedload/core/error.hpp>
@@ -51,6 +52,19 @@ struct DistributedParameters {
   /// cut in x is balanced as above.
   int ranks_y = 1;
 };
+
+/// \brief The effective mass m₁m₂/(m₁ + m₂) of the two lightest mobile grains among the first
+/// \p count of \p grains on every rank of \p comm (the lightest's own mass when the bed has one
+/// mobile grain, infinity when it has none), kg: the pair whose contact time sets the time step.
+/// Collective.
+[[nodiscard]] inline double lightest_pair_mass(const Communicator& comm,
+                                               const dem::ParticleStore& grains,
+                                               std::size_t count) {
+  const std::array<double, 2> mine = dem::two_lightest_mobile(grains, count);
+  std::vector<double> all = comm.all_gather_v(std::vector<double>(mine.begin(), mine.end()));
+  std::sort(all.begin(), all.end());
+  return std::isfinite(all[1]) ? all[0] * all[1] / (all[0] + all[1]) : all[0];
+}
 
 /// \brief No force beyond the contacts and gravity.
 struct NoExternalForce {

@@ -118,24 +118,8 @@ void DistributedSystem<Law>::check_unique_ids() const {
 
 template <ContactLaw Law>
 void DistributedSystem<Law>::check_time_step() const {
-  // The two lightest mobile grains of the whole bed: each rank's two, gathered.
-  double light[2] = {std::numeric_limits<double>::infinity(),
-                     std::numeric_limits<double>::infinity()};
-  for (std::size_t i = 0; i < m_owned; ++i) {
-    if (m_p.fixed[i]) continue;
-    const double m = m_p.mass[i];
-    if (m < light[0]) {
-      light[1] = light[0];
-      light[0] = m;
-    } else if (m < light[1]) {
-      light[1] = m;
-    }
-  }
-  std::vector<double> mine{light[0], light[1]};
-  std::vector<double> all = m_comm.all_gather_v(mine);
-  std::sort(all.begin(), all.end());
-  if (!std::isfinite(all[0])) return;  // no mobile grain
-  const double pair = std::isfinite(all[1]) ? all[0] * all[1] / (all[0] + all[1]) : all[0];
+  const double pair = lightest_pair_mass(m_comm, m_p, m_owned);
+  if (!std::isfinite(pair)) return;  // no mobile grain
   const double stable = m_law.max_stable_time_step(pair);
   if (m_dt > stable) {
     throw_parameter_error(
